@@ -1,0 +1,58 @@
+find_package(Qhull CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# The core library: one source per topic; stages (grains, packing, element) sit on
+# the geometry layer (trimesh, hull, clip, bounding_sphere, collision, distance).
+add_library(vitrify_core STATIC
+  src/vec.cpp
+  src/trimesh.cpp
+  src/mesh_validity.cpp
+  src/distance.cpp
+  src/hull.cpp
+  src/clip.cpp
+  src/bounding_sphere.cpp
+  src/collision.cpp
+  src/grains.cpp
+  src/packing.cpp
+  src/element.cpp
+)
+target_include_directories(vitrify_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r PUBLIC Threads::Threads)
+target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSION}")
+
+if(VITRIFY_BUILD_PYTHON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_native MODULE python/module.cpp)
+  target_link_libraries(_native PRIVATE vitrify_core vitrify_warnings)
+  # The module lands inside the pure-Python package so that `addon/` is importable
+  # (and installable into Blender) straight from the source tree.
+  set_target_properties(_native PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/vitrify)
+endif()
+
+if(VITRIFY_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  add_executable(vitrify_tests
+    tests/test_vec.cpp
+    tests/test_trimesh.cpp
+    tests/test_mesh_validity.cpp
+    tests/test_distance.cpp
+    tests/test_hull.cpp
+    tests/test_clip.cpp
+    tests/test_bounding_sphere.cpp
+    tests/test_collision.cpp
+    tests/test_grains.cpp
+    tests/test_packing.cpp
+    tests/test_element.cpp
+  )
+  target_link_libraries(vitrify_tests PRIVATE vitrify_core vitrify_warnings GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(vitrify_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(VITRIFY_BUILD_BENCHMARKS)
+  find_package(benchmark CONFIG REQUIRED)
+  add_executable(vitrify_bench bench/bench_core.cpp)
+  target_link_libraries(vitrify_bench PRIVATE vitrify_core vitrify_warnings benchmark::benchmark_main)
+endif()

@@ -1,0 +1,38 @@
+// Cutting closed meshes by planes and capping the cut, the geometric core of the
+// box cut (paper section 2: "cutting out the contents of a bounding box") and of the
+// grain randomization (cut-off corners and edges).
+#pragma once
+
+#include "vitrify/trimesh.h"
+#include "vitrify/vec.h"
+
+namespace vitrify {
+
+// Half-space {x : dot(normal, x) <= offset}; `normal` need not be unit length.
+struct Plane {
+  Vec3 normal{};
+  double offset = 0.0;
+  double signed_distance(const Vec3& p) const { return (dot(normal, p) - offset) / norm(normal); }
+};
+
+struct ClipResult {
+  TriMesh mesh;       // closed and capped; empty if nothing is kept
+  bool cut = false;   // the plane actually crossed the mesh
+};
+
+// Keep the part of the closed, outward mesh inside the half-space and close it
+// with a cap in the plane. Vertices within `snap` (absolute length) of the plane are
+// moved onto it, so that no sliver thinner than `snap` is created. The cap is the
+// triangulation of the closed boundary loops left by the cut; loops nested inside
+// others (a cap with holes, possible only for non-convex meshes) raise
+// std::runtime_error.
+ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0);
+
+// The part of the mesh inside an axis-aligned box, capped on each box face.
+ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0);
+
+// Volume of mesh-inside-box without building the caps: faster, used in the packer's
+// inner loop. Same value as mass_properties(clip_mesh_to_box(...).mesh).volume.
+double volume_inside_box(const TriMesh& mesh, const Aabb& box);
+
+}  // namespace vitrify
