@@ -6,6 +6,7 @@ find_package(Threads REQUIRED)
 add_library(vitrify_core STATIC
   src/vec.cpp
   src/trimesh.cpp
+  src/shape_measures.cpp
   src/mesh_validity.cpp
   src/distance.cpp
   src/hull.cpp
@@ -53,6 +54,6 @@ endif()
 
 if(VITRIFY_BUILD_BENCHMARKS)
   find_package(benchmark CONFIG REQUIRED)
-  add_executable(vitrify_bench bench/bench_core.cpp)
+  add_executable(vitrify_bench bench/bench_core.cpp bench/bench_collision.cpp)
   target_link_libraries(vitrify_bench PRIVATE vitrify_core vitrify_warnings benchmark::benchmark_main)
 endif()

@@ -1,1 +1,323 @@
-// placeholder
+#include "vitrify/clip.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <unordered_map>
+#include <utility>
+
+namespace vitrify {
+namespace {
+
+struct Vec2 {
+  double x, y;
+};
+double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
+// Inclusive with a tolerance: a loop vertex on (or numerically next to) an ear's
+// edge blocks the ear, otherwise cutting it would leave collinear leftovers.
+bool point_in_triangle2(const Vec2& p, const Vec2& a, const Vec2& b, const Vec2& c, double eps) {
+  return cross2(a, b, p) >= -eps && cross2(b, c, p) >= -eps && cross2(c, a, p) >= -eps;
+}
+
+bool point_in_polygon2(const Vec2& p, const std::vector<Vec2>& poly) {
+  bool inside = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    if ((poly[i].y > p.y) != (poly[j].y > p.y) &&
+        p.x < (poly[j].x - poly[i].x) * (p.y - poly[i].y) / (poly[j].y - poly[i].y) + poly[i].x)
+      inside = !inside;
+  }
+  return inside;
+}
+
+// Ear clipping of a simple counter-clockwise polygon. Among the valid ears the one
+// whose smallest angle is largest is cut first, so caps get no needless slivers.
+// Zero-area ears (collinear vertices, which must stay to keep the mesh watertight)
+// are never cut.
+void triangulate_polygon(const std::vector<Vec2>& pts, const std::vector<std::int32_t>& ids,
+                         std::vector<Triangle>& out) {
+  std::vector<std::size_t> r(pts.size());
+  for (std::size_t i = 0; i < r.size(); ++i) r[i] = i;
+  double scale2 = 0.0;
+  for (const auto& p : pts) scale2 = std::max(scale2, p.x * p.x + p.y * p.y);
+  const double area_eps = 1e-14 * std::max(scale2, 1e-300);
+  while (r.size() > 3) {
+    const std::size_t n = r.size();
+    std::size_t best = n;
+    double best_quality = -1.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2& a = pts[r[(i + n - 1) % n]];
+      const Vec2& b = pts[r[i]];
+      const Vec2& c = pts[r[(i + 1) % n]];
+      const double area2 = cross2(a, b, c);
+      if (area2 <= area_eps) continue;  // reflex or collinear
+      bool contains = false;
+      for (std::size_t k = 0; k < n && !contains; ++k) {
+        if (k == i || k == (i + n - 1) % n || k == (i + 1) % n) continue;
+        const Vec2& p = pts[r[k]];
+        if ((p.x == a.x && p.y == a.y) || (p.x == c.x && p.y == c.y)) continue;
+        contains = point_in_triangle2(p, a, b, c, area_eps);
+      }
+      if (contains) continue;
+      // Quality: twice the area over the sum of squared edge lengths (max for equilateral).
+      const double e = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y) + (c.x - b.x) * (c.x - b.x) +
+                       (c.y - b.y) * (c.y - b.y) + (a.x - c.x) * (a.x - c.x) + (a.y - c.y) * (a.y - c.y);
+      const double q = area2 / e;
+      if (q > best_quality) { best_quality = q; best = i; }
+    }
+    if (best == n) throw std::runtime_error("clip: cap polygon could not be triangulated (self-overlapping cut loop)");
+    out.push_back({ids[r[(best + n - 1) % n]], ids[r[best]], ids[r[(best + 1) % n]]});
+    r.erase(r.begin() + static_cast<std::ptrdiff_t>(best));
+  }
+  if (cross2(pts[r[0]], pts[r[1]], pts[r[2]]) > area_eps) out.push_back({ids[r[0]], ids[r[1]], ids[r[2]]});
+  else throw std::runtime_error("clip: degenerate cap polygon");
+}
+
+// True if the polygon (coordinates relative to its vertex average) is star-shaped
+// about the origin with counter-clockwise winding: every fan triangle (origin, p_k,
+// p_k+1) has positive area, so the fan is a valid triangulation. Convex caps (always
+// the case for convex grains) pass even when rounding makes clusters of nearly
+// coincident cut points turn the wrong way locally.
+bool star_shaped_ccw(const std::vector<Vec2>& p) {
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2& a = p[i];
+    const Vec2& b = p[(i + 1) % n];
+    const double c = a.x * b.y - a.y * b.x;
+    if (!(c > 1e-13 * std::hypot(a.x, a.y) * std::hypot(b.x, b.y))) return false;
+  }
+  return true;
+}
+
+constexpr double kMinRelativeSnap = 1e-6;
+
+}  // namespace
+
+ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
+  ClipResult result;
+  const double nn = norm(plane.normal);
+  if (!(nn > 0)) throw std::invalid_argument("clip_mesh: plane normal is zero");
+  const Vec3 n = plane.normal / nn;
+  const double off = plane.offset / nn;
+
+  const std::size_t nv = mesh.vertices.size();
+  // A vertex very close to the plane would give a cluster of nearly coincident cut
+  // points and triangles of near-zero area. With a floor of 1e-6 of the mesh size on
+  // the snap distance, every feature the cut creates is at least that large (edges,
+  // and areas of 1e-12 of the size squared), while vertices move by far less than any
+  // length the model resolves (0.05 nm for a 50 um grain).
+  const Aabb bb = mesh.bounds();
+  snap = std::max(snap, kMinRelativeSnap * norm(bb.size()));
+  std::vector<double> d(nv);
+  bool any_out = false, any_in = false;
+  for (std::size_t i = 0; i < nv; ++i) {
+    d[i] = dot(n, mesh.vertices[i]) - off;
+    if (std::abs(d[i]) <= snap) d[i] = 0.0;
+    if (d[i] > 0) any_out = true;
+    if (d[i] < 0) any_in = true;
+  }
+  bool any_on = false;
+  for (double di : d) any_on = any_on || di == 0.0;
+  result.cut = any_out || any_on;
+  if (!any_out) {
+    // Nothing to remove; snapped vertices still move onto the plane so that a face
+    // within `snap` of it becomes exactly coplanar (no sliver gap for the mesher).
+    result.mesh = mesh;
+    for (std::size_t i = 0; i < nv; ++i)
+      if (d[i] == 0.0) result.mesh.vertices[i] -= n * (dot(n, mesh.vertices[i]) - off);
+    return result;
+  }
+  if (!any_in) return result;  // everything on or outside the plane
+
+  TriMesh& out = result.mesh;
+  std::vector<std::int32_t> keep(nv, -1);
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (d[i] <= 0) {
+      keep[i] = static_cast<std::int32_t>(out.vertices.size());
+      // Snapped vertices are projected exactly onto the plane.
+      out.vertices.push_back(d[i] == 0 ? mesh.vertices[i] - n * (dot(n, mesh.vertices[i]) - off)
+                                       : mesh.vertices[i]);
+    }
+  }
+  std::vector<char> on_plane(out.vertices.size(), 0);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (keep[i] >= 0 && d[i] == 0) on_plane[static_cast<std::size_t>(keep[i])] = 1;
+
+  // Edge-plane intersection points are shared by the two triangles of an edge, which
+  // is what makes the cut surface watertight.
+  std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> cut_vertex;
+  auto crossing = [&](std::int32_t a, std::int32_t b) {
+    const auto key = std::minmax(a, b);
+    auto it = cut_vertex.find({key.first, key.second});
+    if (it != cut_vertex.end()) return it->second;
+    // Interpolate from the lower index so both triangles compute the same point.
+    const std::size_t p = static_cast<std::size_t>(key.first), q = static_cast<std::size_t>(key.second);
+    const double t = d[p] / (d[p] - d[q]);
+    Vec3 x = mesh.vertices[p] + (mesh.vertices[q] - mesh.vertices[p]) * t;
+    x -= n * (dot(n, x) - off);
+    const auto id = static_cast<std::int32_t>(out.vertices.size());
+    out.vertices.push_back(x);
+    on_plane.push_back(1);
+    cut_vertex.emplace(std::make_pair(key.first, key.second), id);
+    return id;
+  };
+
+  for (const Triangle& t : mesh.triangles) {
+    const double d0 = d[static_cast<std::size_t>(t[0])], d1 = d[static_cast<std::size_t>(t[1])],
+                 d2 = d[static_cast<std::size_t>(t[2])];
+    if (d0 >= 0 && d1 >= 0 && d2 >= 0) continue;  // outside, or lying in the plane (the cap replaces it)
+    if (d0 <= 0 && d1 <= 0 && d2 <= 0) {
+      out.triangles.push_back({keep[static_cast<std::size_t>(t[0])], keep[static_cast<std::size_t>(t[1])],
+                               keep[static_cast<std::size_t>(t[2])]});
+      continue;
+    }
+    // Sutherland-Hodgman on one triangle: at most a quadrilateral, convex.
+    std::int32_t poly[4];
+    int m = 0;
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
+      const double da = d[static_cast<std::size_t>(a)], db = d[static_cast<std::size_t>(b)];
+      if (da <= 0) poly[m++] = keep[static_cast<std::size_t>(a)];
+      if ((da < 0 && db > 0) || (da > 0 && db < 0)) poly[m++] = crossing(a, b);
+    }
+    for (int k = 1; k + 1 < m; ++k) out.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+  }
+
+  // Boundary half-edges (those without a twin) all lie in the plane; chained into
+  // loops and reversed they bound the cap.
+  std::map<std::pair<std::int32_t, std::int32_t>, int> half_edges;
+  for (const Triangle& t : out.triangles)
+    for (int k = 0; k < 3; ++k)
+      ++half_edges[{t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]}];
+  std::multimap<std::int32_t, std::int32_t> next;  // cap edge b -> a for boundary edge a -> b
+  for (const auto& [e, count] : half_edges) {
+    if (half_edges.count({e.second, e.first})) continue;
+    for (int c = 0; c < count; ++c) next.emplace(e.second, e.first);
+  }
+  if (next.empty()) return result;
+
+  // Plane basis with u x v = n, so that loops counter-clockwise about n are CCW in 2D.
+  const Vec3 helper = std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  const Vec3 u = normalized(cross(helper, n));
+  const Vec3 v = cross(n, u);
+  auto project = [&](std::int32_t id) {
+    const Vec3& p = out.vertices[static_cast<std::size_t>(id)];
+    return Vec2{dot(p, u), dot(p, v)};
+  };
+
+  std::vector<std::vector<std::int32_t>> loops;
+  while (!next.empty()) {
+    std::vector<std::int32_t> loop;
+    auto it = next.begin();
+    const std::int32_t start = it->first;
+    std::int32_t cur = start;
+    std::int32_t prev = -1;
+    for (std::size_t guard = 0; guard <= half_edges.size(); ++guard) {
+      loop.push_back(cur);
+      auto range = next.equal_range(cur);
+      if (range.first == range.second) throw std::runtime_error("clip: open cut loop (input mesh not closed?)");
+      auto pick = range.first;
+      if (std::next(range.first) != range.second && prev >= 0) {
+        // Several loops touch at this vertex: take the sharpest left turn, which keeps
+        // each loop simple.
+        const Vec2 p0 = project(prev), p1 = project(cur);
+        double best = -10.0;
+        for (auto c = range.first; c != range.second; ++c) {
+          const Vec2 p2 = project(c->second);
+          const double ang = std::atan2(cross2(p0, p1, p2), (p1.x - p0.x) * (p2.x - p1.x) + (p1.y - p0.y) * (p2.y - p1.y));
+          if (ang > best) { best = ang; pick = c; }
+        }
+      }
+      prev = cur;
+      cur = pick->second;
+      next.erase(pick);
+      if (cur == start) break;
+    }
+    if (cur != start) throw std::runtime_error("clip: cut loop does not close");
+    if (loop.size() >= 3) loops.push_back(std::move(loop));
+  }
+
+  std::vector<std::vector<Vec2>> loops2d;
+  for (const auto& loop : loops) {
+    std::vector<Vec2> p;
+    for (auto id : loop) p.push_back(project(id));
+    loops2d.push_back(std::move(p));
+  }
+  for (std::size_t i = 0; i < loops.size(); ++i)
+    for (std::size_t j = 0; j < loops.size(); ++j)
+      if (i != j && point_in_polygon2(loops2d[i][0], loops2d[j]))
+        throw std::runtime_error("clip: cap with a hole (nested cut loops) is not supported yet");
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    // Work relative to the loop's area centroid: smaller coordinates for the
+    // orientation tests, and a fan centre that stays well inside a convex cap even
+    // when cut points cluster at one corner (a vertex average would be pulled there).
+    std::vector<Vec2>& p2 = loops2d[i];
+    Vec2 c{0, 0};
+    {
+      const Vec2 o = p2[0];
+      double a2 = 0, cx = 0, cy = 0;
+      for (std::size_t k = 0; k < p2.size(); ++k) {
+        const Vec2 a{p2[k].x - o.x, p2[k].y - o.y};
+        const Vec2 b{p2[(k + 1) % p2.size()].x - o.x, p2[(k + 1) % p2.size()].y - o.y};
+        const double w = a.x * b.y - b.x * a.y;
+        a2 += w;
+        cx += (a.x + b.x) * w;
+        cy += (a.y + b.y) * w;
+      }
+      if (a2 > 0) c = {o.x + cx / (3 * a2), o.y + cy / (3 * a2)};
+      else throw std::runtime_error("clip: cap loop has no positive area");
+    }
+    for (Vec2& q : p2) { q.x -= c.x; q.y -= c.y; }
+    if (star_shaped_ccw(p2)) {
+      // Fan from a new vertex at the area centroid. Unlike ear clipping this cannot
+      // fail on clusters of nearly coincident cut points, which occur when a vertex
+      // lies within rounding distance of the plane.
+      const Vec3 o3 = out.vertices[static_cast<std::size_t>(loops[i][0])];
+      const Vec2 o2 = project(loops[i][0]);
+      const Vec3 centre3 = o3 + u * (c.x - o2.x) + v * (c.y - o2.y);
+      const auto cid = static_cast<std::int32_t>(out.vertices.size());
+      out.vertices.push_back(centre3);
+      const std::size_t m = loops[i].size();
+      for (std::size_t k = 0; k < m; ++k) out.triangles.push_back({cid, loops[i][k], loops[i][(k + 1) % m]});
+    } else {
+      triangulate_polygon(p2, loops[i], out.triangles);
+    }
+  }
+  return result;
+}
+
+ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap) {
+  ClipResult result;
+  const Aabb b = mesh.bounds();
+  if (b.lo.x >= box.hi.x || b.lo.y >= box.hi.y || b.lo.z >= box.hi.z || b.hi.x <= box.lo.x ||
+      b.hi.y <= box.lo.y || b.hi.z <= box.lo.z) {
+    result.cut = true;
+    return result;
+  }
+  result.mesh = mesh;
+  const Plane planes[6] = {{{1, 0, 0}, box.hi.x},  {{-1, 0, 0}, -box.lo.x}, {{0, 1, 0}, box.hi.y},
+                           {{0, -1, 0}, -box.lo.y}, {{0, 0, 1}, box.hi.z},  {{0, 0, -1}, -box.lo.z}};
+  const double extents[6] = {b.hi.x - box.hi.x, box.lo.x - b.lo.x, b.hi.y - box.hi.y,
+                             box.lo.y - b.lo.y, b.hi.z - box.hi.z, box.lo.z - b.lo.z};
+  for (int k = 0; k < 6; ++k) {
+    if (extents[k] <= 0) continue;  // bounds do not cross this face
+    ClipResult step = clip_mesh(result.mesh, planes[k], snap);
+    if (step.cut) result.cut = true;
+    result.mesh = std::move(step.mesh);
+    if (result.mesh.triangles.empty()) { result.mesh.vertices.clear(); break; }
+  }
+  return result;
+}
+
+double volume_inside_box(const TriMesh& mesh, const Aabb& box) {
+  const Aabb b = mesh.bounds();
+  if (b.lo.x >= box.lo.x && b.lo.y >= box.lo.y && b.lo.z >= box.lo.z && b.hi.x <= box.hi.x &&
+      b.hi.y <= box.hi.y && b.hi.z <= box.hi.z)
+    return signed_volume(mesh);
+  return signed_volume(clip_mesh_to_box(mesh, box).mesh);
+}
+
+}  // namespace vitrify

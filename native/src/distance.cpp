@@ -1,1 +1,315 @@
-// placeholder
+// Triangle/segment primitives: closest points, distances, intersection, winding number.
+//
+// Predicates are evaluated as plain double-precision determinants (no adaptive exact
+// arithmetic). Plane-side tests treat points within a relative 1e-12 of a plane as
+// lying in it, so nearly coplanar configurations (facets of a hull) take the exact
+// 2D path; a configuration within that distance of touching counts as touching.
+#include "vitrify/distance.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+namespace vitrify {
+namespace {
+
+// Signed volume (x6) of the tetrahedron (a, b, c, d): > 0 when d lies on the side of
+// plane (a, b, c) towards which the counter-clockwise normal points.
+double orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  return dot(cross(b - a, c - a), d - a);
+}
+
+int sign(double v) { return (v > 0.0) - (v < 0.0); }
+
+// Sign with a dead band: |v| <= tol counts as zero. Used for plane-side tests, where
+// orient3d = n . (x - a) is the distance to the plane times |n|; points closer to
+// the plane than a relative 1e-12 of the configuration's size count as in it. Without
+// the band, coplanar neighbours of a mesh (a triangulated facet) are classified by
+// rounding noise and reported as crossing each other.
+int sign_tol(double v, double tol) { return (v > tol) - (v < -tol); }
+
+double plane_tolerance(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, const Vec3& q) {
+  const double scale = std::sqrt(std::max({norm2(b - a), norm2(c - a), norm2(p - a), norm2(q - a)}));
+  return 1e-12 * norm(cross(b - a, c - a)) * scale;
+}
+
+struct Vec2 {
+  double x, y;
+};
+
+double orient2d(const Vec2& a, const Vec2& b, const Vec2& c) {
+  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// Projection onto the coordinate plane that drops `axis` (chosen as the dominant
+// component of the common normal, so projected triangles keep a non-zero area).
+Vec2 project(const Vec3& p, int axis) {
+  if (axis == 0) return {p.y, p.z};
+  if (axis == 1) return {p.z, p.x};
+  return {p.x, p.y};
+}
+
+int dominant_axis(const Vec3& n) {
+  const double ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+  if (ax >= ay && ax >= az) return 0;
+  return ay >= az ? 1 : 2;
+}
+
+// p lies on the closed segment [a, b], given that the three points are collinear.
+bool on_segment_2d(const Vec2& a, const Vec2& b, const Vec2& p) {
+  return std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y &&
+         p.y <= std::max(a.y, b.y);
+}
+
+// Closed segments [p1, q1] and [p2, q2] share a point (classic orientation test with
+// the collinear special cases, Cormen et al. 33.1).
+bool segments_intersect_2d(const Vec2& p1, const Vec2& q1, const Vec2& p2, const Vec2& q2) {
+  const int d1 = sign(orient2d(p2, q2, p1)), d2 = sign(orient2d(p2, q2, q1));
+  const int d3 = sign(orient2d(p1, q1, p2)), d4 = sign(orient2d(p1, q1, q2));
+  if (d1 * d2 < 0 && d3 * d4 < 0) return true;
+  return (d1 == 0 && on_segment_2d(p2, q2, p1)) || (d2 == 0 && on_segment_2d(p2, q2, q1)) ||
+         (d3 == 0 && on_segment_2d(p1, q1, p2)) || (d4 == 0 && on_segment_2d(p1, q1, q2));
+}
+
+// p inside the closed triangle (a, b, c) of either orientation, non-degenerate.
+bool point_in_triangle_2d(const Vec2& p, const Vec2& a, const Vec2& b, const Vec2& c) {
+  const int s0 = sign(orient2d(a, b, p)), s1 = sign(orient2d(b, c, p)), s2 = sign(orient2d(c, a, p));
+  const bool has_neg = s0 < 0 || s1 < 0 || s2 < 0, has_pos = s0 > 0 || s1 > 0 || s2 > 0;
+  return !(has_neg && has_pos);
+}
+
+bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return cross(b - a, c - a) == Vec3{};
+}
+
+// Closed segment [p, q] against the closed, non-degenerate triangle (a, b, c).
+bool segment_intersects_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                                 const Vec3& c) {
+  const double tol = plane_tolerance(a, b, c, p, q);
+  const int sp = sign_tol(orient3d(a, b, c, p), tol), sq = sign_tol(orient3d(a, b, c, q), tol);
+  if (sp * sq > 0) return false;  // both strictly on one side of the plane
+  if (sp == 0 && sq == 0) {
+    // Coplanar: an endpoint inside the triangle, or the segment crosses an edge.
+    const int axis = dominant_axis(cross(b - a, c - a));
+    const Vec2 p2 = project(p, axis), q2 = project(q, axis);
+    const Vec2 a2 = project(a, axis), b2 = project(b, axis), c2 = project(c, axis);
+    return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) ||
+           segments_intersect_2d(p2, q2, a2, b2) || segments_intersect_2d(p2, q2, b2, c2) ||
+           segments_intersect_2d(p2, q2, c2, a2);
+  }
+  // The segment meets the plane in exactly one point; it lies in the closed triangle
+  // iff the line pq passes on the same side of all three edges (the scalar triple
+  // product / Pluecker-coordinate test, Ericson 5.3.4), zero meaning "on the edge".
+  const int s0 = sign(orient3d(p, q, a, b)), s1 = sign(orient3d(p, q, b, c));
+  const int s2 = sign(orient3d(p, q, c, a));
+  const bool has_neg = s0 < 0 || s1 < 0 || s2 < 0, has_pos = s0 > 0 || s1 > 0 || s2 > 0;
+  return !(has_neg && has_pos);
+}
+
+// All three points of one triangle strictly on one side of the other's plane.
+bool strictly_one_side(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
+                       const Vec3& b1, const Vec3& b2) {
+  const double tol = std::max(plane_tolerance(a0, a1, a2, b0, b1), plane_tolerance(a0, a1, a2, b2, b2));
+  const int s0 = sign_tol(orient3d(a0, a1, a2, b0), tol), s1 = sign_tol(orient3d(a0, a1, a2, b1), tol);
+  const int s2 = sign_tol(orient3d(a0, a1, a2, b2), tol);
+  return (s0 > 0 && s1 > 0 && s2 > 0) || (s0 < 0 && s1 < 0 && s2 < 0);
+}
+
+Vec3 closest_point_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double l2 = norm2(ab);
+  if (l2 <= 0.0) return a;
+  const double t = std::clamp(dot(p - a, ab) / l2, 0.0, 1.0);
+  return a + ab * t;
+}
+
+double point_segment_distance2(const Vec3& p, const Vec3& a, const Vec3& b) {
+  return norm2(p - closest_point_on_segment(p, a, b));
+}
+
+}  // namespace
+
+Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a;
+  // Ericson's Voronoi-region walk divides by the barycentric denominator of the face
+  // region, which vanishes for (near-)collinear triangles; there the triangle is the
+  // union of its edges, so take the best edge point instead.
+  const double n2 = norm2(cross(ab, ac));
+  if (!(n2 > 1e-24 * norm2(ab) * norm2(ac))) {
+    const Vec3 e0 = closest_point_on_segment(p, a, b), e1 = closest_point_on_segment(p, b, c);
+    const Vec3 e2 = closest_point_on_segment(p, c, a);
+    const double d0 = norm2(p - e0), d1 = norm2(p - e1), d2 = norm2(p - e2);
+    if (d0 <= d1 && d0 <= d2) return e0;
+    return d1 <= d2 ? e1 : e2;
+  }
+  // Ericson, Real-Time Collision Detection, 5.1.5 (ClosestPtPointTriangle).
+  const Vec3 ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;  // vertex region A
+  const Vec3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;  // vertex region B
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + ab * (d1 / (d1 - d3));  // edge AB
+  const Vec3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;  // vertex region C
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + ac * (d2 / (d2 - d6));  // edge AC
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)  // edge BC
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double denom = 1.0 / (va + vb + vc);  // face region
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+double segment_segment_distance2(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2) {
+  // Ericson 5.1.9 (ClosestPtSegmentSegment), followed by a safety net: the minimum is
+  // attained either at an interior critical point or with an endpoint of one segment,
+  // so the four endpoint-to-segment distances bound the result where the 2x2 solve
+  // is ill-conditioned (nearly parallel segments).
+  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = norm2(d1), e = norm2(d2), f = dot(d2, r);
+  double best;
+  if (a <= 0.0 && e <= 0.0) return norm2(r);
+  if (a <= 0.0) {
+    best = point_segment_distance2(p1, p2, q2);
+  } else if (e <= 0.0) {
+    best = point_segment_distance2(p2, p1, q1);
+  } else {
+    const double c = dot(d1, r), b = dot(d1, d2);
+    const double denom = a * e - b * b;  // >= 0, 0 when parallel
+    double s = denom > 0.0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+    double t = (b * s + f) / e;
+    if (t < 0.0) {
+      t = 0.0;
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else if (t > 1.0) {
+      t = 1.0;
+      s = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+    best = norm2((p1 + d1 * s) - (p2 + d2 * t));
+  }
+  best = std::min(best, point_segment_distance2(p1, p2, q2));
+  best = std::min(best, point_segment_distance2(q1, p2, q2));
+  best = std::min(best, point_segment_distance2(p2, p1, q1));
+  best = std::min(best, point_segment_distance2(q2, p1, q1));
+  return best;
+}
+
+bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
+                         const Vec3& b1, const Vec3& b2) {
+  // Bounding-box and plane-side rejections first (Moller 1997, step 1-2): cheap and
+  // exact in the sense that they only reject strictly separated configurations.
+  const Vec3 alo = cwise_min(a0, cwise_min(a1, a2)), ahi = cwise_max(a0, cwise_max(a1, a2));
+  const Vec3 blo = cwise_min(b0, cwise_min(b1, b2)), bhi = cwise_max(b0, cwise_max(b1, b2));
+  for (std::size_t k = 0; k < 3; ++k)
+    if (ahi[k] < blo[k] || bhi[k] < alo[k]) return false;
+  const bool a_degenerate = is_degenerate(a0, a1, a2), b_degenerate = is_degenerate(b0, b1, b2);
+  if (!a_degenerate && strictly_one_side(a0, a1, a2, b0, b1, b2)) return false;
+  if (!b_degenerate && strictly_one_side(b0, b1, b2, a0, a1, a2)) return false;
+  if (a_degenerate && b_degenerate) {
+    // Two collinear point sets: each is the union of its edges. No exact 3D
+    // segment-segment predicate here; a zero squared distance stands in for it.
+    const Vec3 ea[3][2] = {{a0, a1}, {a1, a2}, {a2, a0}};
+    const Vec3 eb[3][2] = {{b0, b1}, {b1, b2}, {b2, b0}};
+    for (const auto& u : ea)
+      for (const auto& v : eb)
+        if (segment_segment_distance2(u[0], u[1], v[0], v[1]) <= 0.0) return true;
+    return false;
+  }
+  // Two closed triangles share a point iff an edge of one meets the other: the
+  // intersection (a convex set) has an extreme point on the boundary of one of them.
+  // A degenerate triangle equals the union of its edges, so only its edges are tested
+  // against the other, proper triangle.
+  if (!b_degenerate)
+    if (segment_intersects_triangle(a0, a1, b0, b1, b2) ||
+        segment_intersects_triangle(a1, a2, b0, b1, b2) ||
+        segment_intersects_triangle(a2, a0, b0, b1, b2))
+      return true;
+  if (!a_degenerate)
+    if (segment_intersects_triangle(b0, b1, a0, a1, a2) ||
+        segment_intersects_triangle(b1, b2, a0, a1, a2) ||
+        segment_intersects_triangle(b2, b0, a0, a1, a2))
+      return true;
+  return false;
+}
+
+double triangle_triangle_distance(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
+                                  const Vec3& b1, const Vec3& b2) {
+  if (triangles_intersect(a0, a1, a2, b0, b1, b2)) return 0.0;
+  // Disjoint triangles: a closest pair involves a vertex of one triangle and the
+  // other triangle, or an edge of each (Ericson 5.1.9 discussion).
+  const Vec3 a[3] = {a0, a1, a2}, b[3] = {b0, b1, b2};
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {
+    best = std::min(best, norm2(a[i] - closest_point_on_triangle(a[i], b0, b1, b2)));
+    best = std::min(best, norm2(b[i] - closest_point_on_triangle(b[i], a0, a1, a2)));
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      best = std::min(best, segment_segment_distance2(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]));
+  return std::sqrt(best);
+}
+
+double mesh_surface_distance(const TriMesh& a, const TriMesh& b) {
+  struct Box {
+    Vec3 lo, hi;
+  };
+  auto boxes = [](const TriMesh& m) {
+    std::vector<Box> out;
+    out.reserve(m.triangles.size());
+    for (const Triangle& t : m.triangles) {
+      const Vec3& p = m.vertices[static_cast<std::size_t>(t[0])];
+      const Vec3& q = m.vertices[static_cast<std::size_t>(t[1])];
+      const Vec3& r = m.vertices[static_cast<std::size_t>(t[2])];
+      out.push_back({cwise_min(p, cwise_min(q, r)), cwise_max(p, cwise_max(q, r))});
+    }
+    return out;
+  };
+  const std::vector<Box> ba = boxes(a), bb = boxes(b);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < a.triangles.size(); ++i) {
+    for (std::size_t j = 0; j < b.triangles.size(); ++j) {
+      // Box-to-box distance is a lower bound on the triangle distance: skip pairs
+      // that cannot improve on the best found so far.
+      double gap2 = 0.0;
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double g = std::max(ba[i].lo[k] - bb[j].hi[k], bb[j].lo[k] - ba[i].hi[k]);
+        if (g > 0.0) gap2 += g * g;
+      }
+      if (gap2 >= best * best) continue;
+      const Triangle& s = a.triangles[i];
+      const Triangle& t = b.triangles[j];
+      const double d = triangle_triangle_distance(
+          a.vertices[static_cast<std::size_t>(s[0])], a.vertices[static_cast<std::size_t>(s[1])],
+          a.vertices[static_cast<std::size_t>(s[2])], b.vertices[static_cast<std::size_t>(t[0])],
+          b.vertices[static_cast<std::size_t>(t[1])], b.vertices[static_cast<std::size_t>(t[2])]);
+      if (d < best) {
+        best = d;
+        if (best == 0.0) return 0.0;
+      }
+    }
+  }
+  return best;
+}
+
+double winding_number(const TriMesh& mesh, const Vec3& p) {
+  // Solid angle of each triangle seen from p (van Oosterom & Strackee 1983):
+  //   tan(Omega / 2) = [a b c] / (|a||b||c| + (a.b)|c| + (b.c)|a| + (c.a)|b|),
+  // with atan2 keeping the correct branch for |Omega| > pi. Sum / (4 pi).
+  double total = 0.0;
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3 a = mesh.vertices[static_cast<std::size_t>(t[0])] - p;
+    const Vec3 b = mesh.vertices[static_cast<std::size_t>(t[1])] - p;
+    const Vec3 c = mesh.vertices[static_cast<std::size_t>(t[2])] - p;
+    const double la = norm(a), lb = norm(b), lc = norm(c);
+    const double num = dot(a, cross(b, c));
+    const double den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+    total += 2.0 * std::atan2(num, den);
+  }
+  return total / (4.0 * kPi);
+}
+
+}  // namespace vitrify

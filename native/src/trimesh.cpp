@@ -122,38 +122,4 @@ MassProperties mass_properties(const TriMesh& mesh) {
   return mp;
 }
 
-double mean_width(const TriMesh& mesh) {
-  // b = (1 / 4pi) * sum over edges of l_e * psi_e (Santalo; the integral of mean
-  // curvature of a convex polyhedron is (1/2) sum l_e psi_e and b = M / (2 pi)).
-  std::map<std::pair<std::int32_t, std::int32_t>, std::pair<int, int>> edge_faces;
-  std::vector<Vec3> normals;
-  normals.reserve(mesh.triangles.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const Triangle& t = mesh.triangles[f];
-    const Vec3& a = mesh.vertices[static_cast<std::size_t>(t[0])];
-    const Vec3& b = mesh.vertices[static_cast<std::size_t>(t[1])];
-    const Vec3& c = mesh.vertices[static_cast<std::size_t>(t[2])];
-    normals.push_back(normalized(cross(b - a, c - a)));
-    for (int k = 0; k < 3; ++k) {
-      std::int32_t u = t[static_cast<std::size_t>(k)], w = t[static_cast<std::size_t>((k + 1) % 3)];
-      if (u > w) std::swap(u, w);
-      auto [it, inserted] = edge_faces.try_emplace({u, w}, static_cast<int>(f), -1);
-      if (!inserted) {
-        if (it->second.second != -1) throw std::invalid_argument("mean_width: mesh is not 2-manifold");
-        it->second.second = static_cast<int>(f);
-      }
-    }
-  }
-  double sum = 0.0;
-  for (const auto& [edge, faces] : edge_faces) {
-    if (faces.second < 0) throw std::invalid_argument("mean_width: mesh is not closed");
-    const double cos_psi = std::clamp(dot(normals[static_cast<std::size_t>(faces.first)],
-                                          normals[static_cast<std::size_t>(faces.second)]), -1.0, 1.0);
-    const double len = distance(mesh.vertices[static_cast<std::size_t>(edge.first)],
-                                mesh.vertices[static_cast<std::size_t>(edge.second)]);
-    sum += len * std::acos(cos_psi);
-  }
-  return sum / (4.0 * kPi);
-}
-
 }  // namespace vitrify

@@ -1,1 +1,138 @@
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "mesh_fixtures.h"
+#include "vitrify/clip.h"
+#include "vitrify/hull.h"
+#include "vitrify/random.h"
+
+namespace vitrify {
+namespace {
+using testing::make_box;
+using testing::make_cube;
+using testing::make_regular_tetrahedron;
+using testing::make_uv_sphere;
+
+TEST(ClipMesh, AnyPlaneThroughCubeCentreHalvesIt) {
+  Rng rng(17);
+  const TriMesh cube = make_box({-1, -1, -1}, {1, 1, 1});
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 n = rng.unit_vector();
+    const ClipResult r = clip_mesh(cube, {n, 0.0});
+    ASSERT_TRUE(r.cut);
+    ASSERT_VALID_MESH(r.mesh);
+    EXPECT_NEAR(signed_volume(r.mesh), 4.0, 1e-12);
+  }
+}
+
+TEST(ClipMesh, ComplementaryHalvesSumToTotal) {
+  Rng rng(3);
+  const TriMesh sphere = make_uv_sphere(1.0, 16, 24);
+  const double total = signed_volume(sphere);
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 n = rng.unit_vector();
+    const double off = rng.uniform(-0.9, 0.9);
+    const ClipResult a = clip_mesh(sphere, {n, off});
+    const ClipResult b = clip_mesh(sphere, {-n, -off});
+    ASSERT_VALID_MESH(a.mesh);
+    ASSERT_VALID_MESH(b.mesh);
+    EXPECT_NEAR(signed_volume(a.mesh) + signed_volume(b.mesh), total, 1e-12);
+  }
+}
+
+TEST(ClipMesh, SphericalCapVolume) {
+  // Cap of height h of a fine sphere: V = pi h^2 (3r - h) / 3.
+  const TriMesh sphere = make_uv_sphere(1.0, 200, 400);
+  const double h = 0.6;
+  const ClipResult r = clip_mesh(sphere, {{0, 0, -1}, -(1.0 - h)});
+  EXPECT_NEAR(signed_volume(r.mesh) / (kPi * h * h * (3 - h) / 3), 1.0, 1e-3);
+}
+
+TEST(ClipMesh, TetrahedronCornerScalesCubically) {
+  // Cutting a regular tetrahedron parallel to a face at fraction t of its height
+  // keeps a similar tetrahedron with volume t^3.
+  const TriMesh t = make_regular_tetrahedron(2.0);
+  const Vec3 apex = t.vertices[0];
+  const Vec3 n = normalized(apex);  // face opposite vertex 0 has normal -apex
+  const double height = dot(n, apex) - dot(n, t.vertices[1]);
+  const double v = signed_volume(t);
+  for (double frac : {0.1, 0.35, 0.8}) {
+    const ClipResult r = clip_mesh(t, {-n, -(dot(n, apex) - frac * height)});
+    ASSERT_VALID_MESH(r.mesh);
+    EXPECT_NEAR(signed_volume(r.mesh), v * frac * frac * frac, 1e-12);
+  }
+}
+
+TEST(ClipMesh, PlaneThroughVerticesAndEdgesExactly) {
+  const TriMesh cube = make_cube(1.0);
+  // Plane x + y = 1 passes exactly through two vertical edges.
+  const ClipResult r = clip_mesh(cube, {{1, 1, 0}, 1.0});
+  ASSERT_VALID_MESH(r.mesh);
+  EXPECT_NEAR(signed_volume(r.mesh), 0.5, 1e-14);
+  // Plane through one corner region only: x + y + z <= 1 keeps the corner tetrahedron.
+  const ClipResult c = clip_mesh(cube, {{1, 1, 1}, 1.0});
+  ASSERT_VALID_MESH(c.mesh);
+  EXPECT_NEAR(signed_volume(c.mesh), 1.0 / 6.0, 1e-14);
+  // A plane on a face keeps everything or nothing.
+  const ClipResult all = clip_mesh(cube, {{0, 0, 1}, 1.0});
+  EXPECT_TRUE(all.cut);  // touching counts as cut
+  EXPECT_FALSE(clip_mesh(cube, {{0, 0, 1}, 1.5}).cut);
+  EXPECT_NEAR(signed_volume(all.mesh), 1.0, 1e-15);
+  const ClipResult none = clip_mesh(cube, {{0, 0, 1}, 0.0});
+  EXPECT_TRUE(none.mesh.triangles.empty());
+}
+
+TEST(ClipMesh, SnapAvoidsSlivers) {
+  // A plane 1e-9 below the top face: without snapping the cut leaves a 1e-9 slab
+  // boundary; with snap = 1e-6 the top vertices move onto the plane.
+  const TriMesh cube = make_cube(1.0);
+  const ClipResult r = clip_mesh(cube, {{0, 0, 1}, 1.0 - 1e-9}, 1e-6);
+  ASSERT_VALID_MESH(r.mesh);
+  EXPECT_EQ(r.mesh.num_vertices(), 8u);
+  EXPECT_NEAR(signed_volume(r.mesh), 1.0 - 1e-9, 1e-14);
+}
+
+TEST(ClipToBox, ShiftedCube) {
+  const TriMesh cube = make_box({0.3, 0.2, 0.1}, {1.3, 1.2, 1.1});
+  const Aabb box{{0, 0, 0}, {1, 1, 1}};
+  const ClipResult r = clip_mesh_to_box(cube, box);
+  ASSERT_VALID_MESH(r.mesh);
+  EXPECT_NEAR(signed_volume(r.mesh), 0.7 * 0.8 * 0.9, 1e-14);
+  EXPECT_NEAR(volume_inside_box(cube, box), 0.7 * 0.8 * 0.9, 1e-14);
+  EXPECT_EQ(volume_inside_box(make_box({2, 2, 2}, {3, 3, 3}), box), 0.0);
+}
+
+TEST(ClipToBox, RandomConvexPolyhedraMatchMonteCarlo) {
+  Rng rng(99);
+  const Aabb box{{0, 0, 0}, {1, 1, 1}};
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<Vec3> pts;
+    const Vec3 c{rng.uniform(0.5, 1.2), rng.uniform(-0.2, 0.5), rng.uniform(0.3, 0.7)};
+    for (int i = 0; i < 30; ++i) pts.push_back(c + rng.unit_vector() * rng.uniform(0.2, 0.6));
+    const TriMesh hull = convex_hull(pts);
+    const ClipResult r = clip_mesh_to_box(hull, box);
+    ASSERT_VALID_MESH(r.mesh);
+    // Monte Carlo over the box with a point-in-convex test by face planes.
+    const int n = 400000;
+    int inside = 0;
+    for (int i = 0; i < n; ++i) {
+      const Vec3 p{rng.uniform(), rng.uniform(), rng.uniform()};
+      bool in = true;
+      for (const Triangle& t : hull.triangles) {
+        const Vec3& a = hull.vertices[static_cast<std::size_t>(t[0])];
+        if (dot(cross(hull.vertices[static_cast<std::size_t>(t[1])] - a, hull.vertices[static_cast<std::size_t>(t[2])] - a), p - a) > 0) {
+          in = false;
+          break;
+        }
+      }
+      inside += in;
+    }
+    const double mc = double(inside) / n;
+    EXPECT_NEAR(signed_volume(r.mesh), mc, 4 * std::sqrt(mc * (1 - mc) / n) + 1e-4);
+    EXPECT_NEAR(volume_inside_box(hull, box), signed_volume(r.mesh), 1e-14);
+  }
+}
+
+}  // namespace
+}  // namespace vitrify

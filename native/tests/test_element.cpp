@@ -1,1 +1,73 @@
 #include <gtest/gtest.h>
+
+#include "mesh_fixtures.h"
+#include "vitrify/element.h"
+#include "vitrify/packing.h"
+
+namespace vitrify {
+namespace {
+
+Grain cube_grain(int id, double a) {
+  Grain g;
+  g.id = id;
+  g.mesh = testing::make_box({-a / 2, -a / 2, -a / 2}, {a / 2, a / 2, a / 2});
+  g.volume = a * a * a;
+  g.size = a;
+  g.bounding_sphere = {{0, 0, 0}, a * std::sqrt(3.0) / 2};
+  return g;
+}
+
+TEST(Element, CutsCornerEdgeAndFaceGrainsExactly) {
+  const Aabb box{{0, 0, 0}, {10, 10, 10}};
+  std::vector<Grain> grains = {cube_grain(7, 2), cube_grain(8, 2), cube_grain(9, 2), cube_grain(10, 2), cube_grain(11, 2)};
+  std::vector<Pose> poses(5);
+  poses[0].translation = {0, 0, 0};    // at a corner: 1/8 inside
+  poses[1].translation = {5, 0, 10};   // on an edge: 1/4 inside
+  poses[2].translation = {5, 5, 10};   // on a face: 1/2 inside
+  poses[3].translation = {5, 5, 5};    // wholly inside
+  poses[4].translation = {20, 5, 5};   // wholly outside: dropped
+  const Element e = cut_element(grains, poses, box, 0.0);
+  ASSERT_EQ(e.grains.size(), 4u);
+  const double expected[] = {1.0, 2.0, 4.0, 8.0};
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(e.grains[i].id, 7 + static_cast<int>(i));  // identity kept
+    EXPECT_VALID_MESH(e.grains[i].mesh);
+    EXPECT_NEAR(e.grains[i].volume, expected[i], 1e-12);
+    EXPECT_EQ(e.grains[i].cut, i < 3);
+  }
+  EXPECT_NEAR(e.grain_fraction, 15.0 / 1000.0, 1e-15);
+}
+
+TEST(Element, PaperCaseGrainsAreClosedAndInside) {
+  GrainParams gp;
+  const auto grains = make_grains(gp, 1, 2);
+  PackingParams pp;
+  pp.relax_sweeps = 20;
+  const Packing pk = pack_grains(grains, pp, 1);
+  const Element a = cut_element(grains, pk.poses, pp.box, 0.0, 1);
+  const Element b = cut_element(grains, pk.poses, pp.box, 0.0, 2);
+  ASSERT_EQ(a.grains.size(), b.grains.size());
+  double sum = 0;
+  int last_id = -1;
+  for (std::size_t i = 0; i < a.grains.size(); ++i) {
+    const ElementGrain& g = a.grains[i];
+    EXPECT_VALID_MESH(g.mesh);
+    EXPECT_GT(g.id, last_id);
+    last_id = g.id;
+    EXPECT_EQ(g.mesh.vertices, b.grains[i].mesh.vertices);  // thread count does not matter
+    for (const Vec3& v : g.mesh.vertices) {
+      ASSERT_GE(v.x, pp.box.lo.x); ASSERT_LE(v.x, pp.box.hi.x);
+      ASSERT_GE(v.y, pp.box.lo.y); ASSERT_LE(v.y, pp.box.hi.y);
+      ASSERT_GE(v.z, pp.box.lo.z); ASSERT_LE(v.z, pp.box.hi.z);
+    }
+    EXPECT_NEAR(signed_volume(g.mesh), g.volume, 1e-9 * g.volume);
+    sum += g.volume;
+  }
+  EXPECT_NEAR(a.grain_fraction, sum / pp.box.volume(), 1e-15);
+  // The packer's running fraction and the clipped meshes agree (only the clipper's
+  // 1e-6 relative snap floor separates them).
+  EXPECT_NEAR(a.grain_fraction, pk.stats.fraction, 1e-6);
+}
+
+}  // namespace
+}  // namespace vitrify

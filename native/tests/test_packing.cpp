@@ -1,1 +1,249 @@
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "mesh_fixtures.h"
+#include "vitrify/distance.h"
+#include "vitrify/element.h"
+#include "vitrify/packing.h"
+
+namespace vitrify {
+namespace {
+
+// Spheres per volume in the half-open box [lo, hi): the box is a whole number of
+// lattice periods, so the count is exact, not a boundary-dependent estimate.
+double hcp_density_in_periods(double r, int nx, int ny, int nz, const Vec3& shift) {
+  const double a = 2 * r;
+  const Vec3 size{nx * a, ny * a * std::sqrt(3.0), nz * 2 * a * std::sqrt(2.0 / 3.0)};
+  const Aabb region{shift, shift + size};
+  const Aabb grown{region.lo - Vec3{a, a, a}, region.hi + Vec3{a, a, a}};
+  std::size_t n = 0;
+  for (const Vec3& p : hcp_sites_in(grown, r))
+    n += p.x >= region.lo.x && p.x < region.hi.x && p.y >= region.lo.y && p.y < region.hi.y &&
+         p.z >= region.lo.z && p.z < region.hi.z;
+  return static_cast<double>(n) * 4.0 / 3.0 * kPi * r * r * r / region.volume();
+}
+
+TEST(Lattice, CloseSpherePackingDensity) {
+  // Spheres on the HCP lattice fill pi / sqrt(18) = 0.7405 of space.
+  EXPECT_NEAR(hcp_density_in_periods(1.0, 12, 7, 5, {0.3, 0.2, 0.1}), kPi / std::sqrt(18.0), 1e-12);
+  EXPECT_NEAR(hcp_density_in_periods(2.5, 20, 11, 9, {-7.1, 3.3, 0.9}), kPi / std::sqrt(18.0), 1e-12);
+  // A large box not commensurate with the lattice (anchored off the box): within 1 %.
+  const double r = 1.0;
+  const Aabb region{{0, 0, 0}, {100, 100, 100}};
+  std::size_t n = 0;
+  for (const Vec3& p : hcp_sites_in({{-2.74, -3.22, -2.58}, {103, 103, 103}}, r)) n += region.contains(p);
+  const double density = static_cast<double>(n) * 4.0 / 3.0 * kPi * r * r * r / region.volume();
+  EXPECT_NEAR(density / (kPi / std::sqrt(18.0)), 1.0, 0.01);
+}
+
+TEST(Lattice, TwelveTouchingNeighbours) {
+  const double r = 1.5;
+  const auto sites = hcp_sites(300, r, {1, 1, 1});
+  ASSERT_EQ(sites.size(), 300u);
+  Vec3 c{};
+  for (const Vec3& p : sites) c += p;
+  EXPECT_NEAR(norm(c / 300.0), 0.0, 1e-9);
+  // Nearest-neighbour distance is exactly 2r; the innermost site has 12 neighbours.
+  double dmin = 1e300;
+  for (std::size_t i = 0; i < sites.size(); ++i)
+    for (std::size_t j = i + 1; j < sites.size(); ++j) dmin = std::min(dmin, distance(sites[i], sites[j]));
+  EXPECT_NEAR(dmin, 2 * r, 1e-9);
+  std::size_t centre = 0;
+  for (std::size_t i = 0; i < sites.size(); ++i)
+    if (norm(sites[i]) < norm(sites[centre])) centre = i;
+  int touching = 0;
+  for (std::size_t j = 0; j < sites.size(); ++j)
+    touching += j != centre && std::abs(distance(sites[centre], sites[j]) - 2 * r) < 1e-9;
+  EXPECT_EQ(touching, 12);
+}
+
+TEST(Lattice, BlockFollowsTheBoxShape) {
+  // For an elongated box the block of sites is elongated the same way.
+  const auto sites = hcp_sites(400, 1.0, {4, 1, 1});
+  Vec3 lo{1e300, 1e300, 1e300}, hi = -lo;
+  for (const Vec3& p : sites) { lo = cwise_min(lo, p); hi = cwise_max(hi, p); }
+  const Vec3 s = hi - lo;
+  EXPECT_GT(s.x / s.y, 3.0);
+  EXPECT_LT(s.x / s.y, 5.0);
+}
+
+std::vector<Grain> grains_for(GrainShape shape, int count, double size, std::uint64_t seed) {
+  GrainParams p;
+  p.shapes = {shape};
+  p.count = count;
+  p.size = size;
+  return make_grains(p, seed, 1);
+}
+
+// Independent check of a packing: for every pair of grains, the minimum distance
+// between their surfaces (triangle by triangle, not GJK) is at least the gap, and
+// neither contains the other (winding number of a vertex).
+void expect_gap_respected(const std::vector<Grain>& grains, const std::vector<Pose>& poses, double gap) {
+  std::vector<TriMesh> world;
+  std::vector<Vec3> centres;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    world.push_back(grains[i].mesh.transformed(poses[i]));
+    centres.push_back(poses[i].apply(grains[i].bounding_sphere.center));
+  }
+  double smallest = 1e300;
+  int pairs_checked = 0;
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    for (std::size_t j = i + 1; j < grains.size(); ++j) {
+      const double reach = grains[i].bounding_sphere.radius + grains[j].bounding_sphere.radius + gap;
+      if (distance(centres[i], centres[j]) >= reach) continue;
+      ++pairs_checked;
+      const double d = mesh_surface_distance(world[i], world[j]);
+      smallest = std::min(smallest, d);
+      ASSERT_GE(d, gap * (1 - 1e-9)) << "grains " << i << " and " << j;
+      ASSERT_LT(winding_number(world[j], world[i].vertices[0]), 0.5);
+      ASSERT_LT(winding_number(world[i], world[j].vertices[0]), 0.5);
+    }
+  EXPECT_GT(pairs_checked, static_cast<int>(grains.size()));  // the packing is dense: many near pairs
+  ::testing::Test::RecordProperty("smallest_gap", std::to_string(smallest));
+}
+
+TEST(Packing, PaperCaseReachesFortyPercentWithGaps) {
+  // Paper, Fig. 16 left: 125 randomized tetrahedra, 46 um, 40 % in a 160 um cube.
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
+  PackingParams p;
+  const Packing pk = pack_grains(grains, p, 1);
+  EXPECT_NEAR(pk.stats.fraction, 0.40, 1e-6);
+  EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.40, 1e-6);  // recomputed independently
+  EXPECT_GT(pk.stats.compaction_sweeps, 0);
+  EXPECT_GT(pk.stats.relaxed_grains, 0);
+  expect_gap_respected(grains, pk.poses, p.min_gap);
+  const Element e = cut_element(grains, pk.poses, p.box, 0.0);
+  EXPECT_NEAR(e.grain_fraction, 0.40, 0.002);
+  // The paper reports 111 grains left after the cut; grain size is defined so that
+  // the same case lands near it (docs/grains.md).
+  EXPECT_GE(e.grains.size(), 100u);
+  EXPECT_LE(e.grains.size(), 120u);
+}
+
+struct OtherSpec {
+  GrainShape shape;
+  double fraction;
+  Vec3 box;
+  CompactionTarget toward;
+  int count;
+};
+
+class PackingSpecs : public ::testing::TestWithParam<OtherSpec> {};
+
+TEST_P(PackingSpecs, ReachTargetWithGaps) {
+  const OtherSpec s = GetParam();
+  const auto grains = grains_for(s.shape, s.count, 40.0, 7);
+  PackingParams p;
+  p.box = {{0, 0, 0}, s.box};
+  p.target_fraction = s.fraction;
+  p.toward = s.toward;
+  p.relax_sweeps = 30;
+  const Packing pk = pack_grains(grains, p, 7);
+  EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), s.fraction, 0.002);
+  expect_gap_respected(grains, pk.poses, p.min_gap);
+  const Element e = cut_element(grains, pk.poses, p.box, 0.0);
+  EXPECT_NEAR(e.grain_fraction, s.fraction, 0.002);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OtherSolidsFractionsBoxes, PackingSpecs,
+    ::testing::Values(OtherSpec{GrainShape::Octahedron, 0.35, {150, 150, 150}, CompactionTarget::Center, 110},
+                      OtherSpec{GrainShape::Hexahedron, 0.45, {180, 140, 120}, CompactionTarget::Center, 120},
+                      OtherSpec{GrainShape::Icosahedron, 0.30, {140, 140, 140}, CompactionTarget::Plane, 120}));
+
+TEST(Packing, ScalingMeetsALowerFractionExactly) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 2);
+  PackingParams p;
+  p.target_fraction = 0.03;  // below the close packing's ~0.06: the lattice is scaled up
+  p.relax = false;
+  const Packing pk = pack_grains(grains, p, 2);
+  EXPECT_GT(pk.stats.initial_fraction, 0.03);
+  EXPECT_GT(pk.stats.lattice_scale, 1.0);
+  EXPECT_EQ(pk.stats.compaction_sweeps, 0);
+  EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.03, 1e-9);
+}
+
+TEST(Packing, RelaxationMovesOnlyInnerGrainsAndKeepsTheFraction) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 3);
+  PackingParams fixed;
+  fixed.relax = false;
+  PackingParams relaxed;
+  const Packing a = pack_grains(grains, fixed, 3), b = pack_grains(grains, relaxed, 3);
+  const Aabb inner{fixed.box.lo + Vec3{1, 1, 1} * fixed.min_gap, fixed.box.hi - Vec3{1, 1, 1} * fixed.min_gap};
+  int moved = 0;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const TriMesh w = grains[i].mesh.transformed(a.poses[i]);
+    bool is_inner = true;
+    for (const Vec3& v : w.vertices) is_inner = is_inner && inner.contains(v);
+    const bool same = a.poses[i].translation == b.poses[i].translation && a.poses[i].rotation.m == b.poses[i].rotation.m;
+    if (!is_inner) EXPECT_TRUE(same) << "grain " << i << " is cut by the box (or outside) and must stay fixed";
+    moved += !same;
+  }
+  EXPECT_EQ(moved, b.stats.relaxed_grains > 0 ? moved : 0);
+  EXPECT_GT(moved, 0);
+  EXPECT_NEAR(box_fraction(grains, b.poses, relaxed.box), box_fraction(grains, a.poses, fixed.box), 1e-12);
+  expect_gap_respected(grains, b.poses, relaxed.min_gap);
+  double sum = 0;
+  for (double o : b.stats.octants) sum += o;
+  EXPECT_NEAR(sum / 8.0, b.stats.fraction, 1e-9);  // octants partition the box
+}
+
+TEST(Packing, UnreachableFractionIsReportedWithBestFound) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
+  PackingParams p;
+  p.target_fraction = 0.9;
+  try {
+    pack_grains(grains, p, 1);
+    FAIL() << "0.9 cannot be reached";
+  } catch (const UnreachableFraction& e) {
+    EXPECT_GT(e.best, 0.0);
+    EXPECT_LT(e.best, 0.9);
+    EXPECT_NE(std::string(e.what()).find("0.900"), std::string::npos);
+  }
+  // Jamming (enough total volume, but the grains cannot pack that densely).
+  const auto big = grains_for(GrainShape::Tetrahedron, 125, 60.0, 1);
+  p.target_fraction = 0.75;
+  p.max_compaction_sweeps = 300;
+  EXPECT_THROW(pack_grains(big, p, 1), UnreachableFraction);
+}
+
+TEST(Packing, DeterministicForSameSeed) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 60, 46.0, 4);
+  PackingParams p;
+  p.box = {{0, 0, 0}, {130, 130, 130}};
+  const Packing a = pack_grains(grains, p, 4), b = pack_grains(grains, p, 4), c = pack_grains(grains, p, 5);
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    EXPECT_EQ(a.poses[i].translation, b.poses[i].translation);
+    EXPECT_EQ(a.poses[i].rotation.m, b.poses[i].rotation.m);
+  }
+  EXPECT_NE(a.poses[0].translation, c.poses[0].translation);
+}
+
+TEST(Packing, CancelledByProgressCallback) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
+  PackingParams p;
+  int calls = 0;
+  EXPECT_THROW(pack_grains(grains, p, 1, [&](const std::string& stage, double) {
+                 EXPECT_EQ(stage, "packing");
+                 return ++calls < 3;
+               }),
+               Cancelled);
+  EXPECT_EQ(calls, 3);
+}
+
+TEST(Packing, InvalidParametersThrow) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 10, 46.0, 1);
+  PackingParams p;
+  p.min_gap = 0;
+  EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
+  p = PackingParams{};
+  p.target_fraction = 1.2;
+  EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
+  p = PackingParams{};
+  p.box = {{0, 0, 0}, {0, 1, 1}};
+  EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vitrify

@@ -1,7 +1,7 @@
 // Smallest enclosing sphere of a point set by Welzl's move-to-front algorithm in the
 // formulation of Gaertner ("Fast and robust smallest enclosing balls", 1999, the
-// paper's ref. [10]). Exact up to floating point; the returned radius is inflated by
-// a few ulps so that every input point is contained.
+// paper's ref. [10]). Exact up to floating point; the returned radius is the largest
+// distance(p, center) over the input, so every point is contained by construction.
 #pragma once
 
 #include <vector>

@@ -17,12 +17,13 @@ struct Plane {
 
 struct ClipResult {
   TriMesh mesh;       // closed and capped; empty if nothing is kept
-  bool cut = false;   // the plane actually crossed the mesh
+  bool cut = false;   // the plane crossed or touched the mesh (within snap)
 };
 
 // Keep the part of the closed, outward mesh inside the half-space and close it
-// with a cap in the plane. Vertices within `snap` (absolute length) of the plane are
-// moved onto it, so that no sliver thinner than `snap` is created. The cap is the
+// with a cap in the plane. Vertices within `snap` (absolute length, at least 1e-6 of
+// the mesh's bounding-box diagonal) of the plane are moved onto it, so that no
+// sliver thinner than `snap` is created. The cap is the
 // triangulation of the closed boundary loops left by the cut; loops nested inside
 // others (a cap with holes, possible only for non-convex meshes) raise
 // std::runtime_error.
@@ -31,8 +32,8 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0)
 // The part of the mesh inside an axis-aligned box, capped on each box face.
 ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0);
 
-// Volume of mesh-inside-box without building the caps: faster, used in the packer's
-// inner loop. Same value as mass_properties(clip_mesh_to_box(...).mesh).volume.
+// Volume of mesh-inside-box, with a fast path for meshes wholly inside; used in the packer's
+// inner loop. Same value as signed_volume(clip_mesh_to_box(...).mesh).
 double volume_inside_box(const TriMesh& mesh, const Aabb& box);
 
 }  // namespace vitrify

@@ -1,5 +1,6 @@
 // Distance between convex polytopes given by their vertices, by the GJK algorithm
-// (Gilbert, Johnson & Keerthi 1988) with Johnson's sub-algorithm. The packer only
+// (Gilbert, Johnson & Keerthi 1988) with the signed-volumes sub-algorithm of
+// Montanari, Petrinic & Barbieri (2017) for the closest point of the simplex. The packer only
 // needs to decide "distance >= gap", so `separated_by` stops as soon as a lower bound
 // proves the gap or an upper bound refutes it: usually after two or three iterations.
 #pragma once

@@ -1,0 +1,39 @@
+import os
+import subprocess
+import sys
+
+import pytest
+
+ADDON = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ADDON not in sys.path:
+    sys.path.insert(0, ADDON)
+
+
+def run_cli(*args, cwd=None):
+    """Run the vitrify command in a fresh interpreter; returns CompletedProcess."""
+    env = dict(os.environ, PYTHONPATH=ADDON)
+    return subprocess.run([sys.executable, "-m", "vitrify", *args], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=600)
+
+
+@pytest.fixture(scope="session")
+def paper_run(tmp_path_factory):
+    """The built-in default (the paper's first element), generated once per session."""
+    out = tmp_path_factory.mktemp("paper")
+    proc = run_cli("generate", "-o", str(out), "-q")
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+SMALL_SPEC = """
+seed = 3
+[element]
+size_um = 100.0
+[grains]
+shape = "octahedron"
+count = 40
+size_um = 40.0
+volume_fraction = 0.30
+[packing]
+relax_sweeps = 10
+"""

@@ -1,0 +1,120 @@
+import json
+import os
+
+import numpy as np
+import pytest
+
+from conftest import SMALL_SPEC, run_cli
+from vitrify import native
+from vitrify.plyio import read_ply
+
+
+def test_paper_case_outputs(paper_run):
+    report = json.loads((paper_run / "report.json").read_text())
+    for key in ("spec", "seed", "grains_created", "grains_in_box", "grain_volume_fraction",
+                "octant_grain_fractions", "timings_s", "version"):
+        assert key in report, key
+    assert report["seed"] == 1
+    assert report["grains_created"] == 125
+    assert abs(report["grain_volume_fraction"] - 0.40) < 0.002
+    # The paper reports 111 grains after the cut (docs/grains.md on the size definition).
+    assert 100 <= report["grains_in_box"] <= 120
+    assert len(report["octant_grain_fractions"]) == 8
+    assert np.mean(report["octant_grain_fractions"]) == pytest.approx(report["grain_volume_fraction"], abs=1e-9)
+    for stage in ("grains", "packing", "cut", "write", "total"):
+        assert report["timings_s"][stage] >= 0
+    assert report["spec"]["grains"]["count"] == 125  # spec as applied, defaults filled in
+
+
+def test_grains_ply_one_closed_component_per_grain(paper_run):
+    report = json.loads((paper_run / "report.json").read_text())
+    v, t, attrs = read_ply(str(paper_run / "grains.ply"))
+    ids = attrs["grain_id"]
+    unique = np.unique(ids)
+    assert len(unique) == report["grains_in_box"]
+    assert set(unique) <= set(range(125))
+    assert v.min() >= 0.0 and v.max() <= 160.0
+    nat = native.load()
+    total = 0.0
+    for gid in unique:
+        faces = t[ids == gid]
+        used = np.unique(faces)
+        remap = np.full(len(v), -1)
+        remap[used] = np.arange(len(used))
+        local_v, local_t = v[used], remap[faces]
+        check = nat.check_mesh(local_v, local_t)
+        assert check["ok"], (gid, check["problems"])
+        total += nat.mass_properties(local_v, local_t)["volume"]
+    # Volumes summed from the file reproduce the reported fraction.
+    assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)
+
+
+def test_same_seed_identical_bytes_any_thread_count(tmp_path):
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    outs = []
+    for name, threads in (("a", "1"), ("b", "2"), ("c", "0")):
+        proc = run_cli("generate", str(spec), "-o", str(tmp_path / name), "--threads", threads, "-q")
+        assert proc.returncode == 0, proc.stderr
+        outs.append((tmp_path / name / "grains.ply").read_bytes())
+    assert outs[0] == outs[1] == outs[2]
+    proc = run_cli("generate", str(spec), "-o", str(tmp_path / "d"), "--seed", "4", "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "d" / "grains.ply").read_bytes() != outs[0]
+
+
+@pytest.mark.parametrize("spec_text, message", [
+    (None, "spec file not found"),
+    ("[grains]\nsize_um = -5.0\n", "grains.size_um: must be > 0"),
+    ("[grains]\nsize_umm = 5.0\n", "grains.size_umm: unknown key"),
+    ("[grains]\nvolume_fraction = 0.9\n", "grains.volume_fraction: grain volume fraction 0.900"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, spec_text, message):
+    path = tmp_path / "spec.toml"
+    if spec_text is not None:
+        path.write_text(spec_text)
+    out = tmp_path / "out"
+    proc = run_cli("generate", str(path), "-o", str(out), "-q")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("vitrify: invalid input: ")
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not (out / "report.json").exists()
+
+
+def test_failed_run_leaves_previous_outputs_untouched(tmp_path):
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    out = tmp_path / "out"
+    assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SMALL_SPEC.replace("volume_fraction = 0.30", "volume_fraction = 0.95"))
+    assert run_cli("generate", str(bad), "-o", str(out), "-q").returncode == 2
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert after == before  # nothing lost, no staging directory left behind
+
+
+def test_help_describes_every_option():
+    top = run_cli("--help")
+    assert top.returncode == 0 and "generate" in top.stdout and "spec" in top.stdout
+    gen = run_cli("generate", "--help")
+    assert gen.returncode == 0
+    for option in ("SPEC.toml", "--output", "--seed", "--threads", "--quiet", "report.json"):
+        assert option in gen.stdout, option
+    assert run_cli("--version").stdout.startswith("vitrify ")
+
+
+def test_spec_command_prints_applied_spec(tmp_path):
+    proc = run_cli("spec")
+    assert proc.returncode == 0
+    from vitrify import spec as specmod
+
+    assert specmod.parse(proc.stdout) == specmod.default_spec()
+
+
+def test_no_command_is_an_error():
+    proc = run_cli()
+    assert proc.returncode == 2

@@ -1,0 +1,82 @@
+import pytest
+
+from vitrify import spec as specmod
+from vitrify.spec import SpecError
+
+
+def test_defaults_are_the_papers_first_element():
+    s = specmod.default_spec()
+    assert s["seed"] == 1
+    assert s["element"]["size_um"] == 160.0
+    g = s["grains"]
+    assert (g["shape"], g["count"], g["size_um"], g["size_spread"], g["volume_fraction"]) == (
+        "tetrahedron", 125, 46.0, 0.1, 0.40)
+    p = s["packing"]
+    assert (p["compact_toward"], p["rotations"], p["relax"]) == ("center", True, True)
+    assert specmod.validate({}) == s
+
+
+def test_partial_spec_fills_defaults_and_keeps_values():
+    s = specmod.parse("seed = 7\n[grains]\ncount = 10\n[element]\nsize_um = [100, 120.5, 80]\n")
+    assert s["seed"] == 7
+    assert s["grains"]["count"] == 10
+    assert s["grains"]["size_um"] == 46.0
+    assert s["element"]["size_um"] == [100.0, 120.5, 80.0]
+
+
+@pytest.mark.parametrize("text, key, fragment", [
+    ("[grains]\nsise_um = 3\n", "grains.sise_um", "unknown key"),
+    ("sed = 1\n", "sed", "unknown key"),
+    ("[grains]\nsize_um = -3.0\n", "grains.size_um", "must be > 0"),
+    ("[grains]\ncount = 12.5\n", "grains.count", "expected an integer"),
+    ("[grains]\ncount = true\n", "grains.count", "expected an integer"),
+    ("[grains]\ncount = \"125\"\n", "grains.count", "expected an integer"),
+    ("[grains]\nshape = \"cube\"\n", "grains.shape", "one of tetrahedron"),
+    ("[grains]\nvolume_fraction = 1.0\n", "grains.volume_fraction", "< 1"),
+    ("[packing]\nrotations = 1\n", "packing.rotations", "true or false"),
+    ("[element]\nsize_um = [1, 2]\n", "element.size_um", "[x, y, z]"),
+    ("[element]\nsize_um = [1, -2, 3]\n", "element.size_um[1]", "must be > 0"),
+    ("[grains.randomization]\ncorner_cut_depth = [0.5, 0.2]\n", "grains.randomization.corner_cut_depth",
+     "min must not exceed max"),
+    ("[grains.randomization]\nstretch = 0.9\n", "grains.randomization.stretch", "<= 0.5"),
+    ("grains = 3\n", "grains", "expected a table"),
+    ("[packing]\nmin_gap_um = 20.0\n", "packing.min_gap_um", "quarter of grains.size_um"),
+    ("[packing]\nmin_gap_um = nan\n", "packing.min_gap_um", "must be"),
+])
+def test_invalid_values_name_the_key_and_what_is_allowed(text, key, fragment):
+    with pytest.raises(SpecError) as err:
+        specmod.parse(text)
+    assert err.value.key == key
+    assert str(err.value).startswith(key + ":")
+    assert fragment in str(err.value)
+
+
+def test_unknown_key_lists_allowed_keys():
+    with pytest.raises(SpecError) as err:
+        specmod.parse("[packing]\nrelaxx = true\n")
+    assert "relax" in str(err.value) and "compact_toward" in str(err.value)
+
+
+def test_bad_toml_and_missing_file(tmp_path):
+    with pytest.raises(SpecError, match="not valid TOML"):
+        specmod.parse("seed = = 1")
+    with pytest.raises(SpecError, match="spec file not found: .*nope.toml"):
+        specmod.load(str(tmp_path / "nope.toml"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[grains]\ncount = -1\n")
+    with pytest.raises(SpecError, match=r"grains.count: .* \(in .*bad.toml\)"):
+        specmod.load(str(bad))
+
+
+def test_toml_round_trip_is_exact():
+    s = specmod.parse("seed = 11\n[element]\nsize_um = [100.5, 90.0, 80.25]\n[grains]\nshape = \"mixed\"\n")
+    text = specmod.to_toml(s)
+    assert specmod.parse(text) == s
+    assert "# Mean grain size" in text  # documented keys
+    assert specmod.parse(specmod.to_toml(s, comments=False)) == s
+
+
+def test_every_field_has_documentation_and_a_valid_default():
+    for key, f in specmod.fields():
+        assert f.doc, key
+    assert specmod.validate(specmod.default_spec()) == specmod.default_spec()

@@ -1,0 +1,137 @@
+"""The ``vitrify`` command.
+
+Exit status: 0 on success, 2 on invalid input (bad spec, missing file, unreachable
+fraction), 1 on any other failure, 130 when interrupted. Errors are one line on
+stderr, without a traceback (``--debug`` shows it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from . import __version__
+
+EXIT_OK, EXIT_FAILURE, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class _Progress:
+    """Stage progress on stderr: a live line on a terminal, a few lines in logs."""
+
+    def __init__(self, stream, quiet: bool):
+        self.stream, self.quiet = stream, quiet
+        self.tty = stream.isatty()
+        self.last = ("", -1.0)
+        self.t0 = time.perf_counter()
+
+    def __call__(self, stage: str, fraction: float) -> bool:
+        if self.quiet:
+            return True
+        step = 0.01 if self.tty else 0.25
+        prev_stage, prev = self.last
+        if stage == prev_stage and fraction < 1.0 and fraction - prev < step:
+            return True
+        self.last = (stage, fraction)
+        text = f"[{time.perf_counter() - self.t0:7.2f} s] {stage:<10} {100 * fraction:5.1f} %"
+        if self.tty:
+            self.stream.write("\r" + text + ("\n" if fraction >= 1.0 else ""))
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+        return True
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="vitrify",
+        description="Model volumetric structure elements of vitrified CBN grinding wheels "
+                    "(grains, packing, box cut). Lengths are in micrometres.")
+    p.add_argument("--version", action="version", version=f"vitrify {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    g = sub.add_parser(
+        "generate", help="generate a structure element",
+        description="Generate a structure element from SPEC (TOML; the paper's first element, "
+                    "Fig. 16 left, when omitted) and write DIR/grains.ply and DIR/report.json. "
+                    "DIR/report.json is written last: its presence marks a complete run.")
+    g.add_argument("spec", nargs="?", metavar="SPEC.toml",
+                   help="specification file (default: the built-in paper case; see 'vitrify spec')")
+    g.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (created if needed)")
+    g.add_argument("--seed", type=int, metavar="N", help="override the spec's seed")
+    g.add_argument("--threads", type=int, default=0, metavar="N",
+                   help="worker threads (0 = all cores); results do not depend on it")
+    g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+    s = sub.add_parser("spec", help="print a specification with all defaults filled in",
+                       description="Print SPEC (or the built-in default) as applied, with every key "
+                                   "and a comment on each; a starting point for your own spec.")
+    s.add_argument("spec", nargs="?", metavar="SPEC.toml", help="specification file to check and expand")
+    return p
+
+
+def _load_spec(path: str | None, seed: int | None) -> dict:
+    from . import spec as specmod
+
+    data = specmod.load(path) if path else specmod.default_spec()
+    if seed is not None:
+        data = dict(data, seed=seed)
+    return specmod.validate(data)
+
+
+def _generate(args) -> int:
+    from .outputs import write_outputs
+    from .pipeline import run
+
+    spec = _load_spec(args.spec, args.seed)
+    if args.threads < 0:
+        raise _Invalid("--threads must be >= 0")
+    result = run(spec, progress=_Progress(sys.stderr, args.quiet), threads=args.threads)
+    paths = write_outputs(result, args.output)
+    if not args.quiet:
+        r = result.report()
+        print(f"grains: {r['grains_in_box']} of {r['grains_created']} in the element, "
+              f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
+        print(f"wrote {', '.join(paths.values())}", file=sys.stderr)
+    return EXIT_OK
+
+
+class _Invalid(Exception):
+    pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.command is None:
+        _parser().print_help(sys.stderr)
+        return EXIT_INVALID
+    from .native import NativeModuleError
+    from .spec import SpecError
+
+    try:
+        if args.command == "generate":
+            return _generate(args)
+        if args.command == "spec":
+            from .spec import to_toml
+
+            sys.stdout.write(to_toml(_load_spec(args.spec, None)))
+            return EXIT_OK
+        raise AssertionError(args.command)
+    except (SpecError, _Invalid) as exc:
+        return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
+    except NativeModuleError as exc:
+        return _fail(args, str(exc), EXIT_FAILURE)
+    except KeyboardInterrupt:
+        return _fail(args, "interrupted", EXIT_INTERRUPTED)
+    except Exception as exc:  # an internal failure: report it, exit 1
+        return _fail(args, f"error: {type(exc).__name__}: {exc}", EXIT_FAILURE)
+
+
+def _fail(args, message: str, code: int) -> int:
+    if getattr(args, "debug", False):
+        import traceback
+
+        traceback.print_exc()
+    print(f"vitrify: {message}", file=sys.stderr)
+    return code

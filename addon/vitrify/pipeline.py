@@ -1,0 +1,151 @@
+"""Runs the pipeline stages in order: spec -> grains -> packing -> element.
+
+Pure Python over the native core; no ``bpy``. Each stage takes only the outputs of
+the stages before it. Progress goes to an optional callback
+``progress(stage: str, fraction: float) -> bool``; returning False cancels the run
+(the native stage raises ``Cancelled`` at its next safe point).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from . import __version__
+from .native import load as _load_native
+from .spec import SpecError
+
+ProgressFn = Callable[[str, float], bool]
+
+ALL_SHAPES = ["tetrahedron", "octahedron", "hexahedron", "icosahedron"]
+AXES = {"x": 0, "y": 1, "z": 2}
+
+# Extra snapping of grain vertices onto box faces at the cut, in um. Zero: only the
+# clipper's own floor (1e-6 of a grain's size) applies; moving vertices further can
+# fold nearly flat grain surfaces (docs/pipeline.md).
+BOX_CUT_SNAP_UM = 0.0
+
+
+def box_size(spec: dict) -> list[float]:
+    s = spec["element"]["size_um"]
+    return list(s) if isinstance(s, list) else [s, s, s]
+
+
+def grain_params(spec: dict, native) -> Any:
+    g = spec["grains"]
+    r = g["randomization"]
+    p = native.GrainParams()
+    p.shapes = ALL_SHAPES if g["shape"] == "mixed" else [g["shape"]]
+    p.count = g["count"]
+    p.size = g["size_um"]
+    p.size_spread = g["size_spread"]
+    rz = native.GrainRandomization()
+    rz.stretch = r["stretch"]
+    rz.vertex_jitter = r["vertex_jitter"]
+    rz.corner_cut_probability = r["corner_cut_probability"]
+    rz.corner_cut_depth_min, rz.corner_cut_depth_max = r["corner_cut_depth"]
+    rz.edge_cut_probability = r["edge_cut_probability"]
+    rz.edge_cut_depth_min, rz.edge_cut_depth_max = r["edge_cut_depth"]
+    rz.cut_tilt_deg = r["cut_tilt_deg"]
+    p.randomization = rz
+    return p
+
+
+def packing_params(spec: dict, native) -> Any:
+    k = spec["packing"]
+    p = native.PackingParams()
+    p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
+    p.target_fraction = spec["grains"]["volume_fraction"]
+    p.toward = k["compact_toward"]
+    p.plane_axis = AXES[k["plane_axis"]]
+    p.rotations = k["rotations"]
+    p.relax = k["relax"]
+    p.relax_sweeps = k["relax_sweeps"]
+    p.min_gap = k["min_gap_um"]
+    p.max_compaction_sweeps = k["max_sweeps"]
+    return p
+
+
+@dataclass
+class Result:
+    spec: dict
+    grains: Any          # native GrainList, all grains created
+    packing: Any         # native Packing (poses and statistics)
+    element: Any         # native Element (box-cut grains)
+    timings_s: dict = field(default_factory=dict)
+
+    def report(self) -> dict:
+        st = self.packing.stats
+        octants = list(st["octants"])
+        in_box = self.element.grains
+        sizes = [g.size for g in self.grains]
+        return {
+            "version": __version__,
+            "spec": self.spec,
+            "seed": self.spec["seed"],
+            "grains_created": len(self.grains),
+            "grains_in_box": len(in_box),
+            "grains_cut_by_box": sum(1 for g in in_box if g.cut),
+            "grain_volume_fraction": self.element.grain_fraction,
+            "octant_grain_fractions": octants,
+            "octant_index": "ix + 2*iy + 4*iz, where i = 0 for the lower and 1 for the upper half",
+            "octant_spread": max(octants) - min(octants),
+            "octant_grain_fractions_before_relaxation": list(st["octants_before_relax"]),
+            "grains": {
+                "mean_size_um": statistics.fmean(sizes),
+                "size_spread": statistics.pstdev(sizes) / statistics.fmean(sizes),
+                "mean_volume_um3": statistics.fmean(g.volume for g in self.grains),
+                "max_bounding_radius_um": max(g.bounding_sphere[1] for g in self.grains),
+                "size_definition": "sieve size (side of the smallest square opening)",
+            },
+            "packing": {
+                "initial_fraction": st["initial_fraction"],
+                "lattice_radius_um": st["lattice_radius_um"],
+                "lattice_scale": st["lattice_scale"],
+                "fraction_before_cut": st["fraction"],
+                "compaction_sweeps": st["compaction_sweeps"],
+                "compaction_moves_accepted": st["compaction_moves_accepted"],
+                "compaction_moves_tried": st["compaction_moves_tried"],
+                "relaxed_grains": st["relaxed_grains"],
+                "relax_sweeps": st["relax_sweeps"],
+                "relax_moves_accepted": st["relax_moves_accepted"],
+                "relax_moves_tried": st["relax_moves_tried"],
+            },
+            "timings_s": dict(self.timings_s),
+        }
+
+
+def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:
+    """Run all stages for a validated spec (see ``spec.validate``)."""
+    native = _load_native()
+    cb = progress if progress is not None else (lambda stage, fraction: True)
+    seed = spec["seed"]
+    timings: dict[str, float] = {}
+
+    t = time.perf_counter()
+    grains = native.make_grains(grain_params(spec, native), seed, threads, cb)
+    timings["grains"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    params = packing_params(spec, native)
+    try:
+        packing = native.pack_grains(grains, params, seed, cb)
+    except native.UnreachableFraction as exc:
+        # Not a crash: the spec asks for more than the grains can give.
+        err = SpecError("grains.volume_fraction", str(exc))
+        err.best_fraction = exc.best
+        raise err from None
+    timings["packing"] = time.perf_counter() - t
+    st = packing.stats
+    timings["packing.lattice"] = st["lattice_seconds"]
+    timings["packing.compaction"] = st["compaction_seconds"]
+    timings["packing.relaxation"] = st["relaxation_seconds"]
+
+    t = time.perf_counter()
+    element = native.cut_element(grains, packing, params.box, BOX_CUT_SNAP_UM, threads)
+    timings["cut"] = time.perf_counter() - t
+    if not cb("cut", 1.0):
+        raise native.Cancelled("cancelled by the caller")
+    return Result(spec, grains, packing, element, timings)

@@ -1,0 +1,282 @@
+"""The structure-element specification: a TOML file in micrometres.
+
+Every key is declared once in ``SCHEMA`` with its type, default, allowed range and a
+one-line description; loading validates strictly. An unknown key, a wrong type or an
+out-of-range value raises :class:`SpecError` naming the key and what is allowed, so a
+typo can never fall back to a default silently. The defaults are the paper's first
+element (Fig. 16, left): 125 randomized tetrahedra of 46 um, 40 % grain in a 160 um
+cube.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from typing import Any
+
+
+class SpecError(ValueError):
+    """Invalid specification. ``key`` is the dotted path of the offending key."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}" if key else message)
+        self.key = key
+
+
+@dataclass(frozen=True)
+class Field:
+    kind: str  # bool | int | float | str | range | size
+    default: Any
+    doc: str
+    unit: str = ""
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+    exclusive_maximum: bool = False
+    choices: tuple[str, ...] = ()
+
+
+def _f(default, doc, unit="", lo=None, hi=None, xlo=False, xhi=False):
+    return Field("float", default, doc, unit, lo, hi, xlo, xhi)
+
+
+SCHEMA: dict[str, Any] = {
+    "seed": Field("int", 1, "Seed of every random choice; same spec and seed give identical output.",
+                  minimum=0, maximum=2**63 - 1),
+    "element": {
+        "size_um": Field("size", 160.0, "Edge of the cubic element, or [x, y, z] for a box.", "um",
+                         0.0, 1e5, True),
+    },
+    "grains": {
+        "shape": Field("str", "tetrahedron", "Platonic solid the grains are randomized from; "
+                       "'mixed' draws one of the four per grain.",
+                       choices=("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")),
+        "count": Field("int", 125, "Grains created before the box cut.", minimum=1, maximum=100000),
+        "size_um": _f(46.0, "Mean grain size: sieve size, the side of the smallest square opening a "
+                      "grain passes through.", "um", 0.0, 1e4, True),
+        "size_spread": _f(0.1, "Relative standard deviation of the (log-normal) grain size.", "",
+                          0.0, 1.0),
+        "volume_fraction": _f(0.40, "Grain volume fraction in the element after the cut.", "",
+                              0.0, 1.0, True, True),
+        "randomization": {
+            "stretch": _f(0.15, "Random stretch along random axes, relative (changed edge lengths).",
+                          "", 0.0, 0.5),
+            "vertex_jitter": _f(0.05, "Random vertex displacement relative to the circumradius "
+                                "(changed angles).", "", 0.0, 0.2),
+            "corner_cut_probability": _f(0.7, "Probability that a corner is cut off.", "", 0.0, 1.0),
+            "corner_cut_depth": Field("range", [0.15, 0.45], "Depth of corner cuts as a fraction of "
+                                      "the corner height (vertex to insphere).", "", 0.0, 1.0),
+            "edge_cut_probability": _f(0.3, "Probability that an edge is cut off.", "", 0.0, 1.0),
+            "edge_cut_depth": Field("range", [0.1, 0.5], "Depth of edge cuts as a fraction of the "
+                                    "edge height (edge midpoint to insphere).", "", 0.0, 1.0),
+            "cut_tilt_deg": _f(15.0, "Largest random tilt of the cut planes.", "deg", 0.0, 45.0),
+        },
+    },
+    "packing": {
+        "compact_toward": Field("str", "center", "Compact toward the element's centre point or "
+                                "toward a plane through it.", choices=("center", "plane")),
+        "plane_axis": Field("str", "z", "Normal of the compaction plane (compact_toward = 'plane').",
+                            choices=("x", "y", "z")),
+        "rotations": Field("bool", True, "Combine compaction and relaxation moves with rotations."),
+        "relax": Field("bool", True, "Relax the grains inside the element after compaction."),
+        "relax_sweeps": Field("int", 100, "Relaxation passes over the inner grains.", minimum=0,
+                              maximum=100000),
+        "min_gap_um": _f(1.0, "Smallest surface distance between two grains.", "um", 0.0, 1e3, True),
+        "max_sweeps": Field("int", 4000, "Compaction gives up (and reports the best fraction) "
+                            "after this many passes.", minimum=1, maximum=1000000),
+    },
+}
+
+
+def _defaults(schema: dict) -> dict:
+    out = {}
+    for key, item in schema.items():
+        out[key] = _defaults(item) if isinstance(item, dict) else copy.deepcopy(item.default)
+    return out
+
+
+def default_spec() -> dict:
+    """The built-in default (the paper's first element), as a nested dict."""
+    return _defaults(SCHEMA)
+
+
+def _describe_range(f: Field) -> str:
+    lo = "" if f.minimum is None else (f"> {f.minimum:g}" if f.exclusive_minimum else f">= {f.minimum:g}")
+    hi = "" if f.maximum is None else (f"< {f.maximum:g}" if f.exclusive_maximum else f"<= {f.maximum:g}")
+    return " and ".join(p for p in (lo, hi) if p)
+
+
+def _in_range(f: Field, x: float) -> bool:
+    if not math.isfinite(x):
+        return False
+    if f.minimum is not None and (x <= f.minimum if f.exclusive_minimum else x < f.minimum):
+        return False
+    if f.maximum is not None and (x >= f.maximum if f.exclusive_maximum else x > f.maximum):
+        return False
+    return True
+
+
+def _type_name(v: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a table"}.get(type(v), type(v).__name__)
+
+
+def _number(key: str, f: Field, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SpecError(key, f"expected a number, got {_type_name(v)} {v!r}")
+    x = float(v)
+    if not _in_range(f, x):
+        raise SpecError(key, f"must be {_describe_range(f)} (got {v!r})")
+    return x
+
+
+def _check(key: str, f: Field, v: Any) -> Any:
+    if f.kind == "bool":
+        if not isinstance(v, bool):
+            raise SpecError(key, f"expected true or false, got {_type_name(v)} {v!r}")
+        return v
+    if f.kind == "int":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise SpecError(key, f"expected an integer, got {_type_name(v)} {v!r}")
+        if not _in_range(f, v):
+            raise SpecError(key, f"must be {_describe_range(f)} (got {v!r})")
+        return v
+    if f.kind == "float":
+        return _number(key, f, v)
+    if f.kind == "str":
+        if not isinstance(v, str):
+            raise SpecError(key, f"expected a string, got {_type_name(v)} {v!r}")
+        if f.choices and v not in f.choices:
+            raise SpecError(key, f"must be one of {', '.join(f.choices)} (got {v!r})")
+        return v
+    if f.kind == "range":
+        if not isinstance(v, list) or len(v) != 2:
+            raise SpecError(key, f"expected [min, max], got {v!r}")
+        lo, hi = (_number(f"{key}[{i}]", f, x) for i, x in enumerate(v))
+        if lo > hi:
+            raise SpecError(key, f"min must not exceed max (got {v!r})")
+        return [lo, hi]
+    if f.kind == "size":
+        if isinstance(v, list):
+            if len(v) != 3:
+                raise SpecError(key, f"expected a number or [x, y, z], got a list of {len(v)}")
+            return [_number(f"{key}[{i}]", f, x) for i, x in enumerate(v)]
+        return _number(key, f, v)
+    raise AssertionError(f"unknown field kind {f.kind}")
+
+
+def _merge(schema: dict, given: dict, prefix: str) -> dict:
+    out = {}
+    for key in given:
+        if key not in schema:
+            allowed = ", ".join(sorted(schema))
+            raise SpecError(f"{prefix}{key}", f"unknown key (allowed here: {allowed})")
+    for key, item in schema.items():
+        path = f"{prefix}{key}"
+        if isinstance(item, dict):
+            sub = given.get(key, {})
+            if not isinstance(sub, dict):
+                raise SpecError(path, f"expected a table [{path}], got {_type_name(sub)}")
+            out[key] = _merge(item, sub, f"{path}.")
+        else:
+            out[key] = _check(path, item, given[key]) if key in given else copy.deepcopy(item.default)
+    return out
+
+
+def _cross_checks(spec: dict) -> None:
+    g, p = spec["grains"], spec["packing"]
+    if p["min_gap_um"] >= 0.25 * g["size_um"]:
+        raise SpecError("packing.min_gap_um",
+                        f"must be smaller than a quarter of grains.size_um ({0.25 * g['size_um']:g} um), "
+                        f"got {p['min_gap_um']:g}")
+
+
+def validate(given: dict) -> dict:
+    """Validate a nested dict against the schema; return it with defaults filled in."""
+    if not isinstance(given, dict):
+        raise SpecError("", "the specification must be a TOML table")
+    spec = _merge(SCHEMA, given, "")
+    _cross_checks(spec)
+    return spec
+
+
+def parse(text: str, source: str = "<string>") -> dict:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError("", f"{source}: not valid TOML: {exc}") from exc
+    return validate(data)
+
+
+def load(path: str) -> dict:
+    """Read and validate a spec file; errors name the file."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise SpecError("", f"spec file not found: {path}") from None
+    except OSError as exc:
+        raise SpecError("", f"cannot read spec file {path}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise SpecError("", f"{path}: not UTF-8 text") from None
+    try:
+        return parse(text, path)
+    except SpecError as exc:
+        if exc.key:
+            raise SpecError(exc.key, f"{exc.args[0][len(exc.key) + 2:]} (in {path})") from None
+        raise
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def to_toml(spec: dict, comments: bool = True) -> str:
+    """Write a spec as TOML (the same format ``load`` reads), with unit comments."""
+    lines: list[str] = []
+
+    def emit(schema: dict, values: dict, table: str) -> None:
+        scalars = [(k, s) for k, s in schema.items() if not isinstance(s, dict)]
+        tables = [(k, s) for k, s in schema.items() if isinstance(s, dict)]
+        if table and scalars:
+            lines.append(f"\n[{table}]")
+        for key, f in scalars:
+            line = f"{key} = {_toml_value(values[key])}"
+            if comments:
+                unit = f" [{f.unit}]" if f.unit else ""
+                line = f"{line:<34}# {f.doc}{unit}"
+            lines.append(line)
+        for key, sub in tables:
+            emit(sub, values[key], f"{table}.{key}" if table else key)
+
+    emit(SCHEMA, spec, "")
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def fields() -> list[tuple[str, Field]]:
+    """All (dotted key, Field) pairs, in schema order (for UIs and docs)."""
+    out: list[tuple[str, Field]] = []
+
+    def walk(schema: dict, prefix: str) -> None:
+        for k, v in schema.items():
+            if isinstance(v, dict):
+                walk(v, f"{prefix}{k}.")
+            else:
+                out.append((f"{prefix}{k}", v))
+
+    walk(SCHEMA, "")
+    return out

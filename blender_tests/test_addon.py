@@ -1,0 +1,66 @@
+import sys
+
+import bpy
+import pytest
+
+SMALL_SPEC = """
+seed = 3
+[element]
+size_um = 100.0
+[grains]
+shape = "octahedron"
+count = 40
+size_um = 40.0
+volume_fraction = 0.30
+[packing]
+relax_sweeps = 10
+"""
+
+
+def test_native_module_loads_in_blenders_python():
+    from vitrify import native
+
+    nat = native.load()
+    assert nat.__version__
+    assert sys.version_info[:2] == (3, 11)
+
+
+def test_register_and_unregister_cleanly():
+    import addon_utils
+
+    for _ in range(2):  # twice: unregister must leave nothing behind
+        assert addon_utils.enable("vitrify", default_set=True, handle_error=None) is not None
+        assert hasattr(bpy.types, "VITRIFY_PT_main")
+        assert hasattr(bpy.ops.vitrify, "generate")
+        assert hasattr(bpy.types.Scene, "vitrify_spec_path")
+        addon_utils.disable("vitrify", default_set=True)
+        assert not hasattr(bpy.types, "VITRIFY_PT_main")
+        assert not hasattr(bpy.types.Scene, "vitrify_spec_path")
+
+
+def test_generate_headless_builds_grains_with_ids(addon, tmp_path):
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    bpy.context.scene.vitrify_spec_path = str(spec)
+    assert bpy.ops.vitrify.generate() == {"FINISHED"}
+    obj = bpy.data.objects["Grains"]
+    mesh = obj.data
+    ids = [0] * len(mesh.polygons)
+    mesh.attributes["grain_id"].data.foreach_get("value", ids)
+
+    from vitrify import pipeline, spec as specmod
+
+    result = pipeline.run(specmod.load(str(spec)))  # same spec and seed, plain pipeline
+    assert sorted(set(ids)) == [g.id for g in result.element.grains]
+    assert len(mesh.polygons) == sum(len(g.triangles) for g in result.element.grains)
+    assert obj["vitrify_grain_volume_fraction"] == pytest.approx(0.30, abs=0.002)
+
+
+def test_bad_spec_reports_error_and_leaves_scene_unchanged(addon, tmp_path):
+    spec = tmp_path / "bad.toml"
+    spec.write_text("[grains]\ncount = -3\n")
+    bpy.context.scene.vitrify_spec_path = str(spec)
+    before = (len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes))
+    with pytest.raises(RuntimeError, match="grains.count"):
+        bpy.ops.vitrify.generate()
+    assert (len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes)) == before

@@ -1,0 +1,34 @@
+// Stage 3: the volumetric structure element, "cutting out the contents of a
+// bounding box" (paper, section 2): every grain is clipped at the box and capped,
+// keeps its id, and the grain volume fraction is computed from the clipped meshes.
+#pragma once
+
+#include <vector>
+
+#include "vitrify/grains.h"
+#include "vitrify/vec.h"
+
+namespace vitrify {
+
+struct ElementGrain {
+  int id = 0;              // the grain's id from stage 1
+  TriMesh mesh;            // closed, in world coordinates, inside the box
+  double volume = 0.0;     // of the clipped mesh
+  bool cut = false;        // crossed (or touched) a box face
+};
+
+struct Element {
+  Aabb box;
+  std::vector<ElementGrain> grains;  // ascending id; grains wholly outside the box are dropped
+  double grain_volume = 0.0;
+  double grain_fraction = 0.0;       // grain_volume / box volume
+};
+
+// Clips each posed grain at the box. Vertices within `snap` of a box face are moved
+// onto it, so that no grain face runs parallel to the box within less than `snap`
+// (a sliver the tetrahedral mesher would have to resolve). Deterministic for any
+// thread count.
+Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box,
+                    double snap, int threads = 0);
+
+}  // namespace vitrify

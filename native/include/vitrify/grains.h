@@ -1,0 +1,74 @@
+// Stage 1 of the pipeline: convex grains from randomized platonic solids (paper,
+// section 2 and Fig. 2): random cut-off corners and edges, randomly changed angles
+// and edge lengths, meshed by Quickhull. Sizes follow a log-normal distribution.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vitrify/bounding_sphere.h"
+#include "vitrify/progress.h"
+#include "vitrify/trimesh.h"
+
+namespace vitrify {
+
+enum class GrainShape { Tetrahedron = 0, Octahedron = 1, Hexahedron = 2, Icosahedron = 3 };
+
+const char* shape_name(GrainShape shape);
+// Parses "tetrahedron" | "octahedron" | "hexahedron" | "icosahedron"; throws
+// std::invalid_argument naming the allowed values otherwise.
+GrainShape parse_shape(const std::string& name);
+
+// The regular solid with circumradius 1, centred at the origin.
+TriMesh platonic_solid(GrainShape shape);
+
+// How a platonic solid is randomized. Depths are fractions of geometric heights so
+// that one setting means the same thing for every solid:
+//  - corner height: circumradius minus inradius (vertex to insphere),
+//  - edge height: midradius minus inradius (edge midpoint to insphere).
+// The defaults give blocky, angular grains like CBN's truncated-tetrahedral and
+// octahedral habits (docs/grains.md shows them).
+struct GrainRandomization {
+  double stretch = 0.15;        // "changed edge lengths": axis scales in [1-s, 1+s] along random axes
+  double vertex_jitter = 0.05;  // "changed angles": vertex moves up to this x circumradius
+  double corner_cut_probability = 0.7;
+  double corner_cut_depth_min = 0.15, corner_cut_depth_max = 0.45;
+  double edge_cut_probability = 0.3;
+  double edge_cut_depth_min = 0.1, edge_cut_depth_max = 0.5;
+  double cut_tilt_deg = 15.0;   // cut planes tilt randomly by up to this angle
+};
+
+struct GrainParams {
+  std::vector<GrainShape> shapes{GrainShape::Tetrahedron};  // drawn uniformly per grain ("mixed": all four)
+  int count = 125;
+  double size = 46.0;         // mean grain size (sieve size), micrometres
+  double size_spread = 0.1;   // relative standard deviation of the size
+  GrainRandomization randomization{};
+};
+
+struct Grain {
+  int id = 0;
+  GrainShape shape = GrainShape::Tetrahedron;
+  TriMesh mesh;            // local frame: centroid at the origin
+  double volume = 0.0;
+  double size = 0.0;       // sieve size: side of the smallest square opening it passes
+  double mean_width = 0.0; // mean caliper diameter, for reference
+  Sphere bounding_sphere;  // smallest enclosing sphere, local frame
+};
+
+// One randomized grain of the given sieve size.
+Grain make_grain(GrainShape shape, double size, const GrainRandomization& randomization,
+                 std::uint64_t seed, int id);
+
+// Grain sizes: log-normal with the given mean and relative standard deviation
+// (exactly `mean` for spread 0). Log-normal keeps sizes positive and right-skewed,
+// as sieve fractions are.
+double draw_grain_size(double mean, double spread, std::uint64_t seed, int id);
+
+// All grains of the spec. Grain i depends only on (seed, i), so the result is the
+// same for any thread count.
+std::vector<Grain> make_grains(const GrainParams& params, std::uint64_t seed, int threads = 0,
+                               const ProgressCallback& progress = {});
+
+}  // namespace vitrify

@@ -1,0 +1,86 @@
+// Stage 2: arranging the grains (paper, section 2).
+//  1. Hexagonal close packing of equal spheres of the largest bounding-sphere
+//     radius, random grain orientations (Fig. 3).
+//  2. Too much grain in the box: the lattice is scaled up until the prescribed
+//     fraction is met exactly. Too little: compaction by collision-free translations
+//     toward the box centre or a plane through it, combined with rotations (Fig. 4).
+//  3. Relaxation: random moves of the grains inside the box, with the grains cut
+//     by the six box planes fixed, to even out the compaction's density gradient.
+// Every accepted configuration keeps all grain pairs at least `min_gap` apart.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <vector>
+
+#include "vitrify/grains.h"
+#include "vitrify/progress.h"
+#include "vitrify/vec.h"
+
+namespace vitrify {
+
+enum class CompactionTarget { Center, Plane };
+
+struct PackingParams {
+  Aabb box{{0, 0, 0}, {160, 160, 160}};  // the structure element, micrometres
+  double target_fraction = 0.40;         // grain volume fraction inside the box
+  CompactionTarget toward = CompactionTarget::Center;
+  int plane_axis = 2;                    // Plane mode: normal axis of the plane through the box centre
+  bool rotations = true;                 // combine compaction moves with rotations
+  bool relax = true;
+  int relax_sweeps = 100;                // relaxation passes over the inner grains
+  double min_gap = 1.0;                  // minimum surface distance between grains, micrometres
+  int max_compaction_sweeps = 4000;
+  double fraction_tolerance = 1e-9;      // how closely the scaling/compaction meets the target
+};
+
+struct PackingStats {
+  double lattice_radius = 0.0;     // sphere radius of the close packing (r_bs,max + gap/2)
+  double lattice_scale = 1.0;      // > 1 when the lattice was scaled up
+  double initial_fraction = 0.0;   // grain fraction in the box of the initial lattice
+  double fraction = 0.0;           // final grain fraction in the box
+  int compaction_sweeps = 0;
+  long long compaction_moves_tried = 0, compaction_moves_accepted = 0;
+  int relax_sweeps = 0;
+  int relaxed_grains = 0;          // inner grains that relaxation may move
+  long long relax_moves_tried = 0, relax_moves_accepted = 0;
+  std::array<double, 8> octants_before_relax{};  // grain fraction per octant (index = x + 2y + 4z bits)
+  std::array<double, 8> octants{};               // after relaxation
+  double lattice_seconds = 0, compaction_seconds = 0, relaxation_seconds = 0;
+};
+
+struct Packing {
+  std::vector<Pose> poses;  // per grain: world = rotation * local + translation
+  PackingStats stats;
+};
+
+// The prescribed fraction cannot be reached; `best` is the closest fraction found.
+struct UnreachableFraction : std::runtime_error {
+  UnreachableFraction(const std::string& what, double best_fraction)
+      : std::runtime_error(what), best(best_fraction) {}
+  double best;
+};
+
+// The `count` sites of a hexagonal close packing (ABAB stacking) of spheres of
+// `radius` nearest to the origin, in the box-shaped metric max_k |x_k| / extent_k,
+// so that the initial arrangement is a block shaped like the element (Fig. 3).
+// Ties are broken deterministically.
+std::vector<Vec3> hcp_sites(int count, double radius, const Vec3& extent);
+
+// All HCP sites with centres inside `region` (for density checks).
+std::vector<Vec3> hcp_sites_in(const Aabb& region, double radius);
+
+// Grain volume fraction per octant of the box (index = ix + 2 iy + 4 iz).
+std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const std::vector<Pose>& poses,
+                                       const Aabb& box);
+
+// Grain volume fraction inside the box, exact from the clipped meshes.
+double box_fraction(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box);
+
+// Runs lattice, scaling or compaction, and relaxation. Throws UnreachableFraction if
+// the target cannot be met, Cancelled if the progress callback asks to stop.
+Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                    const ProgressCallback& progress = {});
+
+}  // namespace vitrify
