@@ -8,6 +8,7 @@ add_library(vitrify_core STATIC
   src/trimesh.cpp
   src/shape_measures.cpp
   src/mesh_validity.cpp
+  src/predicates.cpp
   src/distance.cpp
   src/hull.cpp
   src/clip.cpp
@@ -24,7 +25,9 @@ target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSIO
 if(VITRIFY_BUILD_PYTHON)
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_native MODULE python/module.cpp)
+  # NO_EXTRAS: no link-time optimisation (it only slows the link; the core is a static
+  # library compiled with -O3 already).
+  pybind11_add_module(_native MODULE NO_EXTRAS python/module.cpp)
   target_link_libraries(_native PRIVATE vitrify_core vitrify_warnings)
   # The module lands inside the pure-Python package so that `addon/` is importable
   # (and installable into Blender) straight from the source tree.
@@ -38,6 +41,7 @@ if(VITRIFY_BUILD_TESTS)
     tests/test_vec.cpp
     tests/test_trimesh.cpp
     tests/test_mesh_validity.cpp
+    tests/test_predicates.cpp
     tests/test_distance.cpp
     tests/test_hull.cpp
     tests/test_clip.cpp

@@ -80,3 +80,16 @@ def test_every_field_has_documentation_and_a_valid_default():
     for key, f in specmod.fields():
         assert f.doc, key
     assert specmod.validate(specmod.default_spec()) == specmod.default_spec()
+
+
+def test_spec_reference_in_docs_is_current():
+    import importlib.util
+    import os
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    path = os.path.join(root, "scripts", "spec_docs.py")
+    mod_spec = importlib.util.spec_from_file_location("spec_docs", path)
+    mod = importlib.util.module_from_spec(mod_spec)
+    mod_spec.loader.exec_module(mod)
+    with open(os.path.join(root, "docs", "spec.md"), encoding="utf-8") as fh:
+        assert fh.read() == mod.render(), "docs/spec.md is stale: run scripts/spec_docs.py"

@@ -22,10 +22,6 @@ ProgressFn = Callable[[str, float], bool]
 ALL_SHAPES = ["tetrahedron", "octahedron", "hexahedron", "icosahedron"]
 AXES = {"x": 0, "y": 1, "z": 2}
 
-# Extra snapping of grain vertices onto box faces at the cut, in um. Zero: only the
-# clipper's own floor (1e-6 of a grain's size) applies; moving vertices further can
-# fold nearly flat grain surfaces (docs/pipeline.md).
-BOX_CUT_SNAP_UM = 0.0
 
 
 def box_size(spec: dict) -> list[float]:
@@ -144,7 +140,7 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     timings["packing.relaxation"] = st["relaxation_seconds"]
 
     t = time.perf_counter()
-    element = native.cut_element(grains, packing, params.box, BOX_CUT_SNAP_UM, threads)
+    element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
     if not cb("cut", 1.0):
         raise native.Cancelled("cancelled by the caller")

@@ -102,9 +102,13 @@ def default_spec() -> dict:
     return _defaults(SCHEMA)
 
 
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
 def _describe_range(f: Field) -> str:
-    lo = "" if f.minimum is None else (f"> {f.minimum:g}" if f.exclusive_minimum else f">= {f.minimum:g}")
-    hi = "" if f.maximum is None else (f"< {f.maximum:g}" if f.exclusive_maximum else f"<= {f.maximum:g}")
+    lo = "" if f.minimum is None else (f"> {_num(f.minimum)}" if f.exclusive_minimum else f">= {_num(f.minimum)}")
+    hi = "" if f.maximum is None else (f"< {_num(f.maximum)}" if f.exclusive_maximum else f"<= {_num(f.maximum)}")
     return " and ".join(p for p in (lo, hi) if p)
 
 

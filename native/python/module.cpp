@@ -272,10 +272,10 @@ PYBIND11_MODULE(_native, m) {
       .def_property_readonly("box", [](const Element& e) { return py::make_tuple(vec3(e.box.lo), vec3(e.box.hi)); });
   m.def("cut_element",
         [](const std::vector<Grain>& grains, const Packing& packing,
-           const std::pair<std::array<double, 3>, std::array<double, 3>>& box, double snap, int threads) {
+           const std::pair<std::array<double, 3>, std::array<double, 3>>& box, int threads) {
           const Aabb b{{box.first[0], box.first[1], box.first[2]}, {box.second[0], box.second[1], box.second[2]}};
-          return cut_element(grains, packing.poses, b, snap, threads);
+          return cut_element(grains, packing.poses, b, threads);
         },
-        py::arg("grains"), py::arg("packing"), py::arg("box"), py::arg("snap"), py::arg("threads") = 0,
+        py::arg("grains"), py::arg("packing"), py::arg("box"), py::arg("threads") = 0,
         py::call_guard<py::gil_scoped_release>());
 }

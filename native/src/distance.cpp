@@ -1,9 +1,15 @@
 // Triangle/segment primitives: closest points, distances, intersection, winding number.
 //
-// Predicates are evaluated as plain double-precision determinants (no adaptive exact
-// arithmetic). Plane-side tests treat points within a relative 1e-12 of a plane as
-// lying in it, so nearly coplanar configurations (facets of a hull) take the exact
-// 2D path; a configuration within that distance of touching counts as touching.
+// Every decision about topology (which side of a plane, of a line, of an edge; is a
+// triangle degenerate; are two triangles coplanar) is an exact orientation predicate
+// (vitrify/predicates.h, Shewchuk's filtered exact orient2d / orient3d), so
+// triangles_intersect is exact for the given double coordinates: "touching" and
+// "coplanar" mean exactly that, with no tolerance. Slivers (nearly collinear
+// triangles) and nearly coplanar neighbours are classified by the sign of the true
+// determinant, not by rounding noise. The coplanar case is decided in 2D after
+// dropping a coordinate along which the exact normal is non-zero; that projection
+// only discards a coordinate, so the 2D predicates remain exact. The distance
+// functions (closest points, segment/triangle distances) are ordinary floating point.
 #include "vitrify/distance.h"
 
 #include <algorithm>
@@ -11,49 +17,53 @@
 #include <cstddef>
 #include <limits>
 
+#include "vitrify/predicates.h"
+
 namespace vitrify {
 namespace {
 
-// Signed volume (x6) of the tetrahedron (a, b, c, d): > 0 when d lies on the side of
-// plane (a, b, c) towards which the counter-clockwise normal points.
-double orient3d(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
-  return dot(cross(b - a, c - a), d - a);
-}
-
 int sign(double v) { return (v > 0.0) - (v < 0.0); }
-
-// Sign with a dead band: |v| <= tol counts as zero. Used for plane-side tests, where
-// orient3d = n . (x - a) is the distance to the plane times |n|; points closer to
-// the plane than a relative 1e-12 of the configuration's size count as in it. Without
-// the band, coplanar neighbours of a mesh (a triangulated facet) are classified by
-// rounding noise and reported as crossing each other.
-int sign_tol(double v, double tol) { return (v > tol) - (v < -tol); }
-
-double plane_tolerance(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, const Vec3& q) {
-  const double scale = std::sqrt(std::max({norm2(b - a), norm2(c - a), norm2(p - a), norm2(q - a)}));
-  return 1e-12 * norm(cross(b - a, c - a)) * scale;
-}
 
 struct Vec2 {
   double x, y;
 };
 
-double orient2d(const Vec2& a, const Vec2& b, const Vec2& c) {
-  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+// Exact sign of (b - a) x (c - a).
+int orient2d_sign(const Vec2& a, const Vec2& b, const Vec2& c) {
+  return sign(orient2d(a.x, a.y, b.x, b.y, c.x, c.y));
 }
 
-// Projection onto the coordinate plane that drops `axis` (chosen as the dominant
-// component of the common normal, so projected triangles keep a non-zero area).
+// Projection onto the coordinate plane that drops `axis`. The order of the kept
+// coordinates makes orient2d of a projected triangle equal to the `axis` component
+// of its normal (b - a) x (c - a).
 Vec2 project(const Vec3& p, int axis) {
   if (axis == 0) return {p.y, p.z};
   if (axis == 1) return {p.z, p.x};
   return {p.x, p.y};
 }
 
-int dominant_axis(const Vec3& n) {
-  const double ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
-  if (ax >= ay && ax >= az) return 0;
-  return ay >= az ? 1 : 2;
+// Component `axis` of the normal (b - a) x (c - a), with exact sign.
+double normal_component(const Vec3& a, const Vec3& b, const Vec3& c, int axis) {
+  const Vec2 a2 = project(a, axis), b2 = project(b, axis), c2 = project(c, axis);
+  return orient2d(a2.x, a2.y, b2.x, b2.y, c2.x, c2.y);
+}
+
+// Exactly collinear (or coincident) points: all three components of the normal
+// vanish, i.e. all three coordinate projections are collinear.
+bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return normal_component(a, b, c, 2) == 0.0 && normal_component(a, b, c, 0) == 0.0 &&
+         normal_component(a, b, c, 1) == 0.0;
+}
+
+// For a non-degenerate triangle: the coordinate with the largest normal component.
+// Its exact value is non-zero, so dropping it maps the triangle's plane bijectively
+// (and affinely) onto a coordinate plane.
+int projection_axis(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double nx = std::abs(normal_component(a, b, c, 0));
+  const double ny = std::abs(normal_component(a, b, c, 1));
+  const double nz = std::abs(normal_component(a, b, c, 2));
+  if (nx >= ny && nx >= nz) return 0;
+  return ny >= nz ? 1 : 2;
 }
 
 // p lies on the closed segment [a, b], given that the three points are collinear.
@@ -63,10 +73,11 @@ bool on_segment_2d(const Vec2& a, const Vec2& b, const Vec2& p) {
 }
 
 // Closed segments [p1, q1] and [p2, q2] share a point (classic orientation test with
-// the collinear special cases, Cormen et al. 33.1).
+// the collinear special cases, Cormen et al. 33.1). Also correct when either segment
+// is a single point.
 bool segments_intersect_2d(const Vec2& p1, const Vec2& q1, const Vec2& p2, const Vec2& q2) {
-  const int d1 = sign(orient2d(p2, q2, p1)), d2 = sign(orient2d(p2, q2, q1));
-  const int d3 = sign(orient2d(p1, q1, p2)), d4 = sign(orient2d(p1, q1, q2));
+  const int d1 = orient2d_sign(p2, q2, p1), d2 = orient2d_sign(p2, q2, q1);
+  const int d3 = orient2d_sign(p1, q1, p2), d4 = orient2d_sign(p1, q1, q2);
   if (d1 * d2 < 0 && d3 * d4 < 0) return true;
   return (d1 == 0 && on_segment_2d(p2, q2, p1)) || (d2 == 0 && on_segment_2d(p2, q2, q1)) ||
          (d3 == 0 && on_segment_2d(p1, q1, p2)) || (d4 == 0 && on_segment_2d(p1, q1, q2));
@@ -74,24 +85,32 @@ bool segments_intersect_2d(const Vec2& p1, const Vec2& q1, const Vec2& p2, const
 
 // p inside the closed triangle (a, b, c) of either orientation, non-degenerate.
 bool point_in_triangle_2d(const Vec2& p, const Vec2& a, const Vec2& b, const Vec2& c) {
-  const int s0 = sign(orient2d(a, b, p)), s1 = sign(orient2d(b, c, p)), s2 = sign(orient2d(c, a, p));
+  const int s0 = orient2d_sign(a, b, p), s1 = orient2d_sign(b, c, p), s2 = orient2d_sign(c, a, p);
   const bool has_neg = s0 < 0 || s1 < 0 || s2 < 0, has_pos = s0 > 0 || s1 > 0 || s2 > 0;
   return !(has_neg && has_pos);
 }
 
-bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c) {
-  return cross(b - a, c - a) == Vec3{};
+// Closed 3D segments (possibly single points) share a point. They must be coplanar;
+// then they meet iff their projections onto all three coordinate planes meet: the
+// projections of intersecting segments intersect, and for a plane containing both,
+// dropping a coordinate along which its normal is non-zero is injective on it.
+bool segments_intersect_3d(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2) {
+  if (orient3d(p1, q1, p2, q2) != 0.0) return false;
+  for (int axis = 0; axis < 3; ++axis)
+    if (!segments_intersect_2d(project(p1, axis), project(q1, axis), project(p2, axis),
+                               project(q2, axis)))
+      return false;
+  return true;
 }
 
-// Closed segment [p, q] against the closed, non-degenerate triangle (a, b, c).
-bool segment_intersects_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
-                                 const Vec3& c) {
-  const double tol = plane_tolerance(a, b, c, p, q);
-  const int sp = sign_tol(orient3d(a, b, c, p), tol), sq = sign_tol(orient3d(a, b, c, q), tol);
+// Closed segment [p, q] against the closed, non-degenerate triangle (a, b, c), given
+// sp and sq, the exact signs of orient3d(a, b, c, p) and orient3d(a, b, c, q).
+bool segment_intersects_triangle(const Vec3& p, const Vec3& q, int sp, int sq, const Vec3& a,
+                                 const Vec3& b, const Vec3& c) {
   if (sp * sq > 0) return false;  // both strictly on one side of the plane
   if (sp == 0 && sq == 0) {
     // Coplanar: an endpoint inside the triangle, or the segment crosses an edge.
-    const int axis = dominant_axis(cross(b - a, c - a));
+    const int axis = projection_axis(a, b, c);
     const Vec2 p2 = project(p, axis), q2 = project(q, axis);
     const Vec2 a2 = project(a, axis), b2 = project(b, axis), c2 = project(c, axis);
     return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) ||
@@ -107,13 +126,19 @@ bool segment_intersects_triangle(const Vec3& p, const Vec3& q, const Vec3& a, co
   return !(has_neg && has_pos);
 }
 
-// All three points of one triangle strictly on one side of the other's plane.
-bool strictly_one_side(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
-                       const Vec3& b1, const Vec3& b2) {
-  const double tol = std::max(plane_tolerance(a0, a1, a2, b0, b1), plane_tolerance(a0, a1, a2, b2, b2));
-  const int s0 = sign_tol(orient3d(a0, a1, a2, b0), tol), s1 = sign_tol(orient3d(a0, a1, a2, b1), tol);
-  const int s2 = sign_tol(orient3d(a0, a1, a2, b2), tol);
-  return (s0 > 0 && s1 > 0 && s2 > 0) || (s0 < 0 && s1 < 0 && s2 < 0);
+// Exact signs of the vertices of (b0, b1, b2) relative to the plane of the triangle
+// (a0, a1, a2) (all 0 when that triangle is degenerate).
+struct Sides {
+  int s[3];
+  bool strictly_one_side() const {
+    return (s[0] > 0 && s[1] > 0 && s[2] > 0) || (s[0] < 0 && s[1] < 0 && s[2] < 0);
+  }
+  bool all_zero() const { return s[0] == 0 && s[1] == 0 && s[2] == 0; }
+};
+Sides plane_sides(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0, const Vec3& b1,
+                  const Vec3& b2) {
+  return {{sign(orient3d(a0, a1, a2, b0)), sign(orient3d(a0, a1, a2, b1)),
+           sign(orient3d(a0, a1, a2, b2))}};
 }
 
 Vec3 closest_point_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
@@ -200,39 +225,48 @@ double segment_segment_distance2(const Vec3& p1, const Vec3& q1, const Vec3& p2,
 
 bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
                          const Vec3& b1, const Vec3& b2) {
-  // Bounding-box and plane-side rejections first (Moller 1997, step 1-2): cheap and
-  // exact in the sense that they only reject strictly separated configurations.
+  // Bounding-box and plane-side rejections first (Moller 1997, steps 1-2): cheap, and
+  // exact: they only reject strictly separated configurations.
   const Vec3 alo = cwise_min(a0, cwise_min(a1, a2)), ahi = cwise_max(a0, cwise_max(a1, a2));
   const Vec3 blo = cwise_min(b0, cwise_min(b1, b2)), bhi = cwise_max(b0, cwise_max(b1, b2));
   for (std::size_t k = 0; k < 3; ++k)
     if (ahi[k] < blo[k] || bhi[k] < alo[k]) return false;
-  const bool a_degenerate = is_degenerate(a0, a1, a2), b_degenerate = is_degenerate(b0, b1, b2);
-  if (!a_degenerate && strictly_one_side(a0, a1, a2, b0, b1, b2)) return false;
-  if (!b_degenerate && strictly_one_side(b0, b1, b2, a0, a1, a2)) return false;
+  // Against a degenerate (collinear) triangle every orient3d is exactly 0, so the
+  // side tests are valid before the degeneracy test, and a non-zero side proves the
+  // reference triangle proper: is_degenerate only runs when all three sides are 0.
+  const Sides b_wrt_a = plane_sides(a0, a1, a2, b0, b1, b2);
+  if (b_wrt_a.strictly_one_side()) return false;
+  const Sides a_wrt_b = plane_sides(b0, b1, b2, a0, a1, a2);
+  if (a_wrt_b.strictly_one_side()) return false;
+  const bool a_degenerate = b_wrt_a.all_zero() && is_degenerate(a0, a1, a2);
+  const bool b_degenerate = a_wrt_b.all_zero() && is_degenerate(b0, b1, b2);
   if (a_degenerate && b_degenerate) {
-    // Two collinear point sets: each is the union of its edges. No exact 3D
-    // segment-segment predicate here; a zero squared distance stands in for it.
+    // Two collinear point sets: each is the union of its edges.
     const Vec3 ea[3][2] = {{a0, a1}, {a1, a2}, {a2, a0}};
     const Vec3 eb[3][2] = {{b0, b1}, {b1, b2}, {b2, b0}};
     for (const auto& u : ea)
       for (const auto& v : eb)
-        if (segment_segment_distance2(u[0], u[1], v[0], v[1]) <= 0.0) return true;
+        if (segments_intersect_3d(u[0], u[1], v[0], v[1])) return true;
     return false;
   }
   // Two closed triangles share a point iff an edge of one meets the other: the
   // intersection (a convex set) has an extreme point on the boundary of one of them.
   // A degenerate triangle equals the union of its edges, so only its edges are tested
   // against the other, proper triangle.
-  if (!b_degenerate)
-    if (segment_intersects_triangle(a0, a1, b0, b1, b2) ||
-        segment_intersects_triangle(a1, a2, b0, b1, b2) ||
-        segment_intersects_triangle(a2, a0, b0, b1, b2))
+  if (!b_degenerate) {
+    const int* s = a_wrt_b.s;
+    if (segment_intersects_triangle(a0, a1, s[0], s[1], b0, b1, b2) ||
+        segment_intersects_triangle(a1, a2, s[1], s[2], b0, b1, b2) ||
+        segment_intersects_triangle(a2, a0, s[2], s[0], b0, b1, b2))
       return true;
-  if (!a_degenerate)
-    if (segment_intersects_triangle(b0, b1, a0, a1, a2) ||
-        segment_intersects_triangle(b1, b2, a0, a1, a2) ||
-        segment_intersects_triangle(b2, b0, a0, a1, a2))
+  }
+  if (!a_degenerate) {
+    const int* s = b_wrt_a.s;
+    if (segment_intersects_triangle(b0, b1, s[0], s[1], a0, a1, a2) ||
+        segment_intersects_triangle(b1, b2, s[1], s[2], a0, a1, a2) ||
+        segment_intersects_triangle(b2, b0, s[2], s[0], a0, a1, a2))
       return true;
+  }
   return false;
 }
 

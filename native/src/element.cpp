@@ -8,12 +8,11 @@
 namespace vitrify {
 
 Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box,
-                    double snap, int threads) {
+                    int threads) {
   if (grains.size() != poses.size()) throw std::invalid_argument("cut_element: one pose per grain is required");
-  if (!(snap >= 0)) throw std::invalid_argument("cut_element: snap must be >= 0");
   std::vector<ElementGrain> clipped(grains.size());
   parallel_for(grains.size(), threads, [&](std::size_t i) {
-    ClipResult r = clip_mesh_to_box(grains[i].mesh.transformed(poses[i]), box, snap);
+    ClipResult r = clip_mesh_to_box(grains[i].mesh.transformed(poses[i]), box);
     ElementGrain& g = clipped[i];
     g.id = grains[i].id;
     g.cut = r.cut;

@@ -360,11 +360,14 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
       only[static_cast<std::size_t>(axis)] = d[static_cast<std::size_t>(axis)];
       return only;
     };
+    // Step lengths: halved on a blocked move, grown by half on success. The floor
+    // matters most: much below 2 % of the grain size grains creep in tiny steps and
+    // the packing densifies slowly and jams early; much above, the last gaps cannot
+    // be closed (measured in docs/packing.md).
     std::vector<double> step(n, 0.25 * mean_size);
-    const double min_step = 1e-3 * mean_size;
+    const double min_step = 0.02 * mean_size;
     Arrangement::Candidate cand;
-    double best = fraction;
-    int stall = 0;
+    std::vector<double> history;  // fraction after each sweep
     const double f0 = fraction;
     bool reached = false;
     std::vector<std::size_t> order(n);
@@ -421,20 +424,27 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
           arr.commit(i, cand, vin);
           fraction = f_new;
           ++st.compaction_moves_accepted;
-          step[i] = std::min(1.25 * step[i], std::max(0.5 * mean_size, 0.25 * d));
+          step[i] = std::min(1.5 * step[i], std::max(0.5 * mean_size, 0.25 * d));
           break;
         }
         if (fraction >= target - tol) { reached = true; break; }
       }
       report.report(std::clamp((fraction - f0) / (target - f0), 0.0, 1.0) * (params.relax ? 0.7 : 1.0));
-      if (fraction > best + 1e-6) { best = fraction; stall = 0; }
-      else if (++stall >= 40) break;  // jammed: no measurable progress in 40 sweeps
+      history.push_back(fraction);
+      // Jammed: at the rate of the last 50 sweeps the target would not be reached
+      // within the sweeps left (or there is no progress at all).
+      constexpr std::size_t kWindow = 50;
+      if (!reached && history.size() > kWindow) {
+        const double rate = (fraction - history[history.size() - 1 - kWindow]) / kWindow;
+        const double left = params.max_compaction_sweeps - sweep - 1.0;
+        if (!(rate > 0) || (target - fraction) / rate > left) break;
+      }
     }
     if (!reached)
       throw UnreachableFraction("grain volume fraction " + fmt(target, 3) + " could not be reached: compaction " +
-                                    "jammed at " + fmt(best, 4) + " after " + std::to_string(st.compaction_sweeps) +
-                                    " sweeps",
-                                best);
+                                    "jammed at " + fmt(fraction, 4) + " after " +
+                                    std::to_string(st.compaction_sweeps) + " sweeps",
+                                fraction);
   }
   st.compaction_seconds = seconds_since(t0);
   st.octants_before_relax = octant_fractions(grains, arr.poses(), box);

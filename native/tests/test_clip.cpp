@@ -4,6 +4,7 @@
 
 #include "mesh_fixtures.h"
 #include "vitrify/clip.h"
+#include "vitrify/grains.h"
 #include "vitrify/hull.h"
 #include "vitrify/random.h"
 
@@ -132,6 +133,48 @@ TEST(ClipToBox, RandomConvexPolyhedraMatchMonteCarlo) {
     EXPECT_NEAR(signed_volume(r.mesh), mc, 4 * std::sqrt(mc * (1 - mc) / n) + 1e-4);
     EXPECT_NEAR(volume_inside_box(hull, box), signed_volume(r.mesh), 1e-14);
   }
+}
+
+}  // namespace
+}  // namespace vitrify
+
+namespace vitrify {
+namespace {
+
+// Randomized robustness: grains placed so that a vertex lies exactly on a box face,
+// or within 1e-12 or 1e-7 of it (where cut points cluster), must still give closed,
+// valid meshes whose volumes add up with the complementary cut.
+TEST(ClipToBox, GrainsWithVerticesOnAndNearFacesStayValid) {
+  std::vector<Grain> pool;
+  for (int i = 0; i < 40; ++i) pool.push_back(make_grain(static_cast<GrainShape>(i % 4), 40.0, {}, 9, i));
+  Rng rng(123);
+  const Aabb box{{0, 0, 0}, {160, 160, 160}};
+  int checked = 0;
+  for (int it = 0; it < 3000; ++it) {
+    const Grain& g = pool[rng.below(pool.size())];
+    Pose p;
+    p.rotation = rng.rotation();
+    p.translation = {rng.uniform(-30, 190), rng.uniform(-30, 190), rng.uniform(-30, 190)};
+    const int mode = static_cast<int>(rng.below(4));
+    const std::size_t axis = rng.below(3);
+    const double face = rng.bernoulli(0.5) ? 0.0 : 160.0;
+    if (mode > 0) {
+      const Vec3 v = p.rotation * g.mesh.vertices[rng.below(g.mesh.vertices.size())];
+      const double eps = (mode == 1 ? 0.0 : mode == 2 ? 1e-12 : 1e-7) * (rng.bernoulli(0.5) ? 1 : -1);
+      p.translation[axis] = face - v[axis] + eps;
+    }
+    const TriMesh w = g.mesh.transformed(p);
+    const ClipResult r = clip_mesh_to_box(w, box);
+    if (r.mesh.triangles.empty()) continue;
+    ++checked;
+    ASSERT_VALID_MESH(r.mesh) << "iteration " << it << ", mode " << mode;
+    // Volume of the part inside plus the part beyond the face plane = whole grain, up
+    // to the clipper's snap floor (vertices move by <= 1e-6 of the size: ~1e-9 in volume).
+    const Vec3 n = axis == 0 ? Vec3{1, 0, 0} : axis == 1 ? Vec3{0, 1, 0} : Vec3{0, 0, 1};
+    const ClipResult below = clip_mesh(w, {n, face}), above = clip_mesh(w, {-n, -face});
+    EXPECT_NEAR(signed_volume(below.mesh) + signed_volume(above.mesh), g.volume, 1e-8 * g.volume);
+  }
+  EXPECT_GT(checked, 500);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -353,6 +354,310 @@ TEST(WindingNumber, InsideOutsideCubeAndSphere) {
   // Half-space test near a face: just inside / just outside.
   EXPECT_NEAR(winding_number(cube, {0.5, 0.5, 1 - 1e-6}), 1.0, 1e-9);
   EXPECT_NEAR(winding_number(cube, {0.5, 0.5, 1 + 1e-6}), 0.0, 1e-9);
+}
+
+// ---- Exact configurations: slivers and nearly coplanar neighbours -----------------
+//
+// Independent exact oracle: coordinates as exact integers (a common power-of-two
+// scaling of the doubles) and the separating-axis test in arbitrary precision.
+
+__extension__ typedef unsigned __int128 U128;  // __extension__: quiet under -Wpedantic
+
+// Minimal signed arbitrary-precision integer (sign-magnitude, 32-bit limbs): only
+// what an exact determinant of scaled doubles needs.
+struct BigInt {
+  int sgn = 0;                     // -1, 0, +1
+  std::vector<std::uint32_t> mag;  // little-endian, no leading zero limbs
+
+  static int cmp_mag(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
+    if (a.size() != b.size()) return a.size() < b.size() ? -1 : 1;
+    for (std::size_t i = a.size(); i-- > 0;)
+      if (a[i] != b[i]) return a[i] < b[i] ? -1 : 1;
+    return 0;
+  }
+  static void trim(std::vector<std::uint32_t>& a) {
+    while (!a.empty() && a.back() == 0) a.pop_back();
+  }
+  static std::vector<std::uint32_t> add_mag(const std::vector<std::uint32_t>& a,
+                                            const std::vector<std::uint32_t>& b) {
+    std::vector<std::uint32_t> r(std::max(a.size(), b.size()) + 1, 0);
+    std::uint64_t carry = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      const std::uint64_t s = carry + (i < a.size() ? a[i] : 0) + (i < b.size() ? b[i] : 0);
+      r[i] = static_cast<std::uint32_t>(s);
+      carry = s >> 32;
+    }
+    trim(r);
+    return r;
+  }
+  static std::vector<std::uint32_t> sub_mag(const std::vector<std::uint32_t>& a,
+                                            const std::vector<std::uint32_t>& b) {  // a >= b
+    std::vector<std::uint32_t> r(a.size(), 0);
+    std::int64_t borrow = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      std::int64_t d = std::int64_t{a[i]} - (i < b.size() ? std::int64_t{b[i]} : 0) - borrow;
+      borrow = d < 0;
+      if (d < 0) d += std::int64_t{1} << 32;
+      r[i] = static_cast<std::uint32_t>(d);
+    }
+    trim(r);
+    return r;
+  }
+
+  // m * 2^shift for an integer m and shift >= 0.
+  static BigInt from_scaled(std::int64_t m, int shift) {
+    BigInt r;
+    if (m == 0) return r;
+    r.sgn = m < 0 ? -1 : 1;
+    std::uint64_t u = m < 0 ? std::uint64_t(0) - static_cast<std::uint64_t>(m) : static_cast<std::uint64_t>(m);
+    r.mag.assign(static_cast<std::size_t>(shift / 32), 0);
+    const int bits = shift % 32;
+    const U128 w = static_cast<U128>(u) << bits;
+    for (int k = 0; k < 3; ++k) r.mag.push_back(static_cast<std::uint32_t>(w >> (32 * k)));
+    trim(r.mag);
+    return r;
+  }
+
+  BigInt operator-() const {
+    BigInt r = *this;
+    r.sgn = -r.sgn;
+    return r;
+  }
+  friend BigInt operator+(const BigInt& a, const BigInt& b) {
+    if (a.sgn == 0) return b;
+    if (b.sgn == 0) return a;
+    BigInt r;
+    if (a.sgn == b.sgn) {
+      r.sgn = a.sgn;
+      r.mag = add_mag(a.mag, b.mag);
+      return r;
+    }
+    const int c = cmp_mag(a.mag, b.mag);
+    if (c == 0) return r;
+    r.sgn = c > 0 ? a.sgn : b.sgn;
+    r.mag = c > 0 ? sub_mag(a.mag, b.mag) : sub_mag(b.mag, a.mag);
+    return r;
+  }
+  friend BigInt operator-(const BigInt& a, const BigInt& b) { return a + (-b); }
+  friend BigInt operator*(const BigInt& a, const BigInt& b) {
+    BigInt r;
+    if (a.sgn == 0 || b.sgn == 0) return r;
+    r.sgn = a.sgn * b.sgn;
+    std::vector<std::uint64_t> acc(a.mag.size() + b.mag.size() + 1, 0);
+    for (std::size_t i = 0; i < a.mag.size(); ++i) {
+      std::uint64_t carry = 0;
+      for (std::size_t j = 0; j < b.mag.size(); ++j) {
+        const std::uint64_t t = acc[i + j] + std::uint64_t{a.mag[i]} * b.mag[j] + carry;
+        acc[i + j] = t & 0xffffffffu;
+        carry = t >> 32;
+      }
+      for (std::size_t k = i + b.mag.size(); carry != 0; ++k) {
+        const std::uint64_t t = acc[k] + carry;
+        acc[k] = t & 0xffffffffu;
+        carry = t >> 32;
+      }
+    }
+    r.mag.assign(acc.begin(), acc.end());
+    trim(r.mag);
+    return r;
+  }
+};
+
+// The doubles of one predicate call as exact integers: every value is m * 2^e with
+// |m| < 2^53; all are scaled by the same power of two 2^-emin (which preserves the
+// sign of a homogeneous determinant) so that they become integers.
+std::vector<BigInt> to_common_integers(const std::vector<double>& xs) {
+  int emin = 1 << 20;
+  for (double x : xs)
+    if (x != 0.0) {
+      int e;
+      std::frexp(x, &e);
+      emin = std::min(emin, e - 53);
+    }
+  std::vector<BigInt> out;
+  for (double x : xs) {
+    if (x == 0.0) {
+      out.emplace_back();
+      continue;
+    }
+    int e;
+    const double f = std::frexp(x, &e);
+    const auto m = static_cast<std::int64_t>(std::ldexp(f, 53));
+    out.push_back(BigInt::from_scaled(m, e - 53 - emin));
+  }
+  return out;
+}
+
+struct BigVec {
+  BigInt x, y, z;
+};
+BigVec operator-(const BigVec& a, const BigVec& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+BigVec big_cross(const BigVec& a, const BigVec& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+BigInt big_dot(const BigVec& a, const BigVec& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+bool is_zero(const BigVec& a) { return a.x.sgn == 0 && a.y.sgn == 0 && a.z.sgn == 0; }
+
+std::array<std::array<BigVec, 3>, 2> to_big(const Tri& a, const Tri& b) {
+  std::vector<double> xs;
+  for (const Tri* t : {&a, &b})
+    for (const Vec3& p : *t) xs.insert(xs.end(), {p.x, p.y, p.z});
+  const std::vector<BigInt> v = to_common_integers(xs);
+  std::array<std::array<BigVec, 3>, 2> out;
+  for (std::size_t t = 0; t < 2; ++t)
+    for (std::size_t i = 0; i < 3; ++i)
+      out[t][i] = {v[9 * t + 3 * i], v[9 * t + 3 * i + 1], v[9 * t + 3 * i + 2]};
+  return out;
+}
+
+// Exact: some axis among the two normals and the nine edge-edge cross products
+// strictly separates the closed triangles (or segments, given as (p, q, q)). A
+// separating axis proves disjointness. Conversely, for non-degenerate triangles that
+// are not coplanar these axes include every facet normal of the Minkowski difference,
+// so "no separating axis" proves that they intersect.
+bool exact_separated(const Tri& a, const Tri& b) {
+  const auto big = to_big(a, b);
+  const auto& A = big[0];
+  const auto& B = big[1];
+  std::vector<BigVec> axes = {big_cross(A[1] - A[0], A[2] - A[0]), big_cross(B[1] - B[0], B[2] - B[0])};
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      axes.push_back(big_cross(A[(i + 1) % 3] - A[i], B[(j + 1) % 3] - B[j]));
+  for (const BigVec& n : axes) {
+    if (is_zero(n)) continue;
+    std::array<BigInt, 3> pa, pb;
+    for (std::size_t i = 0; i < 3; ++i) {
+      pa[i] = big_dot(n, A[i]);
+      pb[i] = big_dot(n, B[i]);
+    }
+    auto less = [](const BigInt& x, const BigInt& y) { return (x - y).sgn < 0; };
+    const BigInt amin = std::min({pa[0], pa[1], pa[2]}, less), amax = std::max({pa[0], pa[1], pa[2]}, less);
+    const BigInt bmin = std::min({pb[0], pb[1], pb[2]}, less), bmax = std::max({pb[0], pb[1], pb[2]}, less);
+    if (less(amax, bmin) || less(bmax, amin)) return true;
+  }
+  return false;
+}
+
+// Exact classification of a pair for the oracle: both proper triangles and not coplanar.
+bool exact_general_position(const Tri& a, const Tri& b) {
+  const auto big = to_big(a, b);
+  const BigVec na = big_cross(big[0][1] - big[0][0], big[0][2] - big[0][0]);
+  const BigVec nb = big_cross(big[1][1] - big[1][0], big[1][2] - big[1][0]);
+  if (is_zero(na) || is_zero(nb)) return false;
+  for (const BigVec& p : big[1])
+    if (big_dot(na, p - big[0][0]).sgn != 0) return true;
+  return false;
+}
+
+TEST(TrianglesIntersect, SliverTrianglesFromPlaneClippingAreDisjoint) {
+  // A real false positive of the self-intersection check: two slivers (the last two
+  // vertices of `a` are 6e-7 apart on a 40-unit triangle) from a clipped convex
+  // polyhedron. Every vertex of `a` lies >= 2.5e-13 below the plane of `b`, and `b`
+  // lies >= 3.7e-10 above the plane of `a` (exact values). The first margin is
+  // inside the old 1e-12 relative dead band; for the second, the sliver's tiny normal
+  // (|n| ~ 4e-6 against edge products ~1600) makes plain double orient3d against
+  // its plane mostly rounding noise.
+  const Tri a{Vec3{0, 154.30268232378538, 72.182610122439115},
+              Vec3{39.956349558643282, 160, 87.68383869917335},
+              Vec3{39.956348925822986, 160, 87.683838453378698}};
+  const Tri b{Vec3{0, 154.50007233341603, 72.181976953881502},
+              Vec3{36.377895029612688, 160, 86.293925967818822},
+              Vec3{0, 154.51224396336264, 72.181937910905646}};
+  ASSERT_TRUE(exact_general_position(a, b));
+  ASSERT_TRUE(exact_separated(a, b));  // independent exact certificate of disjointness
+  expect_intersect_all_orders(a, b, false);
+  EXPECT_GT(ttd(a, b), 0.0);
+  // Controls: sharing a vertex, the slivers do meet.
+  expect_intersect_all_orders(a, Tri{a[0], b[1], b[2]}, true);
+  expect_intersect_all_orders(Tri{b[0], a[2], b[2]}, b, true);
+}
+
+TEST(TrianglesIntersect, NearlyCoplanarFacetNeighboursSharingAVertex) {
+  // Two triangles of one triangulated (nearly planar) facet of a convex polyhedron,
+  // sharing vertex P4. check_mesh tests the edge opposite the shared vertex in each
+  // against the other triangle; neither may touch. The edges lie ~1e-14 (relative)
+  // off the other triangle's plane, so plain double orient3d classifies their sides
+  // and Pluecker signs by rounding noise (and reports a crossing), which the old
+  // code papered over with a 1e-12 dead band; the exact predicates need none.
+  const Vec3 p1{19.34878306964475, 22.409706731662556, 17.045272155678205};
+  const Vec3 p2{17.459369988728621, 13.537956345796998, 23.769689015365604};
+  const Vec3 p4{-21.570381134236115, 21.557801034861601, -18.742898910924811};
+  const Vec3 p5{-16.259553697321856, -17.015419183910513, 22.59077760197659};
+  const Vec3 p10{-25.707966817211997, 17.740904252943007, -18.823305327422219};
+  const Tri s{p2, p1, p4}, t{p5, p4, p10};
+  const Tri s_opposite{p2, p1, p1}, t_opposite{p10, p5, p5};  // edges as degenerate triangles
+  ASSERT_TRUE(exact_separated(s_opposite, t));  // independent exact certificates
+  ASSERT_TRUE(exact_separated(t_opposite, s));
+  EXPECT_FALSE(triangles_intersect(p2, p1, p1, p5, p4, p10));
+  EXPECT_FALSE(triangles_intersect(p10, p5, p5, p2, p1, p4));
+  expect_intersect_all_orders(s_opposite, t, false);
+  expect_intersect_all_orders(t_opposite, s, false);
+  expect_intersect_all_orders(s, t, true);  // the shared vertex itself
+}
+
+TEST(TrianglesIntersect, ExactCoplanarTouchOnTiltedPlaneFarFromOrigin) {
+  // Triangles in the plane z = x + 2 y, translated by 2^30 (exact). b's first vertex
+  // is the midpoint of a's edge (8,0,8)-(0,8,16): they touch in exactly one point.
+  const Vec3 off{1 << 30, 1 << 30, 3.0 * (1 << 30)};  // keeps z = x + 2y
+  const Tri a{off + Vec3{0, 0, 0}, off + Vec3{8, 0, 8}, off + Vec3{0, 8, 16}};
+  const Vec3 touch = off + Vec3{4, 4, 12};
+  const Tri b{touch, off + Vec3{8, 8, 24}, off + Vec3{12, 4, 20}};
+  expect_intersect_all_orders(a, b, true);
+  // Slide the touching vertex within the plane by 2^-21 (one ulp of its z, exact in
+  // x and z): into a (overlap) or away from it (a coplanar gap of 2^-21).
+  const double d = std::ldexp(1.0, -21);
+  expect_intersect_all_orders(a, Tri{touch + Vec3{-d, 0, -d}, b[1], b[2]}, true);
+  expect_intersect_all_orders(a, Tri{touch + Vec3{d, 0, d}, b[1], b[2]}, false);
+  // Lift it off the plane by one ulp (up or down): b then meets a's plane only along
+  // its far edge, outside a.
+  for (double dir : {-1.0, 1.0}) {
+    Vec3 lifted = touch;
+    lifted.z = std::nextafter(lifted.z, dir * 1e300);
+    expect_intersect_all_orders(a, Tri{lifted, b[1], b[2]}, false);
+  }
+  // A triangle crossing a's plane with a vertex on a's edge: touching; shifted by
+  // one ulp off the edge (outwards, within the plane), disjoint.
+  expect_intersect_all_orders(a, Tri{touch, off + Vec3{8, 8, 0}, off + Vec3{9, 9, 40}}, true);
+  expect_intersect_all_orders(
+      a, Tri{touch + Vec3{d, 0, d}, off + Vec3{8, 8, 0} + Vec3{d, 0, d}, off + Vec3{9, 9, 40} + Vec3{d, 0, d}}, false);
+}
+
+TEST(TrianglesIntersect, SliversAndNearlyCoplanarPairsMatchExactOracle) {
+  // Random near-degenerate pairs (slivers with vertices ~1e-7 apart, and triangles
+  // laid into the plane of the other in floating point, i.e. a rounding error off
+  // it), compared with the exact separating-axis oracle in general position.
+  Rng rng(77);
+  int n_hit = 0, n_miss = 0;
+  for (int iter = 0; iter < 3000; ++iter) {
+    const Vec3 base = random_point(rng, -50, 50);
+    Tri a, b;
+    if (iter % 2 == 0) {
+      // Sliver a; b a sliver or a proper triangle through the neighbourhood of a.
+      a[0] = base + random_point(rng, -20, 20);
+      a[1] = base + random_point(rng, -20, 20);
+      a[2] = a[1] + random_point(rng, -1e-7, 1e-7);
+      const Vec3 mid = a[0] + (a[1] - a[0]) * rng.uniform(0, 1);
+      b[0] = mid + random_point(rng, -1e-6, 1e-6);
+      b[1] = a[1] + random_point(rng, -1e-6, 1e-6) + (iter % 4 == 0 ? random_point(rng, -5, 5) : Vec3{});
+      b[2] = b[1] + random_point(rng, -1e-7, 1e-7);
+    } else {
+      // b in a's plane up to rounding, overlapping a's edge region.
+      a = {base + random_point(rng, -20, 20), base + random_point(rng, -20, 20),
+           base + random_point(rng, -20, 20)};
+      const Vec3 u = a[1] - a[0], v = a[2] - a[0];
+      for (Vec3& p : b) {
+        const double s = rng.uniform(-0.5, 1.2), t = rng.uniform(-0.5, 1.2);
+        p = a[0] + u * s + v * t;
+      }
+    }
+    if (!exact_general_position(a, b)) continue;
+    const bool separated = exact_separated(a, b);
+    ASSERT_EQ(tti(a, b), !separated) << iter;
+    ASSERT_EQ(tti(b, a), !separated) << iter;
+    (separated ? n_miss : n_hit)++;
+  }
+  EXPECT_GT(n_hit, 300);
+  EXPECT_GT(n_miss, 300);
 }
 
 }  // namespace

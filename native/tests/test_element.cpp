@@ -26,7 +26,7 @@ TEST(Element, CutsCornerEdgeAndFaceGrainsExactly) {
   poses[2].translation = {5, 5, 10};   // on a face: 1/2 inside
   poses[3].translation = {5, 5, 5};    // wholly inside
   poses[4].translation = {20, 5, 5};   // wholly outside: dropped
-  const Element e = cut_element(grains, poses, box, 0.0);
+  const Element e = cut_element(grains, poses, box);
   ASSERT_EQ(e.grains.size(), 4u);
   const double expected[] = {1.0, 2.0, 4.0, 8.0};
   for (std::size_t i = 0; i < 4; ++i) {
@@ -44,8 +44,8 @@ TEST(Element, PaperCaseGrainsAreClosedAndInside) {
   PackingParams pp;
   pp.relax_sweeps = 20;
   const Packing pk = pack_grains(grains, pp, 1);
-  const Element a = cut_element(grains, pk.poses, pp.box, 0.0, 1);
-  const Element b = cut_element(grains, pk.poses, pp.box, 0.0, 2);
+  const Element a = cut_element(grains, pk.poses, pp.box, 1);
+  const Element b = cut_element(grains, pk.poses, pp.box, 2);
   ASSERT_EQ(a.grains.size(), b.grains.size());
   double sum = 0;
   int last_id = -1;

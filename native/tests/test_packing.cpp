@@ -113,11 +113,11 @@ TEST(Packing, PaperCaseReachesFortyPercentWithGaps) {
   EXPECT_GT(pk.stats.compaction_sweeps, 0);
   EXPECT_GT(pk.stats.relaxed_grains, 0);
   expect_gap_respected(grains, pk.poses, p.min_gap);
-  const Element e = cut_element(grains, pk.poses, p.box, 0.0);
+  const Element e = cut_element(grains, pk.poses, p.box);
   EXPECT_NEAR(e.grain_fraction, 0.40, 0.002);
-  // The paper reports 111 grains left after the cut; grain size is defined so that
-  // the same case lands near it (docs/grains.md).
-  EXPECT_GE(e.grains.size(), 100u);
+  // The paper reports 111 grains left after the cut; with the sieve size as grain
+  // size the same case gives 97-113 over seeds 1-10, mean 103 (docs/grains.md).
+  EXPECT_GE(e.grains.size(), 95u);
   EXPECT_LE(e.grains.size(), 120u);
 }
 
@@ -142,7 +142,7 @@ TEST_P(PackingSpecs, ReachTargetWithGaps) {
   const Packing pk = pack_grains(grains, p, 7);
   EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), s.fraction, 0.002);
   expect_gap_respected(grains, pk.poses, p.min_gap);
-  const Element e = cut_element(grains, pk.poses, p.box, 0.0);
+  const Element e = cut_element(grains, pk.poses, p.box);
   EXPECT_NEAR(e.grain_fraction, s.fraction, 0.002);
 }
 

@@ -24,11 +24,10 @@ struct Element {
   double grain_fraction = 0.0;       // grain_volume / box volume
 };
 
-// Clips each posed grain at the box. Vertices within `snap` of a box face are moved
-// onto it, so that no grain face runs parallel to the box within less than `snap`
-// (a sliver the tetrahedral mesher would have to resolve). Deterministic for any
-// thread count.
+// Clips each posed grain at the box (clip_mesh_to_box with the clipper's own snap
+// floor only: snapping vertices further onto the faces can fold nearly flat grain
+// surfaces). Deterministic for any thread count.
 Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box,
-                    double snap, int threads = 0);
+                    int threads = 0);
 
 }  // namespace vitrify
