@@ -177,7 +177,9 @@ TEST(Packing, RelaxationMovesOnlyInnerGrainsAndKeepsTheFraction) {
     bool is_inner = true;
     for (const Vec3& v : w.vertices) is_inner = is_inner && inner.contains(v);
     const bool same = a.poses[i].translation == b.poses[i].translation && a.poses[i].rotation.m == b.poses[i].rotation.m;
-    if (!is_inner) EXPECT_TRUE(same) << "grain " << i << " is cut by the box (or outside) and must stay fixed";
+    if (!is_inner) {
+      EXPECT_TRUE(same) << "grain " << i << " is cut by the box (or outside) and must stay fixed";
+    }
     moved += !same;
   }
   EXPECT_EQ(moved, b.stats.relaxed_grains > 0 ? moved : 0);
