@@ -47,6 +47,9 @@ def test_generate_headless_builds_grains_with_ids(addon, tmp_path):
     mesh = obj.data
     ids = [0] * len(mesh.polygons)
     mesh.attributes["grain_id"].data.foreach_get("value", ids)
+    faces = [0] * len(mesh.polygons)
+    mesh.attributes["box_face"].data.foreach_get("value", faces)
+    assert set(faces) <= {-1, 0, 1, 2, 3, 4, 5} and -1 in faces
 
     from vitrify import pipeline, spec as specmod
 

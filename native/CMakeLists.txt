@@ -15,6 +15,8 @@ add_library(vitrify_core STATIC
   src/bounding_sphere.cpp
   src/collision.cpp
   src/grains.cpp
+  src/lattice.cpp
+  src/arrangement.cpp
   src/packing.cpp
   src/element.cpp
 )

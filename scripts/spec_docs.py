@@ -47,7 +47,8 @@ def render() -> str:
     for key, f in spec.fields():
         default = spec._toml_value(f.default)  # noqa: SLF001
         lines.append(f"| `{key}` | `{default}` | {f.unit or ''} | {allowed(f)} | {f.doc} |")
-    lines += ["", "Cross-field rule: `packing.min_gap_um` must be below a quarter of `grains.size_um`.", "",
+    lines += ["", "Cross-field rule: `packing.min_gap_um` must be below a quarter of `grains.size_um` and at",
+              "least a thousandth of it.", "",
               "The default spec in full:", "", "```toml", spec.to_toml(spec.default_spec()).rstrip(), "```", ""]
     return "\n".join(lines)
 

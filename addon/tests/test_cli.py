@@ -118,3 +118,45 @@ def test_spec_command_prints_applied_spec(tmp_path):
 def test_no_command_is_an_error():
     proc = run_cli()
     assert proc.returncode == 2
+
+
+def test_grains_json_and_box_faces(paper_run):
+    grains = json.loads((paper_run / "grains.json").read_text())["grains"]
+    report = json.loads((paper_run / "report.json").read_text())
+    assert len(grains) == 125
+    assert sum(g["in_box"] for g in grains) == report["grains_in_box"]
+    total = sum(g["volume_in_box_um3"] for g in grains)
+    assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)
+    for g in grains:
+        r = np.array(g["rotation"])
+        assert np.allclose(r @ r.T, np.eye(3), atol=1e-12)
+    # Cap triangles carry their box face and lie exactly on it.
+    v, t, attrs = read_ply(str(paper_run / "grains.ply"))
+    faces = attrs["box_face"]
+    assert set(np.unique(faces)) <= {-1, 0, 1, 2, 3, 4, 5}
+    for face in range(6):
+        tri = t[faces == face]
+        assert len(tri), face  # a dense element touches all six faces
+        axis, value = face // 2, (0.0 if face % 2 == 0 else 160.0)
+        assert np.all(v[tri.ravel(), axis] == value)
+    surface = t[faces == -1]
+    off_faces = np.ones(len(surface), bool)
+    for axis in range(3):
+        for value in (0.0, 160.0):
+            off_faces &= ~np.all(v[surface][:, :, axis] == value, axis=1)
+    assert off_faces.all()  # no grain-surface triangle lies in a box face
+
+
+def test_bad_output_directory_exits_2_before_running(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    proc = run_cli("generate", "-o", str(target), "-q")
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"vitrify: invalid input: --output {target}: exists and is not a directory"
+
+
+def test_usage_errors_are_one_line():
+    proc = run_cli("generate", "--bogus", "-o", "x")
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "unrecognized arguments: --bogus" in proc.stderr

@@ -43,3 +43,51 @@ def test_progress_callback_can_cancel():
     with pytest.raises(nat.Cancelled):
         pipeline.run(s, progress=progress)
     assert "packing" in calls
+
+
+def test_progress_returning_none_does_not_cancel_and_errors_propagate():
+    from vitrify import pipeline, spec
+
+    s = spec.validate({"grains": {"count": 30}, "element": {"size_um": 90.0}, "packing": {"relax_sweeps": 5}})
+    stages = []
+    result = pipeline.run(s, progress=lambda stage, f: stages.append(stage))  # returns None
+    assert len(result.element.grains) > 0
+    assert {"grains", "packing", "cut"} <= set(stages)
+
+    class Boom(Exception):
+        pass
+
+    def explode(stage, fraction):
+        if stage == "packing":
+            raise Boom("from the callback")
+        return True
+
+    with pytest.raises(Boom):
+        pipeline.run(s, progress=explode)
+
+
+def test_unreachable_fraction_carries_best():
+    nat = native.load()
+    from vitrify import pipeline, spec
+
+    s = spec.validate({"grains": {"volume_fraction": 0.9}})
+    g = nat.make_grains(pipeline.grain_params(s, nat), 1)
+    with pytest.raises(nat.UnreachableFraction) as err:
+        nat.pack_grains(g, pipeline.packing_params(s, nat), 1)
+    assert 0.3 < err.value.best < 0.9
+    assert "0.900" in str(err.value)
+
+
+@pytest.mark.parametrize("overrides", [
+    {"grains": {"shape": "mixed", "count": 60}, "element": {"size_um": 120.0}},
+    {"grains": {"shape": "hexahedron", "count": 60, "volume_fraction": 0.3},
+     "element": {"size_um": [150.0, 120.0, 100.0]}, "packing": {"rotations": False}},
+    {"grains": {"volume_fraction": 0.3}, "packing": {"compact_toward": "plane", "plane_axis": "y"}},
+])
+def test_other_specs_through_the_pipeline(overrides):
+    from vitrify import pipeline, spec
+
+    s = spec.validate(overrides)
+    r = pipeline.run(s).report()
+    assert r["grain_volume_fraction"] == pytest.approx(s["grains"]["volume_fraction"], abs=0.002)
+    assert r["packing"]["face_clearance_violations"] == 0

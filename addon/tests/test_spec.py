@@ -42,6 +42,7 @@ def test_partial_spec_fills_defaults_and_keeps_values():
     ("grains = 3\n", "grains", "expected a table"),
     ("[packing]\nmin_gap_um = 20.0\n", "packing.min_gap_um", "quarter of grains.size_um"),
     ("[packing]\nmin_gap_um = nan\n", "packing.min_gap_um", "must be"),
+    ("[packing]\nmin_gap_um = 0.01\n", "packing.min_gap_um", "thousandth of grains.size_um"),
 ])
 def test_invalid_values_name_the_key_and_what_is_allowed(text, key, fragment):
     with pytest.raises(SpecError) as err:
@@ -72,7 +73,7 @@ def test_toml_round_trip_is_exact():
     s = specmod.parse("seed = 11\n[element]\nsize_um = [100.5, 90.0, 80.25]\n[grains]\nshape = \"mixed\"\n")
     text = specmod.to_toml(s)
     assert specmod.parse(text) == s
-    assert "# Mean grain size" in text  # documented keys
+    assert "# Nominal grain size" in text  # documented keys
     assert specmod.parse(specmod.to_toml(s, comments=False)) == s
 
 

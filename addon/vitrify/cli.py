@@ -8,6 +8,7 @@ stderr, without a traceback (``--debug`` shows it).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -42,19 +43,32 @@ class _Progress:
         return True
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the command's one-line error format (exit status 2)."""
+
+    def error(self, message):
+        self.exit(EXIT_INVALID, f"vitrify: invalid input: {message} (see '{self.prog} --help')\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="vitrify",
         description="Model volumetric structure elements of vitrified CBN grinding wheels "
                     "(grains, packing, box cut). Lengths are in micrometres.")
     p.add_argument("--version", action="version", version=f"vitrify {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    # Also accepted after the command; SUPPRESS keeps it from resetting the value
+    # given before the command.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     g = sub.add_parser(
-        "generate", help="generate a structure element",
+        "generate", parents=[common], help="generate a structure element",
         description="Generate a structure element from SPEC (TOML; the paper's first element, "
-                    "Fig. 16 left, when omitted) and write DIR/grains.ply and DIR/report.json. "
+                    "Fig. 16 left, when omitted) and write DIR/grains.ply, "
+                    "DIR/grains.json (every grain and its pose) and DIR/report.json. "
                     "DIR/report.json is written last: its presence marks a complete run.")
     g.add_argument("spec", nargs="?", metavar="SPEC.toml",
                    help="specification file (default: the built-in paper case; see 'vitrify spec')")
@@ -64,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="worker threads (0 = all cores); results do not depend on it")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
-    s = sub.add_parser("spec", help="print a specification with all defaults filled in",
+    s = sub.add_parser("spec", parents=[common], help="print a specification with all defaults filled in",
                        description="Print SPEC (or the built-in default) as applied, with every key "
                                    "and a comment on each; a starting point for your own spec.")
     s.add_argument("spec", nargs="?", metavar="SPEC.toml", help="specification file to check and expand")
@@ -80,6 +94,18 @@ def _load_spec(path: str | None, seed: int | None) -> dict:
     return specmod.validate(data)
 
 
+def _check_output_dir(path: str) -> None:
+    """Fail before the run, not after it, when DIR cannot take the outputs."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise _Invalid(f"--output {path}: exists and is not a directory")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise _Invalid(f"--output {path}: cannot create it ({exc.strerror})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise _Invalid(f"--output {path}: not writable")
+
+
 def _generate(args) -> int:
     from .outputs import write_outputs
     from .pipeline import run
@@ -87,6 +113,7 @@ def _generate(args) -> int:
     spec = _load_spec(args.spec, args.seed)
     if args.threads < 0:
         raise _Invalid("--threads must be >= 0")
+    _check_output_dir(args.output)
     result = run(spec, progress=_Progress(sys.stderr, args.quiet), threads=args.threads)
     paths = write_outputs(result, args.output)
     if not args.quiet:

@@ -1,4 +1,5 @@
-"""Writes a run's files. Everything is first written to a staging directory inside
+"""Writes a run's files (grains.ply, grains.json, report.json). Everything is first
+written to a staging directory inside
 the output directory and then moved into place; ``report.json`` is removed first and
 moved last, so a directory with a ``report.json`` always holds a complete, consistent
 set of outputs, and a failed run leaves the previous outputs untouched.
@@ -12,31 +13,48 @@ import shutil
 import tempfile
 import time
 
-import numpy as np
-
 from . import __version__
+from .meshes import element_arrays
 from .plyio import ply_bytes
 
 REPORT = "report.json"
 
 
 def element_grains_ply(element) -> bytes:
-    """All box-cut grains in one PLY: one closed component per grain, per-face grain_id."""
-    verts, tris, ids = [], [], []
-    offset = 0
-    for g in element.grains:
-        v, t = g.vertices, g.triangles
-        verts.append(v)
-        tris.append(t + offset)
-        ids.append(np.full(len(t), g.id, dtype=np.int32))
-        offset += len(v)
-    v = np.concatenate(verts) if verts else np.zeros((0, 3))
-    t = np.concatenate(tris) if tris else np.zeros((0, 3), dtype=np.int32)
-    i = np.concatenate(ids) if ids else np.zeros(0, dtype=np.int32)
+    """All box-cut grains in one PLY: one closed component per grain, per-face
+    ``grain_id`` and ``box_face`` (the box face a cap triangle lies on: 0 x-min,
+    1 x-max, 2 y-min, 3 y-max, 4 z-min, 5 z-max; -1 on a grain's own surface)."""
+    a = element_arrays(element)
     lo, hi = element.box
     comment = (f"Vitrify {__version__}: box-cut grains in micrometres\n"
-               f"box {lo[0]:g} {lo[1]:g} {lo[2]:g} {hi[0]:g} {hi[1]:g} {hi[2]:g}")
-    return ply_bytes(v, t, {"grain_id": i}, comment)
+               f"box {' '.join(f'{x:.17g}' for x in (*lo, *hi))}")
+    return ply_bytes(a.vertices, a.triangles, {"grain_id": a.grain_id, "box_face": a.box_face}, comment)
+
+
+def grains_json(result) -> dict:
+    """Every grain created, with its pose in the arrangement (before the cut): what a
+    later stage or an analysis needs to rebuild or inspect the uncut grains."""
+    in_box = {g.id: g for g in result.element.grains}
+    rotations = result.packing.rotations
+    translations = result.packing.translations
+    grains = []
+    for i, g in enumerate(result.grains):
+        cut = in_box.get(g.id)
+        centre, radius = g.bounding_sphere
+        grains.append({
+            "id": g.id,
+            "shape": g.shape,
+            "sieve_size_um": g.size,
+            "volume_um3": g.volume,
+            "centroid_um": translations[i].tolist(),
+            "rotation": rotations[i].tolist(),
+            "bounding_sphere_local_um": {"center": list(centre), "radius": radius},
+            "in_box": cut is not None,
+            "volume_in_box_um3": cut.volume if cut is not None else 0.0,
+            "cut_by_box": bool(cut.cut) if cut is not None else False,
+        })
+    return {"version": __version__, "frame": "world = rotation @ local + centroid; local vertices "
+            "are centred on the grain's centroid", "grains": grains}
 
 
 def write_outputs(result, out_dir: str) -> dict[str, str]:
@@ -45,7 +63,10 @@ def write_outputs(result, out_dir: str) -> dict[str, str]:
     os.makedirs(out_dir, exist_ok=True)
     staging = tempfile.mkdtemp(prefix=".vitrify-partial-", dir=out_dir)
     try:
-        files = {"grains.ply": element_grains_ply(result.element)}
+        files = {
+            "grains.ply": element_grains_ply(result.element),
+            "grains.json": (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"),
+        }
         for name, data in files.items():
             with open(os.path.join(staging, name), "wb") as fh:
                 fh.write(data)

@@ -89,12 +89,18 @@ class Result:
             "octant_index": "ix + 2*iy + 4*iz, where i = 0 for the lower and 1 for the upper half",
             "octant_spread": max(octants) - min(octants),
             "octant_grain_fractions_before_relaxation": list(st["octants_before_relax"]),
+            "core_grain_fraction": st["core_fraction"],
+            "core_grain_fraction_before_relaxation": st["core_fraction_before_relax"],
+            "core_definition": "central box of half the element's edges (1/8 of its volume)",
             "grains": {
-                "mean_size_um": statistics.fmean(sizes),
-                "size_spread": statistics.pstdev(sizes) / statistics.fmean(sizes),
+                "nominal_size_um": self.spec["grains"]["size_um"],
+                "mean_sieve_size_um": statistics.fmean(sizes),
+                "sieve_size_spread": statistics.pstdev(sizes) / statistics.fmean(sizes),
                 "mean_volume_um3": statistics.fmean(g.volume for g in self.grains),
                 "max_bounding_radius_um": max(g.bounding_sphere[1] for g in self.grains),
-                "size_definition": "sieve size (side of the smallest square opening)",
+                "size_definition": "nominal size = upper sieve aperture of the FEPA / ISO 6106 grit "
+                                   "class; a grain's sieve size is the side of the smallest square "
+                                   "opening it passes through",
             },
             "packing": {
                 "initial_fraction": st["initial_fraction"],
@@ -108,6 +114,7 @@ class Result:
                 "relax_sweeps": st["relax_sweeps"],
                 "relax_moves_accepted": st["relax_moves_accepted"],
                 "relax_moves_tried": st["relax_moves_tried"],
+                "face_clearance_violations": st["face_clearance_violations"],
             },
             "timings_s": dict(self.timings_s),
         }
@@ -116,7 +123,14 @@ class Result:
 def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:
     """Run all stages for a validated spec (see ``spec.validate``)."""
     native = _load_native()
-    cb = progress if progress is not None else (lambda stage, fraction: True)
+    if progress is None:
+        def cb(stage, fraction):
+            return True
+    else:
+        # Only an explicit False cancels: a callback that returns nothing (None) must
+        # not stop the run.
+        def cb(stage, fraction):
+            return progress(stage, fraction) is not False
     seed = spec["seed"]
     timings: dict[str, float] = {}
 
@@ -130,18 +144,17 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
         packing = native.pack_grains(grains, params, seed, cb)
     except native.UnreachableFraction as exc:
         # Not a crash: the spec asks for more than the grains can give.
-        err = SpecError("grains.volume_fraction", str(exc))
-        err.best_fraction = exc.best
-        raise err from None
+        raise SpecError("grains.volume_fraction", str(exc)) from None
     timings["packing"] = time.perf_counter() - t
     st = packing.stats
     timings["packing.lattice"] = st["lattice_seconds"]
     timings["packing.compaction"] = st["compaction_seconds"]
     timings["packing.relaxation"] = st["relaxation_seconds"]
 
+    if not cb("cut", 0.0):
+        raise native.Cancelled("cancelled by the caller")
     t = time.perf_counter()
     element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
-    if not cb("cut", 1.0):
-        raise native.Cancelled("cancelled by the caller")
+    cb("cut", 1.0)
     return Result(spec, grains, packing, element, timings)

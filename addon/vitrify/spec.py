@@ -23,6 +23,7 @@ class SpecError(ValueError):
     def __init__(self, key: str, message: str):
         super().__init__(f"{key}: {message}" if key else message)
         self.key = key
+        self.message = message
 
 
 @dataclass(frozen=True)
@@ -54,10 +55,11 @@ SCHEMA: dict[str, Any] = {
                        "'mixed' draws one of the four per grain.",
                        choices=("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")),
         "count": Field("int", 125, "Grains created before the box cut.", minimum=1, maximum=100000),
-        "size_um": _f(46.0, "Mean grain size: sieve size, the side of the smallest square opening a "
-                      "grain passes through.", "um", 0.0, 1e4, True),
-        "size_spread": _f(0.1, "Relative standard deviation of the (log-normal) grain size.", "",
-                          0.0, 1.0),
+        "size_um": _f(46.0, "Nominal grain size as in FEPA / ISO 6106 (B46 = 46): the upper sieve "
+                      "aperture of the grit class; grains' sieve sizes average 0.92 of it.", "um",
+                      0.0, 1e4, True),
+        "size_spread": _f(0.1, "Relative standard deviation of the grains' (log-normal) sieve sizes.",
+                          "", 0.0, 1.0),
         "volume_fraction": _f(0.40, "Grain volume fraction in the element after the cut.", "",
                               0.0, 1.0, True, True),
         "randomization": {
@@ -191,9 +193,15 @@ def _merge(schema: dict, given: dict, prefix: str) -> dict:
 
 def _cross_checks(spec: dict) -> None:
     g, p = spec["grains"], spec["packing"]
+    # Bounds relative to the grain size: a gap near a quarter of it leaves no room to
+    # pack; one below a thousandth of it only forces a needlessly fine mesh later.
     if p["min_gap_um"] >= 0.25 * g["size_um"]:
         raise SpecError("packing.min_gap_um",
                         f"must be smaller than a quarter of grains.size_um ({0.25 * g['size_um']:g} um), "
+                        f"got {p['min_gap_um']:g}")
+    if p["min_gap_um"] < 1e-3 * g["size_um"]:
+        raise SpecError("packing.min_gap_um",
+                        f"must be at least a thousandth of grains.size_um ({1e-3 * g['size_um']:g} um), "
                         f"got {p['min_gap_um']:g}")
 
 
@@ -231,7 +239,7 @@ def load(path: str) -> dict:
         return parse(text, path)
     except SpecError as exc:
         if exc.key:
-            raise SpecError(exc.key, f"{exc.args[0][len(exc.key) + 2:]} (in {path})") from None
+            raise SpecError(exc.key, f"{exc.message} (in {path})") from None
         raise
 
 

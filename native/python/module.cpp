@@ -89,6 +89,9 @@ py::dict stats_dict(const PackingStats& s) {
   d["relax_moves_accepted"] = s.relax_moves_accepted;
   d["octants_before_relax"] = std::vector<double>(s.octants_before_relax.begin(), s.octants_before_relax.end());
   d["octants"] = std::vector<double>(s.octants.begin(), s.octants.end());
+  d["core_fraction_before_relax"] = s.core_fraction_before_relax;
+  d["core_fraction"] = s.core_fraction;
+  d["face_clearance_violations"] = s.face_clearance_violations;
   d["lattice_seconds"] = s.lattice_seconds;
   d["compaction_seconds"] = s.compaction_seconds;
   d["relaxation_seconds"] = s.relaxation_seconds;
@@ -102,19 +105,18 @@ PYBIND11_MODULE(_native, m) {
   m.attr("__version__") = VITRIFY_VERSION;
 
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
-  static py::object unreachable = [&] {
-    py::object cls = py::reinterpret_steal<py::object>(
-        PyErr_NewException("vitrify._native.UnreachableFraction", PyExc_ValueError, nullptr));
-    m.attr("UnreachableFraction") = cls;
-    return cls;
-  }();
+  // UnreachableFraction carries the best fraction found as `best`. The class is a
+  // deliberately leaked reference: a static py::object would be released after the
+  // interpreter is gone (at exit, or when Blender reloads the add-on).
+  static PyObject* unreachable = PyErr_NewException("vitrify._native.UnreachableFraction", PyExc_ValueError, nullptr);
+  m.attr("UnreachableFraction") = py::handle(unreachable);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const UnreachableFraction& e) {
-      py::object err = unreachable(e.what());
+      py::object err = py::handle(unreachable)(e.what());
       err.attr("best") = e.best;
-      PyErr_SetObject(unreachable.ptr(), err.ptr());
+      PyErr_SetObject(unreachable, err.ptr());
     }
   });
 
@@ -252,10 +254,6 @@ PYBIND11_MODULE(_native, m) {
       .def_property_readonly("stats", [](const Packing& p) { return stats_dict(p.stats); });
   m.def("pack_grains", &pack_grains, py::arg("grains"), py::arg("params"), py::arg("seed"),
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>());
-  m.def("posed_vertices", [](const Grain& g, const Packing& p, std::size_t i) {
-    if (i >= p.poses.size()) throw py::index_error("pose index out of range");
-    return vertices_array(g.mesh.transformed(p.poses[i]).vertices);
-  }, py::arg("grain"), py::arg("packing"), py::arg("index"), "World vertices of a grain in a packing.");
 
   // --- stage 3: element -----------------------------------------------------------
   py::class_<ElementGrain>(m, "ElementGrain")
@@ -263,7 +261,12 @@ PYBIND11_MODULE(_native, m) {
       .def_readonly("volume", &ElementGrain::volume)
       .def_readonly("cut", &ElementGrain::cut)
       .def_property_readonly("vertices", [](const ElementGrain& g) { return vertices_array(g.mesh.vertices); })
-      .def_property_readonly("triangles", [](const ElementGrain& g) { return triangles_array(g.mesh.triangles); });
+      .def_property_readonly("triangles", [](const ElementGrain& g) { return triangles_array(g.mesh.triangles); })
+      .def_property_readonly("face_tags", [](const ElementGrain& g) {
+        py::array_t<std::int32_t> a(static_cast<py::ssize_t>(g.face_tags.size()));
+        std::copy(g.face_tags.begin(), g.face_tags.end(), a.mutable_data());
+        return a;
+      }, "Per triangle: box face of a cap (0 x-min, 1 x-max, 2 y-min, 3 y-max, 4 z-min, 5 z-max), -1 grain surface.");
   py::bind_vector<std::vector<ElementGrain>>(m, "ElementGrainList");
   py::class_<Element>(m, "Element")
       .def_readonly("grains", &Element::grains)

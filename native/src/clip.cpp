@@ -10,12 +10,6 @@
 namespace vitrify {
 namespace {
 
-struct Vec2 {
-  double x, y;
-};
-double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
-  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-}
 
 // Inclusive with a tolerance: a loop vertex on (or numerically next to) an ear's
 // edge blocks the ear, otherwise cutting it would leave collinear leftovers.
@@ -93,11 +87,16 @@ bool star_shaped_ccw(const std::vector<Vec2>& p) {
 }
 
 constexpr double kMinRelativeSnap = 1e-6;
+constexpr std::int32_t kSurfaceTag = -1;
 
 }  // namespace
 
-ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
+ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap, const std::vector<std::int32_t>* tags,
+                     std::int32_t cap_tag) {
   ClipResult result;
+  if (tags && tags->size() != mesh.triangles.size())
+    throw std::invalid_argument("clip_mesh: one tag per triangle is required");
+  auto tag_of = [&](std::size_t t) { return tags ? (*tags)[t] : kSurfaceTag; };
   const double nn = norm(plane.normal);
   if (!(nn > 0)) throw std::invalid_argument("clip_mesh: plane normal is zero");
   const Vec3 n = plane.normal / nn;
@@ -128,6 +127,7 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
     result.mesh = mesh;
     for (std::size_t i = 0; i < nv; ++i)
       if (d[i] == 0.0) result.mesh.vertices[i] -= n * (dot(n, mesh.vertices[i]) - off);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) result.tags.push_back(tag_of(t));
     return result;
   }
   if (!any_in) return result;  // everything on or outside the plane
@@ -165,13 +165,15 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
     return id;
   };
 
-  for (const Triangle& t : mesh.triangles) {
+  for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+    const Triangle& t = mesh.triangles[ti];
     const double d0 = d[static_cast<std::size_t>(t[0])], d1 = d[static_cast<std::size_t>(t[1])],
                  d2 = d[static_cast<std::size_t>(t[2])];
     if (d0 >= 0 && d1 >= 0 && d2 >= 0) continue;  // outside, or lying in the plane (the cap replaces it)
     if (d0 <= 0 && d1 <= 0 && d2 <= 0) {
       out.triangles.push_back({keep[static_cast<std::size_t>(t[0])], keep[static_cast<std::size_t>(t[1])],
                                keep[static_cast<std::size_t>(t[2])]});
+      result.tags.push_back(tag_of(ti));
       continue;
     }
     // Sutherland-Hodgman on one triangle: at most a quadrilateral, convex.
@@ -183,7 +185,10 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
       if (da <= 0) poly[m++] = keep[static_cast<std::size_t>(a)];
       if ((da < 0 && db > 0) || (da > 0 && db < 0)) poly[m++] = crossing(a, b);
     }
-    for (int k = 1; k + 1 < m; ++k) out.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+    for (int k = 1; k + 1 < m; ++k) {
+      out.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+      result.tags.push_back(tag_of(ti));
+    }
   }
 
   // Boundary half-edges (those without a twin) all lie in the plane; chained into
@@ -200,9 +205,8 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
   if (next.empty()) return result;
 
   // Plane basis with u x v = n, so that loops counter-clockwise about n are CCW in 2D.
-  const Vec3 helper = std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-  const Vec3 u = normalized(cross(helper, n));
-  const Vec3 v = cross(n, u);
+  Vec3 u, v;
+  orthonormal_basis(n, u, v);
   auto project = [&](std::int32_t id) {
     const Vec3& p = out.vertices[static_cast<std::size_t>(id)];
     return Vec2{dot(p, u), dot(p, v)};
@@ -237,7 +241,8 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
       if (cur == start) break;
     }
     if (cur != start) throw std::runtime_error("clip: cut loop does not close");
-    if (loop.size() >= 3) loops.push_back(std::move(loop));
+    if (loop.size() < 3) throw std::runtime_error("clip: degenerate cut loop (fewer than three vertices)");
+    loops.push_back(std::move(loop));
   }
 
   std::vector<std::vector<Vec2>> loops2d;
@@ -286,6 +291,7 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap) {
       triangulate_polygon(p2, loops[i], out.triangles);
     }
   }
+  result.tags.resize(out.triangles.size(), cap_tag);  // the caps
   return result;
 }
 
@@ -298,16 +304,26 @@ ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap) {
     return result;
   }
   result.mesh = mesh;
-  const Plane planes[6] = {{{1, 0, 0}, box.hi.x},  {{-1, 0, 0}, -box.lo.x}, {{0, 1, 0}, box.hi.y},
-                           {{0, -1, 0}, -box.lo.y}, {{0, 0, 1}, box.hi.z},  {{0, 0, -1}, -box.lo.z}};
-  const double extents[6] = {b.hi.x - box.hi.x, box.lo.x - b.lo.x, b.hi.y - box.hi.y,
-                             box.lo.y - b.lo.y, b.hi.z - box.hi.z, box.lo.z - b.lo.z};
+  result.tags.assign(mesh.triangles.size(), kSurfaceTag);
+  // The snap floor follows the input's size, not the shrinking intermediate meshes,
+  // so that all six faces snap alike.
+  snap = std::max(snap, kMinRelativeSnap * norm(b.size()));
+  const Plane planes[6] = {{{-1, 0, 0}, -box.lo.x}, {{1, 0, 0}, box.hi.x},  {{0, -1, 0}, -box.lo.y},
+                           {{0, 1, 0}, box.hi.y},   {{0, 0, -1}, -box.lo.z}, {{0, 0, 1}, box.hi.z}};
+  const double beyond[6] = {box.lo.x - b.lo.x, b.hi.x - box.hi.x, box.lo.y - b.lo.y,
+                            b.hi.y - box.hi.y, box.lo.z - b.lo.z, b.hi.z - box.hi.z};
   for (int k = 0; k < 6; ++k) {
-    if (extents[k] <= 0) continue;  // bounds do not cross this face
-    ClipResult step = clip_mesh(result.mesh, planes[k], snap);
+    // Faces the bounds do not reach (within the snap) cannot cut or touch the mesh.
+    if (beyond[k] < -snap) continue;
+    ClipResult step = clip_mesh(result.mesh, planes[k], snap, &result.tags, static_cast<std::int32_t>(k));
     if (step.cut) result.cut = true;
     result.mesh = std::move(step.mesh);
-    if (result.mesh.triangles.empty()) { result.mesh.vertices.clear(); break; }
+    result.tags = std::move(step.tags);
+    if (result.mesh.triangles.empty()) {
+      result.mesh.vertices.clear();
+      result.tags.clear();
+      break;
+    }
   }
   return result;
 }

@@ -24,10 +24,6 @@ namespace {
 
 int sign(double v) { return (v > 0.0) - (v < 0.0); }
 
-struct Vec2 {
-  double x, y;
-};
-
 // Exact sign of (b - a) x (c - a).
 int orient2d_sign(const Vec2& a, const Vec2& b, const Vec2& c) {
   return sign(orient2d(a.x, a.y, b.x, b.y, c.x, c.y));

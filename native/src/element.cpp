@@ -18,6 +18,7 @@ Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& p
     g.cut = r.cut;
     g.volume = r.mesh.triangles.empty() ? 0.0 : signed_volume(r.mesh);
     g.mesh = std::move(r.mesh);
+    g.face_tags = std::move(r.tags);
   });
   Element e;
   e.box = box;

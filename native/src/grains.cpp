@@ -1,6 +1,9 @@
 #include "vitrify/grains.h"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <thread>
 #include <cmath>
 #include <stdexcept>
 
@@ -65,15 +68,8 @@ double inradius(const TriMesh& m) {
 
 Vec3 uniform_in_ball(Rng& rng) { return rng.unit_vector() * std::cbrt(rng.uniform()); }
 
-// Unit vector within `max_angle` of n (uniform over the spherical cap).
-Vec3 tilt(const Vec3& n, double max_angle, Rng& rng) {
-  const double cos_a = 1.0 - rng.uniform() * (1.0 - std::cos(max_angle));
-  const double sin_a = std::sqrt(std::max(0.0, 1.0 - cos_a * cos_a));
-  const double phi = rng.uniform(0.0, 2.0 * kPi);
-  const Vec3 h = std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-  const Vec3 u = normalized(cross(n, h)), w = cross(n, u);
-  return n * cos_a + (u * std::cos(phi) + w * std::sin(phi)) * sin_a;
-}
+constexpr double kMinFeatureOfCircumradius = 0.02;
+
 
 void validate(const GrainRandomization& r) {
   auto in01 = [](double x, const char* name) {
@@ -126,19 +122,83 @@ double draw_grain_size(double mean, double spread, std::uint64_t seed, int id) {
   return std::exp(std::log(mean) - 0.5 * s2 + std::sqrt(s2) * rng.normal());
 }
 
+namespace {
+
+// Geometry of a regular solid (circumradius 1) that every grain of that solid uses.
+struct SolidData {
+  std::vector<Vec3> vertices;
+  std::vector<std::pair<std::size_t, std::size_t>> edges;
+  double corner_height = 0.0;  // circumradius - inradius
+  double edge_height = 0.0;    // midradius - inradius
+};
+
+const SolidData& solid_data(GrainShape shape) {
+  // Built once per solid (thread-safe static initialisation).
+  static const std::array<SolidData, 4> table = [] {
+    std::array<SolidData, 4> t;
+    for (int k = 0; k < 4; ++k) {
+      SolidData& d = t[static_cast<std::size_t>(k)];
+      d.vertices = platonic_vertices(static_cast<GrainShape>(k));
+      d.edges = platonic_edges(d.vertices);
+      const double r_in = inradius(convex_hull(d.vertices));
+      double midradius = 0;
+      for (const auto& e : d.edges) midradius += norm((d.vertices[e.first] + d.vertices[e.second]) * 0.5);
+      midradius /= static_cast<double>(d.edges.size());
+      d.corner_height = 1.0 - r_in;
+      d.edge_height = midradius - r_in;
+    }
+    return t;
+  }();
+  return table[static_cast<std::size_t>(shape)];
+}
+
+// Convex hull of `points` without features smaller than `min_feature`: while the
+// shortest edge is shorter, its two ends are replaced by their midpoint; while a
+// triangle is thinner (a vertex closer than that to the line of the opposite edge:
+// a needle facet, or a vertex almost on an edge), that vertex is dropped. Each step
+// removes a point and recomputes the hull, changing the solid by at most a sliver of
+// that thickness. Cut planes passing close to existing vertices or edges otherwise
+// leave nanometre edges and needle facets, which a tetrahedral mesher must resolve.
+TriMesh hull_without_small_features(std::vector<Vec3> points, double min_feature) {
+  for (;;) {
+    TriMesh h = convex_hull(points);
+    if (h.vertices.size() <= 4) return h;
+    double shortest = 1e300, thinnest = 1e300;
+    std::int32_t ea = -1, eb = -1, apex = -1;
+    for (const Triangle& t : h.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const auto p = static_cast<std::size_t>(t[static_cast<std::size_t>(k)]);
+        const auto q = static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)]);
+        const auto r = static_cast<std::size_t>(t[static_cast<std::size_t>((k + 2) % 3)]);
+        const Vec3 pq = h.vertices[q] - h.vertices[p];
+        const double len = norm(pq);
+        if (len < shortest) { shortest = len; ea = static_cast<std::int32_t>(p); eb = static_cast<std::int32_t>(q); }
+        const double height = norm(cross(pq, h.vertices[r] - h.vertices[p])) / len;  // of r above edge pq
+        if (height < thinnest) { thinnest = height; apex = static_cast<std::int32_t>(r); }
+      }
+    points = h.vertices;
+    if (shortest < min_feature) {
+      points[static_cast<std::size_t>(ea)] = (points[static_cast<std::size_t>(ea)] + points[static_cast<std::size_t>(eb)]) * 0.5;
+      points.erase(points.begin() + eb);
+    } else if (thinnest < min_feature) {
+      points.erase(points.begin() + apex);
+    } else {
+      return h;
+    }
+  }
+}
+
+}  // namespace
+
 Grain make_grain(GrainShape shape, double size, const GrainRandomization& rz, std::uint64_t seed, int id) {
   validate(rz);
   if (!(size > 0)) throw std::invalid_argument("grain size must be > 0");
   Rng rng(seed, Stream::Grains, static_cast<std::uint64_t>(id), 2);
-
-  const std::vector<Vec3> base = platonic_vertices(shape);
-  const auto edges = platonic_edges(base);
-  const TriMesh regular = convex_hull(base);
-  const double r_in = inradius(regular);
-  double midradius = 0;
-  for (const auto& e : edges) midradius += norm((base[e.first] + base[e.second]) * 0.5);
-  midradius /= static_cast<double>(edges.size());
-  const double corner_height = 1.0 - r_in, edge_height = midradius - r_in;
+  const SolidData& solid = solid_data(shape);
+  const std::vector<Vec3>& base = solid.vertices;
+  const auto& edges = solid.edges;
+  const double corner_height = solid.corner_height, edge_height = solid.edge_height;
+  const double r_in = 1.0 - corner_height;
 
   // "Randomly changed edge lengths": anisotropic scaling along random axes;
   // "randomly changed angles": independent vertex displacements.
@@ -159,7 +219,7 @@ Grain make_grain(GrainShape shape, double size, const GrainRandomization& rz, st
   const double tilt_max = rz.cut_tilt_deg * kPi / 180.0;
   const double min_offset = 0.5 * r_in * min_scale;
   auto cut = [&](const Vec3& corner, double height, double depth_min, double depth_max) {
-    const Vec3 n = tilt(normalized(corner - c), tilt_max, rng);
+    const Vec3 n = rng.unit_vector_within(normalized(corner - c), tilt_max);
     const double depth = rng.uniform(depth_min, depth_max) * height * min_scale;
     const double offset = std::max(dot(n, corner - c) - depth, min_offset) + dot(n, c);
     ClipResult r = clip_mesh(mesh, {n, offset});
@@ -172,8 +232,9 @@ Grain make_grain(GrainShape shape, double size, const GrainRandomization& rz, st
       cut((v[e.first] + v[e.second]) * 0.5, edge_height, rz.edge_cut_depth_min, rz.edge_cut_depth_max);
 
   // Quickhull over the cut solid's vertices gives the final, clean convex mesh
-  // (merges the facets the cuts left coplanar, drops duplicate points).
-  mesh = convex_hull(mesh.vertices);
+  // (merges the facets the cuts left coplanar, drops duplicate points), with no edge
+  // or triangle height below 2 % of the circumradius (about 0.6 um for a 46 um grain).
+  mesh = hull_without_small_features(mesh.vertices, kMinFeatureOfCircumradius);
   const MassProperties mp = mass_properties(mesh);
   mesh.translate(-mp.centroid);
   // Grain size is the sieve size (docs/grains.md): the grading used for abrasives.
@@ -198,14 +259,21 @@ std::vector<Grain> make_grains(const GrainParams& params, std::uint64_t seed, in
   validate(params.randomization);
   std::vector<Grain> grains(static_cast<std::size_t>(params.count));
   Progress report(progress, "grains");
+  // Progress is reported, and cancellation honoured, only on the calling thread:
+  // the callback may need Python's GIL.
+  const std::thread::id caller = std::this_thread::get_id();
+  std::atomic<std::size_t> done{0};
   parallel_for(grains.size(), threads, [&](std::size_t i) {
     const int id = static_cast<int>(i);
     Rng pick(seed, Stream::Grains, i, 0);
     const GrainShape shape = params.shapes[params.shapes.size() == 1 ? 0 : pick.below(params.shapes.size())];
-    const double size = draw_grain_size(params.size, params.size_spread, seed, id);
+    const double size = draw_grain_size(kMeanSieveOfNominalSize * params.size, params.size_spread, seed, id);
     grains[i] = make_grain(shape, size, params.randomization, seed, id);
+    const std::size_t finished = ++done;
+    if (std::this_thread::get_id() == caller)
+      report.report(static_cast<double>(finished) / static_cast<double>(grains.size()));
   });
-  report.report(1.0);  // from the calling thread only: callbacks may need the GIL
+  report.report(1.0);
   return grains;
 }
 

@@ -65,7 +65,7 @@ TriMesh convex_hull(const std::vector<Vec3>& points) {
   QhullRun run;
   // Default options merge coplanar facets (Quickhull with "C-0" pre-merging), so each
   // facet is a convex polygon; we triangulate facets ourselves so that no zero-area
-  // triangles appear (qhull's own 'Qt' can emit them for merged facets).
+  // or needle triangles appear (qhull's own 'Qt' can emit them for merged facets).
   char flags[] = "qhull";
   const int exitcode = qh_new_qhull(run.qh(), 3, static_cast<int>(points.size()), coords.data(),
                                     False, flags, nullptr, run.err());
@@ -118,19 +118,21 @@ TriMesh convex_hull(const std::vector<Vec3>& points) {
   }
   std::sort(polys.begin(), polys.end(), [](const Poly& a, const Poly& b) { return a.ring < b.ring; });
 
-  // Triangulate each convex facet polygon by repeatedly cutting off the ear with the
-  // largest area, which avoids slivers from nearly collinear boundary vertices.
+  // Triangulate each convex facet polygon by repeatedly cutting off the ear of best
+  // shape (twice the area over the sum of squared edge lengths, largest for an
+  // equilateral ear). A vertex where the facet boundary runs almost straight then
+  // becomes connected to far vertices instead of ending in a needle triangle.
   for (Poly& poly : polys) {
     std::vector<std::int32_t> r = poly.ring;
     while (r.size() > 3) {
       std::size_t best = 0;
-      double best_area = -1.0;
+      double best_quality = -1.0;
       for (std::size_t i = 0; i < r.size(); ++i) {
         const Vec3& a = mesh.vertices[static_cast<std::size_t>(r[(i + r.size() - 1) % r.size()])];
         const Vec3& b = mesh.vertices[static_cast<std::size_t>(r[i])];
         const Vec3& cc = mesh.vertices[static_cast<std::size_t>(r[(i + 1) % r.size()])];
-        const double area = norm(cross(b - a, cc - a));
-        if (area > best_area) { best_area = area; best = i; }
+        const double quality = norm(cross(b - a, cc - a)) / (norm2(b - a) + norm2(cc - b) + norm2(a - cc));
+        if (quality > best_quality) { best_quality = quality; best = i; }
       }
       mesh.triangles.push_back({r[(best + r.size() - 1) % r.size()], r[best], r[(best + 1) % r.size()]});
       r.erase(r.begin() + static_cast<std::ptrdiff_t>(best));

@@ -56,9 +56,7 @@ double width_along(const std::vector<Vec3>& points, const Vec3& e) {
 
 namespace {
 
-struct P2 {
-  double x, y;
-};
+using P2 = Vec2;
 
 // Convex hull of 2D points, counter-clockwise (Andrew's monotone chain).
 std::vector<P2> hull2d(std::vector<P2> p) {
@@ -93,7 +91,7 @@ double width2d(const std::vector<P2>& h, const P2& v, P2* span = nullptr) {
 }
 
 P2 perp(const P2& v) { return {-v.y, v.x}; }
-double cross2(const P2& a, const P2& b) { return a.x * b.y - a.y * b.x; }
+double det2(const P2& a, const P2& b) { return a.x * b.y - a.y * b.x; }
 double square_side(const std::vector<P2>& h, const P2& v) { return std::max(width2d(h, v), width2d(h, perp(v))); }
 
 // Side of the smallest square enclosing a convex polygon, over all square
@@ -125,7 +123,7 @@ double min_enclosing_square(const std::vector<P2>& h) {
     const P2 u0 = breaks[i].second;
     const P2 u1 = i + 1 < breaks.size() ? breaks[i + 1].second : perp(breaks.front().second);
     best = std::min(best, square_side(h, u0));
-    if (cross2(u0, u1) <= 1e-15) continue;  // empty interval
+    if (det2(u0, u1) <= 1e-15) continue;  // empty interval
     P2 mid{u0.x + u1.x, u0.y + u1.y};
     const double ml = std::hypot(mid.x, mid.y);
     mid = {mid.x / ml, mid.y / ml};
@@ -139,7 +137,7 @@ double min_enclosing_square(const std::vector<P2>& h) {
     if (!(gl > 0)) continue;
     for (double sgn : {1.0, -1.0}) {
       const P2 v{sgn * g.y / gl, -sgn * g.x / gl};
-      if (cross2(u0, v) > 0 && cross2(v, u1) > 0) best = std::min(best, square_side(h, v));
+      if (det2(u0, v) > 0 && det2(v, u1) > 0) best = std::min(best, square_side(h, v));
     }
   }
   return best;
@@ -148,8 +146,8 @@ double min_enclosing_square(const std::vector<P2>& h) {
 // Smallest square opening for passing direction d (any length, nonzero).
 double square_for_direction(const std::vector<Vec3>& pts, const Vec3& dir) {
   const Vec3 d = normalized(dir);
-  const Vec3 h = std::abs(d.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-  const Vec3 u = normalized(cross(d, h)), w = cross(d, u);
+  Vec3 u, w;
+  orthonormal_basis(d, u, w);
   std::vector<P2> p;
   p.reserve(pts.size());
   for (const Vec3& q : pts) p.push_back({dot(q, u), dot(q, w)});
@@ -178,17 +176,20 @@ double minimise_sieve(const std::vector<Vec3>& pts, std::vector<Vec3> cand, int 
   // Local refinement by Nelder-Mead in a tangent chart, from the best candidates
   // that are at least ~10 degrees apart (the landscape has several local minima, and
   // the best few candidates tend to sit in the same basin).
-  std::vector<Vec3> starts;
+  std::vector<std::pair<double, Vec3>> starts;
   for (const auto& sc : scored) {
     bool distinct = true;
-    for (const Vec3& d : starts) distinct = distinct && std::abs(dot(d, sc.second)) < std::cos(0.17);
-    if (distinct) starts.push_back(sc.second);
+    for (const auto& st : starts) distinct = distinct && std::abs(dot(st.second, sc.second)) < std::cos(0.17);
+    if (distinct) starts.push_back(sc);
     if (starts.size() == kStarts) break;
   }
   double result = scored.front().first;
-  for (const Vec3& d0 : starts) {
-    const Vec3 h = std::abs(d0.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-    const Vec3 u = normalized(cross(d0, h)), w = cross(d0, u);
+  for (const auto& [start_value, d0] : starts) {
+    // A start more than 5 % above the best found lies in a basin whose minimum is,
+    // in practice, not the global one (local refinement gains far less than that).
+    if (start_value > 1.05 * result) continue;
+    Vec3 u, w;
+    orthonormal_basis(d0, u, w);
     auto f = [&](double a, double b) { return square_for_direction(pts, d0 + u * a + w * b); };
     std::array<std::array<double, 3>, 3> s = {{{0, 0, 0}, {0.03, 0, 0}, {0, 0.03, 0}}};
     for (auto& v : s) v[2] = f(v[0], v[1]);

@@ -135,12 +135,6 @@ TEST(ClipToBox, RandomConvexPolyhedraMatchMonteCarlo) {
   }
 }
 
-}  // namespace
-}  // namespace vitrify
-
-namespace vitrify {
-namespace {
-
 // Randomized robustness: grains placed so that a vertex lies exactly on a box face,
 // or within 1e-12 or 1e-7 of it (where cut points cluster), must still give closed,
 // valid meshes whose volumes add up with the complementary cut.

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "mesh_fixtures.h"
+#include "vitrify/clip.h"
 #include "vitrify/element.h"
 #include "vitrify/packing.h"
 
@@ -36,6 +37,33 @@ TEST(Element, CutsCornerEdgeAndFaceGrainsExactly) {
     EXPECT_EQ(e.grains[i].cut, i < 3);
   }
   EXPECT_NEAR(e.grain_fraction, 15.0 / 1000.0, 1e-15);
+  // The corner grain's caps: a 1 x 1 square on each of the faces x=0, y=0, z=0,
+  // tagged with its face; the rest of its surface is tagged -1.
+  const ElementGrain& corner = e.grains[0];
+  ASSERT_EQ(corner.face_tags.size(), corner.mesh.triangles.size());
+  double area[6] = {0, 0, 0, 0, 0, 0}, surface = 0;
+  for (std::size_t t = 0; t < corner.mesh.triangles.size(); ++t) {
+    const Triangle& tri = corner.mesh.triangles[t];
+    const Vec3& a = corner.mesh.vertices[static_cast<std::size_t>(tri[0])];
+    const Vec3& b = corner.mesh.vertices[static_cast<std::size_t>(tri[1])];
+    const Vec3& c = corner.mesh.vertices[static_cast<std::size_t>(tri[2])];
+    const double ar = 0.5 * norm(cross(b - a, c - a));
+    const int tag = corner.face_tags[t];
+    if (tag < 0) { surface += ar; continue; }
+    area[tag] += ar;
+    const std::size_t axis = static_cast<std::size_t>(tag / 2);
+    const double plane = tag % 2 ? box.hi[axis] : box.lo[axis];
+    EXPECT_EQ(a[axis], plane);
+    EXPECT_EQ(b[axis], plane);
+    EXPECT_EQ(c[axis], plane);
+  }
+  EXPECT_NEAR(area[kXMin], 1.0, 1e-12);
+  EXPECT_NEAR(area[kYMin], 1.0, 1e-12);
+  EXPECT_NEAR(area[kZMin], 1.0, 1e-12);
+  EXPECT_EQ(area[kXMax] + area[kYMax] + area[kZMax], 0.0);
+  EXPECT_NEAR(surface, 3.0, 1e-12);
+  // The wholly inside grain has no caps.
+  for (int tag : e.grains[3].face_tags) EXPECT_EQ(tag, -1);
 }
 
 TEST(Element, PaperCaseGrainsAreClosedAndInside) {

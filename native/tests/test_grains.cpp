@@ -116,6 +116,27 @@ TEST(Grains, DefaultsAreBlockyNotSlivers) {
   }
 }
 
+TEST(Grains, NoTinyEdgesOrNeedleTriangles) {
+  // Features below ~1 % of the grain size would only make the tetrahedral mesh finer:
+  // every edge and every triangle height stays above that (docs/grains.md).
+  for (GrainShape s : kShapes) {
+    double shortest = 1e300, thinnest = 1e300;
+    for (int id = 0; id < 100; ++id) {
+      const TriMesh m = make_grain(s, 46.0, {}, 13, id).mesh;
+      for (const Triangle& t : m.triangles)
+        for (int k = 0; k < 3; ++k) {
+          const Vec3& a = m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])];
+          const Vec3& b = m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 1) % 3)])];
+          const Vec3& c = m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>((k + 2) % 3)])];
+          shortest = std::min(shortest, distance(a, b));
+          thinnest = std::min(thinnest, norm(cross(b - a, c - a)) / distance(a, b));
+        }
+    }
+    EXPECT_GE(shortest, 0.01 * 46.0) << shape_name(s);
+    EXPECT_GE(thinnest, 0.01 * 46.0) << shape_name(s);
+  }
+}
+
 TEST(Grains, RandomizationChangesTheSolid) {
   // With the defaults no two grains are alike and none is the regular solid.
   const Grain a = make_grain(GrainShape::Hexahedron, 10.0, {}, 5, 0);
@@ -143,6 +164,19 @@ TEST(Grains, SizeDistributionMeanAndSpread) {
   EXPECT_NEAR(mean, 46.0, 0.1);
   EXPECT_NEAR(sd / mean, 0.1, 0.003);
   EXPECT_EQ(draw_grain_size(46.0, 0.0, 9, 3), 46.0);
+}
+
+TEST(Grains, NominalSizeIsTheUpperSieveOfTheGritClass) {
+  // FEPA / ISO 6106: a B46 grain passes the 46 um sieve and stays on the next finer
+  // one (46 / 2^(1/4)); the grains' mean sieve size is the class midpoint.
+  GrainParams p;
+  p.count = 400;
+  p.size_spread = 0.0;
+  for (const Grain& g : make_grains(p, 1)) EXPECT_NEAR(g.size, 46.0 * (1 + std::pow(2.0, -0.25)) / 2, 1e-12);
+  p.size_spread = 0.1;
+  double mean = 0;
+  for (const Grain& g : make_grains(p, 1)) mean += g.size / 400;
+  EXPECT_NEAR(mean / 46.0, kMeanSieveOfNominalSize, 0.01);
 }
 
 TEST(Grains, MixedDrawsAllFourShapes) {

@@ -79,7 +79,8 @@ std::vector<Grain> grains_for(GrainShape shape, int count, double size, std::uin
 // Independent check of a packing: for every pair of grains, the minimum distance
 // between their surfaces (triangle by triangle, not GJK) is at least the gap, and
 // neither contains the other (winding number of a vertex).
-void expect_gap_respected(const std::vector<Grain>& grains, const std::vector<Pose>& poses, double gap) {
+// Returns the number of grain pairs close enough to need the triangle test.
+int expect_gap_respected(const std::vector<Grain>& grains, const std::vector<Pose>& poses, double gap) {
   std::vector<TriMesh> world;
   std::vector<Vec3> centres;
   for (std::size_t i = 0; i < grains.size(); ++i) {
@@ -95,12 +96,13 @@ void expect_gap_respected(const std::vector<Grain>& grains, const std::vector<Po
       ++pairs_checked;
       const double d = mesh_surface_distance(world[i], world[j]);
       smallest = std::min(smallest, d);
-      ASSERT_GE(d, gap * (1 - 1e-9)) << "grains " << i << " and " << j;
-      ASSERT_LT(winding_number(world[j], world[i].vertices[0]), 0.5);
-      ASSERT_LT(winding_number(world[i], world[j].vertices[0]), 0.5);
+      EXPECT_GE(d, gap * (1 - 1e-9)) << "grains " << i << " and " << j;
+      EXPECT_LT(winding_number(world[j], world[i].vertices[0]), 0.5);
+      EXPECT_LT(winding_number(world[i], world[j].vertices[0]), 0.5);
     }
-  EXPECT_GT(pairs_checked, static_cast<int>(grains.size()));  // the packing is dense: many near pairs
+  EXPECT_GT(pairs_checked, 0);
   ::testing::Test::RecordProperty("smallest_gap", std::to_string(smallest));
+  return pairs_checked;
 }
 
 TEST(Packing, PaperCaseReachesFortyPercentWithGaps) {
@@ -112,13 +114,57 @@ TEST(Packing, PaperCaseReachesFortyPercentWithGaps) {
   EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.40, 1e-6);  // recomputed independently
   EXPECT_GT(pk.stats.compaction_sweeps, 0);
   EXPECT_GT(pk.stats.relaxed_grains, 0);
-  expect_gap_respected(grains, pk.poses, p.min_gap);
+  // Dense: more grain pairs within reach of each other than there are grains.
+  EXPECT_GT(expect_gap_respected(grains, pk.poses, p.min_gap), 125);
+  EXPECT_EQ(pk.stats.face_clearance_violations, 0);
   const Element e = cut_element(grains, pk.poses, p.box);
   EXPECT_NEAR(e.grain_fraction, 0.40, 0.002);
-  // The paper reports 111 grains left after the cut; with the sieve size as grain
-  // size the same case gives 97-113 over seeds 1-10, mean 103 (docs/grains.md).
-  EXPECT_GE(e.grains.size(), 95u);
+  // The paper reports 111 grains left after the cut; with the nominal (FEPA) grain
+  // size the same case gives 105-113 over seeds 1-10, mean 108 (docs/grains.md).
+  EXPECT_GE(e.grains.size(), 100u);
   EXPECT_LE(e.grains.size(), 120u);
+}
+
+TEST(Packing, PaperGrainsTowardAPlane) {
+  // The column arrangement over the element's footprint lets compaction along the
+  // plane's normal fill the element; it jams earlier than compaction toward the
+  // centre (0.33-0.37 against 0.45-0.49 for seeds 1-4, docs/packing.md), so 30 %.
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
+  PackingParams p;
+  p.toward = CompactionTarget::Plane;
+  p.target_fraction = 0.30;
+  p.relax_sweeps = 20;
+  for (int axis : {0, 2}) {
+    p.plane_axis = axis;
+    const Packing pk = pack_grains(grains, p, 1);
+    EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.30, 0.002) << "axis " << axis;
+    expect_gap_respected(grains, pk.poses, p.min_gap);
+  }
+}
+
+TEST(Packing, RotationsMakeCompactionDenser) {
+  // Translations alone jam earlier (paper: rotations make compaction "more
+  // efficient"): a target both reach, and the jamming fraction with and without.
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 2);
+  PackingParams p;
+  p.rotations = false;
+  p.target_fraction = 0.30;
+  p.relax = false;
+  const Packing pk = pack_grains(grains, p, 2);
+  EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.30, 0.002);
+  expect_gap_respected(grains, pk.poses, p.min_gap);
+  auto jammed_at = [&](bool rotations) {
+    PackingParams q = p;
+    q.rotations = rotations;
+    q.target_fraction = 0.7;
+    try {
+      pack_grains(grains, q, 2);
+    } catch (const UnreachableFraction& e) {
+      return e.best;
+    }
+    return 1.0;
+  };
+  EXPECT_GT(jammed_at(true), jammed_at(false) + 0.02);
 }
 
 struct OtherSpec {
@@ -150,7 +196,13 @@ INSTANTIATE_TEST_SUITE_P(
     OtherSolidsFractionsBoxes, PackingSpecs,
     ::testing::Values(OtherSpec{GrainShape::Octahedron, 0.35, {150, 150, 150}, CompactionTarget::Center, 110},
                       OtherSpec{GrainShape::Hexahedron, 0.45, {180, 140, 120}, CompactionTarget::Center, 120},
-                      OtherSpec{GrainShape::Icosahedron, 0.30, {140, 140, 140}, CompactionTarget::Plane, 120}));
+                      OtherSpec{GrainShape::Icosahedron, 0.30, {140, 140, 140}, CompactionTarget::Plane, 120}),
+    [](const ::testing::TestParamInfo<OtherSpec>& param_info) {
+      const OtherSpec& s = param_info.param;
+      return std::string(shape_name(s.shape)) + "_" +
+             std::to_string(static_cast<int>(std::lround(100 * s.fraction))) + "percent_" +
+             (s.toward == CompactionTarget::Center ? "centre" : "plane");
+    });
 
 TEST(Packing, ScalingMeetsALowerFractionExactly) {
   const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 2);
@@ -182,8 +234,8 @@ TEST(Packing, RelaxationMovesOnlyInnerGrainsAndKeepsTheFraction) {
     }
     moved += !same;
   }
-  EXPECT_EQ(moved, b.stats.relaxed_grains > 0 ? moved : 0);
   EXPECT_GT(moved, 0);
+  EXPECT_LE(moved, b.stats.relaxed_grains);  // only inner grains may move (checked above)
   EXPECT_NEAR(box_fraction(grains, b.poses, relaxed.box), box_fraction(grains, a.poses, fixed.box), 1e-12);
   expect_gap_respected(grains, b.poses, relaxed.min_gap);
   double sum = 0;

@@ -26,12 +26,16 @@ class VITRIFY_OT_generate(bpy.types.Operator):
             spec = specmod.load(path) if path else specmod.default_spec()
             spec = specmod.validate(spec)
             result = run(spec)
+            obj = grains_object(result.element)
         except (native.NativeModuleError, specmod.SpecError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        except Exception as exc:  # a native failure must not leave a traceback popup only
+            self.report({"ERROR"}, f"Vitrify failed: {type(exc).__name__}: {exc}")
+            return {"CANCELLED"}
+        # Only now, with everything built, touch the scene.
         coll = bpy.data.collections.new("Vitrify element")
         context.scene.collection.children.link(coll)
-        obj = grains_object(result.element)
         obj["vitrify_grain_volume_fraction"] = result.element.grain_fraction
         obj["vitrify_grains_in_box"] = len(result.element.grains)
         coll.objects.link(obj)

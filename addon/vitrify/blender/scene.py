@@ -5,6 +5,8 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
+from ..meshes import element_arrays
+
 
 def grains_object(element, name: str = "Grains") -> bpy.types.Object:
     """One mesh for all box-cut grains, with an integer face attribute ``grain_id``.
@@ -13,14 +15,8 @@ def grains_object(element, name: str = "Grains") -> bpy.types.Object:
     seconds in Blender, one mesh milliseconds, and the attribute keeps each grain
     selectable by id (docs/blender.md).
     """
-    verts, tris, ids, offset = [], [], [], 0
-    for g in element.grains:
-        verts.append(g.vertices)
-        tris.append(g.triangles + offset)
-        ids.append(np.full(len(g.triangles), g.id, dtype=np.int32))
-        offset += len(g.vertices)
-    v = np.concatenate(verts) if verts else np.zeros((0, 3))
-    t = np.concatenate(tris) if tris else np.zeros((0, 3), dtype=np.int32)
+    a = element_arrays(element)
+    v, t = a.vertices, a.triangles
     mesh = bpy.data.meshes.new(name)
     mesh.vertices.add(len(v))
     mesh.vertices.foreach_set("co", v.astype(np.float32).ravel())
@@ -29,10 +25,12 @@ def grains_object(element, name: str = "Grains") -> bpy.types.Object:
     mesh.polygons.add(len(t))
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(t), 3, dtype=np.int32))
     mesh.polygons.foreach_set("loop_total", np.full(len(t), 3, dtype=np.int32))
-    attr = mesh.attributes.new("grain_id", "INT", "FACE")
-    if len(t):
-        attr.data.foreach_set("value", np.concatenate(ids))
+    for name_, values in (("grain_id", a.grain_id), ("box_face", a.box_face)):
+        attr = mesh.attributes.new(name_, "INT", "FACE")
+        if len(t):
+            attr.data.foreach_set("value", values)
     mesh.update()
-    mesh.validate()
+    if mesh.validate(verbose=False):
+        raise RuntimeError("Blender had to correct the grain mesh: the native box cut produced invalid geometry")
     obj = bpy.data.objects.new(name, mesh)
     return obj

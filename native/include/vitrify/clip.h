@@ -3,6 +3,9 @@
 // grain randomization (cut-off corners and edges).
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include "vitrify/trimesh.h"
 #include "vitrify/vec.h"
 
@@ -18,7 +21,13 @@ struct Plane {
 struct ClipResult {
   TriMesh mesh;       // closed and capped; empty if nothing is kept
   bool cut = false;   // the plane crossed or touched the mesh (within snap)
+  // One tag per triangle of `mesh`: triangles cut from an input triangle keep its
+  // tag (-1 when no tags were given), cap triangles get the cap tag.
+  std::vector<std::int32_t> tags;
 };
+
+// Box faces as cap tags of clip_mesh_to_box (-1: the grain's own surface).
+enum BoxFace : std::int32_t { kXMin = 0, kXMax = 1, kYMin = 2, kYMax = 3, kZMin = 4, kZMax = 5 };
 
 // Keep the part of the closed, outward mesh inside the half-space and close it
 // with a cap in the plane. Vertices within `snap` (absolute length, at least 1e-6 of
@@ -27,9 +36,11 @@ struct ClipResult {
 // triangulation of the closed boundary loops left by the cut; loops nested inside
 // others (a cap with holes, possible only for non-convex meshes) raise
 // std::runtime_error.
-ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0);
+ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0,
+                     const std::vector<std::int32_t>* tags = nullptr, std::int32_t cap_tag = 0);
 
-// The part of the mesh inside an axis-aligned box, capped on each box face.
+// The part of the mesh inside an axis-aligned box, capped on each box face; cap
+// triangles are tagged with their BoxFace, the rest -1.
 ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0);
 
 // Volume of mesh-inside-box, with a fast path for meshes wholly inside; used in the packer's

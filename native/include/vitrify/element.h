@@ -13,6 +13,9 @@ namespace vitrify {
 struct ElementGrain {
   int id = 0;              // the grain's id from stage 1
   TriMesh mesh;            // closed, in world coordinates, inside the box
+  // Per triangle: the BoxFace (clip.h) its cap lies on, or -1 for the grain's own
+  // surface. The mesher embeds the caps in the box faces by these tags.
+  std::vector<std::int32_t> face_tags;
   double volume = 0.0;     // of the clipped mesh
   bool cut = false;        // crossed (or touched) a box face
 };

@@ -39,11 +39,18 @@ struct GrainRandomization {
   double cut_tilt_deg = 15.0;   // cut planes tilt randomly by up to this angle
 };
 
+// Grain size is given as the nominal size of a grit class in the FEPA / ISO 6106
+// designation (B46, B91, ...): the upper sieve aperture of the class. The grains of a
+// class lie between that sieve and the next finer one of the standard series
+// (aperture ratio 2^(-1/4)), so their mean sieve size is the class midpoint,
+// (1 + 2^(-1/4)) / 2 = 0.920 of the nominal size (docs/grains.md).
+constexpr double kMeanSieveOfNominalSize = 0.9204482076268573;
+
 struct GrainParams {
   std::vector<GrainShape> shapes{GrainShape::Tetrahedron};  // drawn uniformly per grain ("mixed": all four)
   int count = 125;
-  double size = 46.0;         // mean grain size (sieve size), micrometres
-  double size_spread = 0.1;   // relative standard deviation of the size
+  double size = 46.0;         // nominal grain size (FEPA / ISO 6106), micrometres
+  double size_spread = 0.1;   // relative standard deviation of the grains' sieve sizes
   GrainRandomization randomization{};
 };
 
@@ -66,8 +73,9 @@ Grain make_grain(GrainShape shape, double size, const GrainRandomization& random
 // as sieve fractions are.
 double draw_grain_size(double mean, double spread, std::uint64_t seed, int id);
 
-// All grains of the spec. Grain i depends only on (seed, i), so the result is the
-// same for any thread count.
+// All grains of the spec: sieve sizes log-normal around
+// kMeanSieveOfNominalSize * params.size. Grain i depends only on (seed, i), so the
+// result is the same for any thread count.
 std::vector<Grain> make_grains(const GrainParams& params, std::uint64_t seed, int threads = 0,
                                const ProgressCallback& progress = {});
 

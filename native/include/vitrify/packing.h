@@ -47,6 +47,14 @@ struct PackingStats {
   long long relax_moves_tried = 0, relax_moves_accepted = 0;
   std::array<double, 8> octants_before_relax{};  // grain fraction per octant (index = x + 2y + 4z bits)
   std::array<double, 8> octants{};               // after relaxation
+  // Grain fraction in the central box of half the edge (1/8 of the volume): shows
+  // the radial density gradient compaction toward the centre leaves, which the
+  // octants (all touching the centre) cannot.
+  double core_fraction_before_relax = 0.0, core_fraction = 0.0;
+  // Grains that end within min_gap of a box face plane (either side). Compaction and
+  // relaxation never create such a state; only an initial or scaled lattice can
+  // leave some (docs/packing.md).
+  int face_clearance_violations = 0;
   double lattice_seconds = 0, compaction_seconds = 0, relaxation_seconds = 0;
 };
 
@@ -62,11 +70,14 @@ struct UnreachableFraction : std::runtime_error {
   double best;
 };
 
-// The `count` sites of a hexagonal close packing (ABAB stacking) of spheres of
-// `radius` nearest to the origin, in the box-shaped metric max_k |x_k| / extent_k,
-// so that the initial arrangement is a block shaped like the element (Fig. 3).
-// Ties are broken deterministically.
-std::vector<Vec3> hcp_sites(int count, double radius, const Vec3& extent);
+// `count` sites of a hexagonal close packing (ABAB stacking along z) of spheres of
+// `radius`, centred on their centroid. With plane_axis = -1 they are the sites
+// nearest the origin in the box-shaped metric max_k |x_k| / extent_k, a block shaped
+// like the element (Fig. 3). With plane_axis = 0, 1 or 2 they are the sites over
+// the element's footprint (in-plane |x_m| <= extent_m / 2), nearest the plane
+// x_axis = 0 first: the arrangement for compaction toward that plane. Ties are
+// broken deterministically.
+std::vector<Vec3> hcp_sites(int count, double radius, const Vec3& extent, int plane_axis = -1);
 
 // All HCP sites with centres inside `region` (for density checks).
 std::vector<Vec3> hcp_sites_in(const Aabb& region, double radius);

@@ -97,6 +97,17 @@ class Rng {
     return {r * std::cos(phi), r * std::sin(phi), z};
   }
 
+  // Unit vector uniformly distributed over the spherical cap of half-angle
+  // `max_angle` around the unit vector n.
+  Vec3 unit_vector_within(const Vec3& n, double max_angle) {
+    const double cos_a = 1.0 - uniform() * (1.0 - std::cos(max_angle));
+    const double sin_a = std::sqrt(std::max(0.0, 1.0 - cos_a * cos_a));
+    const double phi = uniform(0.0, 2.0 * kPi);
+    Vec3 u, w;
+    orthonormal_basis(n, u, w);
+    return n * cos_a + (u * std::cos(phi) + w * std::sin(phi)) * sin_a;
+  }
+
   // Uniformly distributed rotation (Shoemake's method on unit quaternions).
   Mat3 rotation() {
     const double u1 = uniform(), u2 = uniform(), u3 = uniform();

@@ -50,6 +50,21 @@ constexpr Vec3 cwise_max(const Vec3& a, const Vec3& b) {
   return {a.x > b.x ? a.x : b.x, a.y > b.y ? a.y : b.y, a.z > b.z ? a.z : b.z};
 }
 
+// Unit vectors u, v completing the unit normal n to a right-handed frame (u x v = n).
+inline void orthonormal_basis(const Vec3& n, Vec3& u, Vec3& v) {
+  const Vec3 helper = (n.x < 0 ? -n.x : n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  u = normalized(cross(helper, n));
+  v = cross(n, u);
+}
+
+struct Vec2 {
+  double x = 0.0, y = 0.0;
+};
+// Twice the signed area of (o, a, b): > 0 for a counter-clockwise turn.
+constexpr double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
 // Row-major 3x3 matrix.
 struct Mat3 {
   std::array<double, 9> m{1, 0, 0, 0, 1, 0, 0, 0, 1};

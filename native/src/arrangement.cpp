@@ -1,0 +1,111 @@
+#include "arrangement.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "vitrify/clip.h"
+#include "vitrify/collision.h"
+
+namespace vitrify {
+
+Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& params)
+    : grains_(grains), params_(params), grid_(2.0 * max_radius(grains) + params.min_gap) {
+  const std::size_t n = grains.size();
+  poses_.resize(n);
+  world_.resize(n);
+  centre_.resize(n);
+  inside_.assign(n, 0.0);
+}
+
+double Arrangement::max_radius(const std::vector<Grain>& grains) {
+  double r = 0;
+  for (const Grain& g : grains) r = std::max(r, g.bounding_sphere.radius);
+  return r;
+}
+
+void Arrangement::make_candidate(std::size_t i, const Pose& pose, Candidate& c) const {
+  c.pose = pose;
+  const auto& local = grains_[i].mesh.vertices;
+  c.world.resize(local.size());
+  for (std::size_t k = 0; k < local.size(); ++k) c.world[k] = pose.apply(local[k]);
+  c.centre = pose.apply(grains_[i].bounding_sphere.center);
+}
+
+void Arrangement::place(std::size_t i, const Pose& pose) {
+  Candidate c;
+  make_candidate(i, pose, c);
+  grid_.insert(static_cast<int>(i), c.centre);
+  centre_[i] = c.centre;  // commit() moves the grid entry from here
+  commit(i, c, volume_in_box(i, c));
+}
+
+void Arrangement::commit(std::size_t i, Candidate& c, double volume_inside) {
+  grid_.move(static_cast<int>(i), centre_[i], c.centre);
+  poses_[i] = c.pose;
+  std::swap(world_[i], c.world);
+  centre_[i] = c.centre;
+  inside_[i] = volume_inside;
+}
+
+bool Arrangement::separated(std::size_t i, const Candidate& c) const {
+  const double ri = grains_[i].bounding_sphere.radius, gap = params_.min_gap;
+  return grid_.all_neighbours(c.centre, [&](int jj) {
+    const auto j = static_cast<std::size_t>(jj);
+    if (j == i) return true;
+    const double rr = ri + grains_[j].bounding_sphere.radius + gap;
+    if (norm2(c.centre - centre_[j]) >= rr * rr) return true;  // bounding spheres apart
+    return separated_by(c.world.data(), c.world.size(), world_[j].data(), world_[j].size(), gap);
+  });
+}
+
+bool Arrangement::clear_of_faces(const Candidate& c) const {
+  const Aabb& box = params_.box;
+  const double gap = params_.min_gap;
+  Vec3 lo = c.world.front(), hi = lo;
+  for (const Vec3& p : c.world) {
+    lo = cwise_min(lo, p);
+    hi = cwise_max(hi, p);
+  }
+  for (std::size_t k = 0; k < 3; ++k)
+    for (const double face : {box.lo[k], box.hi[k]})
+      if (std::abs(lo[k] - face) < gap || std::abs(hi[k] - face) < gap) return false;
+  return true;
+}
+
+bool Arrangement::path_separated(std::size_t i, const Candidate& c, const Vec3& axis, double angle,
+                                 Candidate& scratch) const {
+  const Pose& from = poses_[i];
+  const double reach = norm(c.pose.translation - from.translation) +
+                       std::abs(angle) * grains_[i].bounding_sphere.radius;
+  const int steps = static_cast<int>(std::ceil(reach / params_.min_gap));
+  for (int s = 1; s < steps; ++s) {
+    const double lambda = static_cast<double>(s) / steps;
+    Pose p;
+    p.rotation = rotation_about_axis(axis, angle * lambda) * from.rotation;
+    p.translation = from.translation + (c.pose.translation - from.translation) * lambda;
+    make_candidate(i, p, scratch);
+    if (!separated(i, scratch)) return false;
+  }
+  return true;
+}
+
+double Arrangement::volume_in_box(std::size_t i, const Candidate& c) const {
+  const Aabb& box = params_.box;
+  const Vec3& ctr = c.centre;
+  const double r = grains_[i].bounding_sphere.radius;
+  // Fast paths: bounding sphere wholly inside, or wholly outside, the box.
+  if (ctr.x - r >= box.lo.x && ctr.y - r >= box.lo.y && ctr.z - r >= box.lo.z && ctr.x + r <= box.hi.x &&
+      ctr.y + r <= box.hi.y && ctr.z + r <= box.hi.z)
+    return grains_[i].volume;
+  const Vec3 q = cwise_max(box.lo, cwise_min(ctr, box.hi));
+  if (norm2(q - ctr) >= r * r) return 0.0;
+  TriMesh m;
+  m.vertices = c.world;
+  m.triangles = grains_[i].mesh.triangles;
+  return volume_inside_box(m, box);
+}
+
+double Arrangement::total_inside() const { return std::accumulate(inside_.begin(), inside_.end(), 0.0); }
+
+}  // namespace vitrify

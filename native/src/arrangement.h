@@ -1,0 +1,61 @@
+// The mutable state of a grain arrangement during packing (private to the packer):
+// poses plus the world-space data the constraint checks need.
+#pragma once
+
+#include <vector>
+
+#include "spatial_grid.h"
+#include "vitrify/grains.h"
+#include "vitrify/packing.h"
+
+namespace vitrify {
+
+class Arrangement {
+ public:
+  Arrangement(const std::vector<Grain>& grains, const PackingParams& params);
+
+  static double max_radius(const std::vector<Grain>& grains);
+
+  // A trial placement of one grain.
+  struct Candidate {
+    Pose pose;
+    std::vector<Vec3> world;  // vertices
+    Vec3 centre;              // bounding-sphere centre
+  };
+  void make_candidate(std::size_t i, const Pose& pose, Candidate& c) const;
+
+  void place(std::size_t i, const Pose& pose);  // initial placement
+  void commit(std::size_t i, Candidate& c, double volume_inside);
+
+  // At least min_gap from every other grain (exact for convex grains: GJK).
+  bool separated(std::size_t i, const Candidate& c) const;
+  // Along each axis the grain's extent ends at least min_gap away from both box
+  // face planes, on either side: it is clear of a face or crosses it by at least the
+  // gap. No grain then ends in a sliver gap against a box face, and no piece of a
+  // grain cut by a face is thinner than the gap.
+  bool clear_of_faces(const Candidate& c) const;
+  // The straight motion from the current pose to `c` (translation and rotation
+  // interpolated) stays collision-free: intermediate poses are checked so that no
+  // surface point moves more than min_gap between checks; with every check at least
+  // min_gap apart, no two surfaces come closer than min_gap / 2 on the way.
+  bool path_separated(std::size_t i, const Candidate& c, const Vec3& axis, double angle, Candidate& scratch) const;
+
+  double volume_in_box(std::size_t i, const Candidate& c) const;
+
+  double total_inside() const;
+  double inside(std::size_t i) const { return inside_[i]; }
+  const Pose& pose(std::size_t i) const { return poses_[i]; }
+  const std::vector<Vec3>& world(std::size_t i) const { return world_[i]; }
+  const std::vector<Pose>& poses() const { return poses_; }
+
+ private:
+  const std::vector<Grain>& grains_;
+  const PackingParams& params_;
+  SpatialGrid grid_;
+  std::vector<Pose> poses_;
+  std::vector<std::vector<Vec3>> world_;
+  std::vector<Vec3> centre_;
+  std::vector<double> inside_;
+};
+
+}  // namespace vitrify
