@@ -3,18 +3,12 @@ import sys
 import bpy
 import pytest
 
-SMALL_SPEC = """
-seed = 3
-[element]
-size_um = 100.0
-[grains]
-shape = "octahedron"
-count = 40
-size_um = 40.0
-volume_fraction = 0.30
-[packing]
-relax_sweeps = 10
-"""
+import os
+
+# The same small element as the Python tier.
+SMALL_SPEC_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "addon", "tests", "data",
+                               "small.toml")
+
 
 
 def test_native_module_loads_in_blenders_python():
@@ -38,10 +32,9 @@ def test_register_and_unregister_cleanly():
         assert not hasattr(bpy.types.Scene, "vitrify_spec_path")
 
 
-def test_generate_headless_builds_grains_with_ids(addon, tmp_path):
-    spec = tmp_path / "small.toml"
-    spec.write_text(SMALL_SPEC)
-    bpy.context.scene.vitrify_spec_path = str(spec)
+def test_generate_headless_builds_grains_with_ids(addon):
+    spec = SMALL_SPEC_PATH
+    bpy.context.scene.vitrify_spec_path = spec
     assert bpy.ops.vitrify.generate() == {"FINISHED"}
     obj = bpy.data.objects["Grains"]
     mesh = obj.data

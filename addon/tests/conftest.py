@@ -25,15 +25,6 @@ def paper_run(tmp_path_factory):
     return out
 
 
-SMALL_SPEC = """
-seed = 3
-[element]
-size_um = 100.0
-[grains]
-shape = "octahedron"
-count = 40
-size_um = 40.0
-volume_fraction = 0.30
-[packing]
-relax_sweeps = 10
-"""
+# A small, fast element shared with the Blender tier.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "small.toml"), encoding="utf-8") as _fh:
+    SMALL_SPEC = _fh.read()
