@@ -1,9 +1,8 @@
+import os
 import sys
 
 import bpy
 import pytest
-
-import os
 
 # The same small element as the Python tier.
 SMALL_SPEC_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "addon", "tests", "data",
