@@ -1,5 +1,9 @@
 find_package(Qhull CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+# TetGen (Debian's libtet1.5-dev: a header and a library, no CMake config), built
+# with TETLIBRARY (errors throw int). Only the worker executable links it.
+find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
+find_library(TETGEN_LIBRARY tet REQUIRED)
 
 # The core library: one source per topic; stages (grains, packing, element) sit on
 # the geometry layer (trimesh, hull, clip, bounding_sphere, collision, distance).
@@ -19,10 +23,22 @@ add_library(vitrify_core STATIC
   src/arrangement.cpp
   src/packing.cpp
   src/element.cpp
+  src/tetmesh.cpp
 )
 target_include_directories(vitrify_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r PUBLIC Threads::Threads)
 target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSION}")
+
+# The TetGen worker process (tetmesh.h explains why meshing runs out of process).
+# It lands beside the Python module, where the pipeline looks for it.
+add_executable(vitrify_tetgen_worker tools/tetgen_worker.cpp)
+target_include_directories(vitrify_tetgen_worker SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
+target_include_directories(vitrify_tetgen_worker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(vitrify_tetgen_worker PRIVATE TETLIBRARY)
+target_link_libraries(vitrify_tetgen_worker PRIVATE ${TETGEN_LIBRARY} vitrify_warnings)
+set_target_properties(vitrify_tetgen_worker PROPERTIES
+  OUTPUT_NAME vitrify-tetgen
+  RUNTIME_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/vitrify)
 
 if(VITRIFY_BUILD_PYTHON)
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
@@ -52,8 +68,11 @@ if(VITRIFY_BUILD_TESTS)
     tests/test_grains.cpp
     tests/test_packing.cpp
     tests/test_element.cpp
+    tests/test_tetmesh.cpp
   )
   target_link_libraries(vitrify_tests PRIVATE vitrify_core vitrify_warnings GTest::gtest_main)
+  target_compile_definitions(vitrify_tests PRIVATE VITRIFY_TETGEN_WORKER="$<TARGET_FILE:vitrify_tetgen_worker>")
+  add_dependencies(vitrify_tests vitrify_tetgen_worker)
   include(GoogleTest)
   gtest_discover_tests(vitrify_tests DISCOVERY_TIMEOUT 60)
 endif()

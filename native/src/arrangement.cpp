@@ -8,6 +8,10 @@
 #include "vitrify/collision.h"
 
 namespace vitrify {
+namespace {
+// Grain faces must cross a box face plane at 10 degrees or more (clear_of_faces).
+const double kCosMinCrossingAngle = std::cos(10.0 * kPi / 180.0);
+}  // namespace
 
 Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& params)
     : grains_(grains), params_(params), grid_(2.0 * max_radius(grains) + params.min_gap) {
@@ -59,7 +63,7 @@ bool Arrangement::separated(std::size_t i, const Candidate& c) const {
   });
 }
 
-bool Arrangement::clear_of_faces(const Candidate& c) const {
+bool Arrangement::clear_of_faces(std::size_t i, const Candidate& c) const {
   const Aabb& box = params_.box;
   const double gap = params_.min_gap;
   Vec3 lo = c.world.front(), hi = lo;
@@ -68,8 +72,22 @@ bool Arrangement::clear_of_faces(const Candidate& c) const {
     hi = cwise_max(hi, p);
   }
   for (std::size_t k = 0; k < 3; ++k)
-    for (const double face : {box.lo[k], box.hi[k]})
+    for (const double face : {box.lo[k], box.hi[k]}) {
       if (std::abs(lo[k] - face) < gap || std::abs(hi[k] - face) < gap) return false;
+      if (lo[k] >= face || hi[k] <= face) continue;  // does not cross this face plane
+      // Crossing: every grain triangle the plane cuts must meet it at a real angle.
+      // A face crossing at a grazing angle leaves a wedge of grain or pore, thinner
+      // than any gap near the cut, which the mesher can only fill with needles.
+      for (const Triangle& t : grains_[i].mesh.triangles) {
+        const Vec3& a = c.world[static_cast<std::size_t>(t[0])];
+        const Vec3& b = c.world[static_cast<std::size_t>(t[1])];
+        const Vec3& d = c.world[static_cast<std::size_t>(t[2])];
+        const double tlo = std::min({a[k], b[k], d[k]}), thi = std::max({a[k], b[k], d[k]});
+        if (tlo >= face || thi <= face) continue;
+        const Vec3 n = cross(b - a, d - a);
+        if (std::abs(n[k]) > kCosMinCrossingAngle * norm(n)) return false;
+      }
+    }
   return true;
 }
 

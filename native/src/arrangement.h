@@ -31,9 +31,10 @@ class Arrangement {
   bool separated(std::size_t i, const Candidate& c) const;
   // Along each axis the grain's extent ends at least min_gap away from both box
   // face planes, on either side: it is clear of a face or crosses it by at least the
-  // gap. No grain then ends in a sliver gap against a box face, and no piece of a
-  // grain cut by a face is thinner than the gap.
-  bool clear_of_faces(const Candidate& c) const;
+  // gap; and every grain triangle a face plane cuts meets it at 10 degrees or more.
+  // No grain then ends in a sliver gap against a box face, no piece of a grain cut
+  // by a face is thinner than the gap, and no grazing cut leaves a needle wedge.
+  bool clear_of_faces(std::size_t i, const Candidate& c) const;
   // The straight motion from the current pose to `c` (translation and rotation
   // interpolated) stays collision-free: intermediate poses are checked so that no
   // surface point moves more than min_gap between checks; with every check at least

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <thread>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "vitrify/clip.h"
@@ -69,6 +70,7 @@ double inradius(const TriMesh& m) {
 Vec3 uniform_in_ball(Rng& rng) { return rng.unit_vector() * std::cbrt(rng.uniform()); }
 
 constexpr double kMinFeatureOfCircumradius = 0.02;
+constexpr double kMinFacetAngle = 1.0 * kPi / 180.0;
 
 
 void validate(const GrainRandomization& r) {
@@ -152,14 +154,37 @@ const SolidData& solid_data(GrainShape shape) {
   return table[static_cast<std::size_t>(shape)];
 }
 
-// Convex hull of `points` without features smaller than `min_feature`: while the
-// shortest edge is shorter, its two ends are replaced by their midpoint; while a
-// triangle is thinner (a vertex closer than that to the line of the opposite edge:
-// a needle facet, or a vertex almost on an edge), that vertex is dropped. Each step
-// removes a point and recomputes the hull, changing the solid by at most a sliver of
-// that thickness. Cut planes passing close to existing vertices or edges otherwise
-// leave nanometre edges and needle facets, which a tetrahedral mesher must resolve.
-TriMesh hull_without_small_features(std::vector<Vec3> points, double min_feature) {
+// The edge of the hull with the smallest nonzero exterior dihedral angle (between
+// the outward normals of its two triangles), ignoring edges inside a planar facet
+// (angle below 1e-6 rad, rounding). Returns the angle, and the edge's endpoints.
+double flattest_edge(const TriMesh& h, std::int32_t& a, std::int32_t& b) {
+  std::map<std::pair<std::int32_t, std::int32_t>, Vec3> first_normal;
+  double best = kPi;
+  for (const Triangle& t : h.triangles) {
+    const Vec3 n = normalized(cross(h.vertices[static_cast<std::size_t>(t[1])] - h.vertices[static_cast<std::size_t>(t[0])],
+                                    h.vertices[static_cast<std::size_t>(t[2])] - h.vertices[static_cast<std::size_t>(t[0])]));
+    for (int k = 0; k < 3; ++k) {
+      const auto key = std::minmax(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]);
+      auto [it, inserted] = first_normal.try_emplace({key.first, key.second}, n);
+      if (inserted) continue;
+      const double psi = std::acos(std::clamp(dot(it->second, n), -1.0, 1.0));
+      if (psi > 1e-6 && psi < best) { best = psi; a = key.first; b = key.second; }
+    }
+  }
+  return best;
+}
+
+// Convex hull of `points` without small features: while the shortest edge is
+// shorter than `min_feature`, its two ends are replaced by their midpoint; while a
+// triangle is thinner than that (a vertex closer to the line of the opposite edge:
+// a needle facet, or a vertex almost on an edge), that vertex is dropped; while two
+// facets meet at less than `min_angle` from flat, the end of their edge whose
+// removal changes the volume least is dropped. Each step removes a point and
+// recomputes the hull, changing the solid by at most a sliver. Cut planes passing
+// close to existing vertices, edges or facets otherwise leave nanometre edges,
+// needle facets and nearly flat edges; TetGen merges facets within 0.1 degrees of
+// flat (which would move the grain's surface), and a mesher must resolve the rest.
+TriMesh hull_without_small_features(std::vector<Vec3> points, double min_feature, double min_angle) {
   for (;;) {
     TriMesh h = convex_hull(points);
     if (h.vertices.size() <= 4) return h;
@@ -176,12 +201,19 @@ TriMesh hull_without_small_features(std::vector<Vec3> points, double min_feature
         const double height = norm(cross(pq, h.vertices[r] - h.vertices[p])) / len;  // of r above edge pq
         if (height < thinnest) { thinnest = height; apex = static_cast<std::int32_t>(r); }
       }
+    std::int32_t fa = -1, fb = -1;
+    const double flattest = flattest_edge(h, fa, fb);
     points = h.vertices;
     if (shortest < min_feature) {
       points[static_cast<std::size_t>(ea)] = (points[static_cast<std::size_t>(ea)] + points[static_cast<std::size_t>(eb)]) * 0.5;
       points.erase(points.begin() + eb);
     } else if (thinnest < min_feature) {
       points.erase(points.begin() + apex);
+    } else if (flattest < min_angle) {
+      std::vector<Vec3> without_a = points, without_b = points;
+      without_a.erase(without_a.begin() + fa);
+      without_b.erase(without_b.begin() + fb);
+      points = signed_volume(convex_hull(without_a)) >= signed_volume(convex_hull(without_b)) ? without_a : without_b;
     } else {
       return h;
     }
@@ -233,8 +265,9 @@ Grain make_grain(GrainShape shape, double size, const GrainRandomization& rz, st
 
   // Quickhull over the cut solid's vertices gives the final, clean convex mesh
   // (merges the facets the cuts left coplanar, drops duplicate points), with no edge
-  // or triangle height below 2 % of the circumradius (about 0.6 um for a 46 um grain).
-  mesh = hull_without_small_features(mesh.vertices, kMinFeatureOfCircumradius);
+  // or triangle height below 2 % of the circumradius (about 0.6 um for a 46 um grain)
+  // and no two facets within 1 degree of flat.
+  mesh = hull_without_small_features(mesh.vertices, kMinFeatureOfCircumradius, kMinFacetAngle);
   const MassProperties mp = mass_properties(mesh);
   mesh.translate(-mp.centroid);
   // Grain size is the sieve size (docs/grains.md): the grading used for abrasives.

@@ -225,7 +225,7 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
             }
             if (std::abs(f_new - target) > tol || !arr.separated(i, cand)) continue;
           }
-          if (!arr.clear_of_faces(cand) || !arr.path_separated(i, cand, rot_axis, angle, scratch)) continue;
+          if (!arr.clear_of_faces(i, cand) || !arr.path_separated(i, cand, rot_axis, angle, scratch)) continue;
           arr.commit(i, cand, vin);
           fraction = f_new;
           best = std::max(best, fraction);
@@ -306,7 +306,7 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
   st.fraction = arr.total_inside() / vbox;
   for (std::size_t i = 0; i < n; ++i) {
     arr.make_candidate(i, arr.pose(i), cand);
-    st.face_clearance_violations += !arr.clear_of_faces(cand);
+    st.face_clearance_violations += !arr.clear_of_faces(i, cand);
   }
   result.poses = arr.poses();
   report.report(1.0);

@@ -185,9 +185,9 @@ double minimise_sieve(const std::vector<Vec3>& pts, std::vector<Vec3> cand, int 
   }
   double result = scored.front().first;
   for (const auto& [start_value, d0] : starts) {
-    // A start more than 5 % above the best found lies in a basin whose minimum is,
+    // A start more than 15 % above the best found lies in a basin whose minimum is,
     // in practice, not the global one (local refinement gains far less than that).
-    if (start_value > 1.05 * result) continue;
+    if (start_value > 1.15 * result) continue;
     Vec3 u, w;
     orthonormal_basis(d0, u, w);
     auto f = [&](double a, double b) { return square_for_direction(pts, d0 + u * a + w * b); };

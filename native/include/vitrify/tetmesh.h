@@ -1,0 +1,72 @@
+// Stage 4: the tetrahedral mesh of the structure element (paper, sections 2 and 3.6),
+// by TetGen. The PLC is the six box faces with the grains' cap polygons embedded in
+// them, plus the grains' surfaces; every grain is a region whose attribute is its
+// id, and the pore space one more region.
+//
+// TetGen 1.5 as packaged by Debian frees memory twice on its error path and keeps
+// global state (its predicates), so it runs in a separate worker process
+// (vitrify-tetgen): a failure there cannot take down the caller, and the same
+// process can mesh again.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "vitrify/element.h"
+#include "vitrify/vec.h"
+
+namespace vitrify {
+
+// A piecewise linear complex in TetGen's terms: each facet is a set of coplanar
+// polygons (vertex index rings); region seeds carry an attribute.
+struct Plc {
+  std::vector<Vec3> points;
+  std::vector<std::vector<std::vector<std::int32_t>>> facets;
+  struct Region {
+    Vec3 seed;
+    double attribute = 0.0;
+  };
+  std::vector<Region> regions;
+};
+
+struct TetMesh {
+  std::vector<Vec3> points;
+  std::vector<std::array<std::int32_t, 4>> tets;
+  std::vector<std::int32_t> grain;  // per tet: grain id, or -1 in the pore space
+  // Per tet: the tet across the face opposite corner k, or -1 on the box boundary.
+  std::vector<std::array<std::int32_t, 4>> neighbours;
+
+  double volume(std::size_t t) const;
+  Vec3 centroid(std::size_t t) const;
+};
+
+struct MeshOptions {
+  double max_tet_volume = 50.0;  // um^3 ('a' switch)
+  double radius_edge = 2.0;      // quality bound ('q' switch)
+  std::string worker;            // path of the vitrify-tetgen executable
+  double timeout_s = 1800.0;     // the worker is killed after this long
+};
+
+// The mesher failed (invalid PLC, TetGen error or crash, timeout). `what()` says which.
+struct MeshingError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The PLC of a structure element. Grain regions get attribute id + 1, the pore
+// space 0 (so that an unseeded region would show up as pore, never as grain 0).
+Plc element_plc(const Element& element);
+
+// Checks the PLC for intersecting facets (TetGen's 'd' switch) and, if there are
+// none, tetrahedralizes it, both in the worker process. Throws MeshingError.
+TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options);
+
+// Meshes an element: element_plc + tetrahedralize, mapping region attributes back
+// to grain ids, and checks that the attributes are exactly the expected set (one
+// per grain in the box, plus the pore space) and that each grain region's volume
+// equals its clipped grain's volume.
+TetMesh mesh_element(const Element& element, const MeshOptions& options);
+
+}  // namespace vitrify

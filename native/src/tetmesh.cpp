@@ -1,0 +1,259 @@
+#include "vitrify/tetmesh.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+#include <tuple>
+
+#include "tetgen_io.h"
+#include "vitrify/distance.h"
+#include "vitrify/random.h"
+
+extern char** environ;
+
+namespace vitrify {
+
+double TetMesh::volume(std::size_t t) const {
+  const auto& q = tets[t];
+  const Vec3& a = points[static_cast<std::size_t>(q[0])];
+  return std::abs(dot(points[static_cast<std::size_t>(q[1])] - a,
+                      cross(points[static_cast<std::size_t>(q[2])] - a, points[static_cast<std::size_t>(q[3])] - a))) /
+         6.0;
+}
+
+Vec3 TetMesh::centroid(std::size_t t) const {
+  const auto& q = tets[t];
+  return (points[static_cast<std::size_t>(q[0])] + points[static_cast<std::size_t>(q[1])] +
+          points[static_cast<std::size_t>(q[2])] + points[static_cast<std::size_t>(q[3])]) *
+         0.25;
+}
+
+namespace {
+
+using Key = std::tuple<double, double, double>;
+
+bool on_box_surface(const Vec3& p, const Aabb& b) {
+  return p.x == b.lo.x || p.x == b.hi.x || p.y == b.lo.y || p.y == b.hi.y || p.z == b.lo.z || p.z == b.hi.z;
+}
+
+// A point strictly inside the box and outside every grain, for the pore region's
+// seed. Deterministic: a fixed random stream.
+Vec3 pore_seed(const Element& e) {
+  Rng rng(0x9e3779b9ULL);
+  const Vec3 lo = e.box.lo, s = e.box.size();
+  for (int attempt = 0; attempt < 100000; ++attempt) {
+    const Vec3 p{lo.x + s.x * rng.uniform(0.01, 0.99), lo.y + s.y * rng.uniform(0.01, 0.99),
+                 lo.z + s.z * rng.uniform(0.01, 0.99)};
+    bool outside = true;
+    for (const ElementGrain& g : e.grains) {
+      const Aabb b = g.mesh.bounds();
+      if (!b.contains(p)) continue;
+      if (winding_number(g.mesh, p) > 0.5) { outside = false; break; }
+    }
+    if (outside) return p;
+  }
+  throw MeshingError("no point of the pore space found for its region seed (is the box full of grain?)");
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string s = ss.str();
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s;
+}
+
+// A private temporary directory, removed with its files on destruction.
+class TempDir {
+ public:
+  TempDir() {
+    const char* base = std::getenv("TMPDIR");
+    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/vitrify-tetgen-XXXXXX";
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    if (!mkdtemp(buf.data())) throw MeshingError("cannot create a temporary directory in " + tmpl);
+    path_ = buf.data();
+  }
+  ~TempDir() {
+    for (const char* f : {"/in.plc", "/out.mesh", "/stderr.txt"}) std::remove((path_ + f).c_str());
+    rmdir(path_.c_str());
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const char* name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+}  // namespace
+
+Plc element_plc(const Element& e) {
+  Plc plc;
+  const Aabb& box = e.box;
+  std::map<Key, std::int32_t> boundary;  // points on the box surface, shared by exact position
+  auto boundary_point = [&](const Vec3& p) {
+    auto [it, inserted] = boundary.try_emplace(Key{p.x, p.y, p.z}, static_cast<std::int32_t>(plc.points.size()));
+    if (inserted) plc.points.push_back(p);
+    return it->second;
+  };
+  std::vector<std::vector<std::vector<std::int32_t>>> caps(6);
+  for (const ElementGrain& g : e.grains) {
+    if (g.face_tags.size() != g.mesh.triangles.size())
+      throw std::invalid_argument("element_plc: grain " + std::to_string(g.id) + " has no face tags");
+    std::vector<std::int32_t> global(g.mesh.vertices.size());
+    for (std::size_t v = 0; v < g.mesh.vertices.size(); ++v) {
+      const Vec3& p = g.mesh.vertices[v];
+      if (on_box_surface(p, box)) {
+        global[v] = boundary_point(p);
+      } else {
+        global[v] = static_cast<std::int32_t>(plc.points.size());
+        plc.points.push_back(p);
+      }
+    }
+    for (std::size_t t = 0; t < g.mesh.triangles.size(); ++t) {
+      const Triangle& tri = g.mesh.triangles[t];
+      std::vector<std::int32_t> ring{global[static_cast<std::size_t>(tri[0])], global[static_cast<std::size_t>(tri[1])],
+                                     global[static_cast<std::size_t>(tri[2])]};
+      const std::int32_t tag = g.face_tags[t];
+      if (tag < 0) plc.facets.push_back({std::move(ring)});
+      else caps[static_cast<std::size_t>(tag)].push_back(std::move(ring));
+    }
+    // Region seed: the centroid lies inside a convex grain piece.
+    plc.regions.push_back({mass_properties(g.mesh).centroid, static_cast<double>(g.id) + 1.0});
+  }
+  for (int c = 0; c < 8; ++c)
+    boundary_point({c & 1 ? box.hi.x : box.lo.x, c & 2 ? box.hi.y : box.lo.y, c & 4 ? box.hi.z : box.lo.z});
+
+  // Points on each box edge, in order along it, so that the face boundaries pass
+  // through the cap vertices there (a point inside a segment would be an invalid PLC).
+  auto edge_points = [&](std::size_t along, const Vec3& on_line) {
+    const std::size_t a1 = (along + 1) % 3, a2 = (along + 2) % 3;
+    std::vector<std::pair<double, std::int32_t>> pts;
+    for (const auto& entry : boundary) {
+      const Vec3& p = plc.points[static_cast<std::size_t>(entry.second)];
+      if (p[a1] == on_line[a1] && p[a2] == on_line[a2]) pts.emplace_back(p[along], entry.second);
+    }
+    std::sort(pts.begin(), pts.end());
+    std::vector<std::int32_t> ids;
+    for (const auto& pr : pts) ids.push_back(pr.second);
+    return ids;  // ascending along `along`, both corners included
+  };
+  for (std::size_t face = 0; face < 6; ++face) {
+    const std::size_t n = face / 2, a = (n + 1) % 3, b = (n + 2) % 3;  // normal and in-plane axes
+    Vec3 p;
+    p[n] = face % 2 ? box.hi[n] : box.lo[n];
+    // The face boundary: c0 -> c1 along a (b low), c1 -> c2 along b (a high),
+    // c2 -> c3 back along a (b high), c3 -> c0 back along b (a low).
+    p[b] = box.lo[b];
+    std::vector<std::int32_t> e0 = edge_points(a, p);
+    p[a] = box.hi[a];
+    std::vector<std::int32_t> e1 = edge_points(b, p);
+    p[b] = box.hi[b];
+    std::vector<std::int32_t> e2 = edge_points(a, p);
+    p[a] = box.lo[a];
+    std::vector<std::int32_t> e3 = edge_points(b, p);
+    std::reverse(e2.begin(), e2.end());
+    std::reverse(e3.begin(), e3.end());
+    std::vector<std::int32_t> ring;
+    for (const auto* edge : {&e0, &e1, &e2, &e3}) ring.insert(ring.end(), edge->begin(), edge->end() - 1);
+    std::vector<std::vector<std::int32_t>> facet{std::move(ring)};
+    for (auto& cap : caps[face]) facet.push_back(std::move(cap));
+    plc.facets.push_back(std::move(facet));
+  }
+  plc.regions.push_back({pore_seed(e), 0.0});
+  return plc;
+}
+
+TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options) {
+  if (!(options.max_tet_volume > 0)) throw std::invalid_argument("tetrahedralize: max_tet_volume must be > 0");
+  if (!(options.radius_edge >= 1.0)) throw std::invalid_argument("tetrahedralize: radius_edge must be >= 1");
+  if (options.worker.empty() || access(options.worker.c_str(), X_OK) != 0)
+    throw MeshingError("the TetGen worker '" + options.worker + "' is missing or not executable (rebuild with ./setup)");
+  TempDir dir;
+  const std::string in = dir.file("in.plc"), out = dir.file("out.mesh"), err = dir.file("stderr.txt");
+  tetgen_io::write_plc(in, {plc, options.max_tet_volume, options.radius_edge});
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  std::vector<char*> argv{const_cast<char*>(options.worker.c_str()), const_cast<char*>(in.c_str()),
+                          const_cast<char*>(out.c_str()), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, options.worker.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) throw MeshingError("cannot start the TetGen worker: " + std::string(std::strerror(rc)));
+
+  // Wait, with a timeout; the worker is killed if it hangs.
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
+  for (;;) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0) throw MeshingError("lost the TetGen worker: " + std::string(std::strerror(errno)));
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      throw MeshingError("TetGen did not finish within " + std::to_string(options.timeout_s) + " s");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const std::string message = read_text(err);
+  if (WIFSIGNALED(status))
+    throw MeshingError("TetGen crashed (signal " + std::to_string(WTERMSIG(status)) + ")" +
+                       (message.empty() ? "" : ": " + message));
+  const int code = WEXITSTATUS(status);
+  if (code == tetgen_io::kExitIntersecting) throw MeshingError("invalid PLC: " + message);
+  if (code != tetgen_io::kExitOk) throw MeshingError(message.empty() ? "TetGen worker failed (exit " + std::to_string(code) + ")" : message);
+
+  tetgen_io::MeshFile m = tetgen_io::read_mesh(out);
+  TetMesh mesh;
+  mesh.points = std::move(m.points);
+  mesh.tets = std::move(m.tets);
+  mesh.neighbours = std::move(m.neighbours);
+  mesh.grain.resize(mesh.tets.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    mesh.grain[t] = static_cast<std::int32_t>(std::lround(m.attributes[t])) - 1;  // attribute id + 1; pore 0
+  return mesh;
+}
+
+TetMesh mesh_element(const Element& element, const MeshOptions& options) {
+  TetMesh mesh = tetrahedralize(element_plc(element), options);
+  // The region attributes must be exactly one per grain in the box plus the pore
+  // space, and each grain region must have its grain's volume: a seed outside its
+  // grain, or a leaking region, would break one of the two.
+  std::map<std::int32_t, double> volume;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) volume[mesh.grain[t]] += mesh.volume(t);
+  std::set<std::int32_t> expected{-1};
+  for (const ElementGrain& g : element.grains) expected.insert(g.id);
+  std::set<std::int32_t> found;
+  for (const auto& entry : volume) found.insert(entry.first);
+  if (found != expected)
+    throw MeshingError("tetrahedral mesh regions do not match the grains: " + std::to_string(found.size()) +
+                       " region attributes for " + std::to_string(expected.size()) + " expected");
+  for (const ElementGrain& g : element.grains) {
+    const double v = volume[g.id];
+    if (std::abs(v - g.volume) > 1e-8 * g.volume)
+      throw MeshingError("tetrahedral mesh region of grain " + std::to_string(g.id) + " has volume " +
+                         std::to_string(v) + " instead of " + std::to_string(g.volume));
+  }
+  return mesh;
+}
+
+}  // namespace vitrify

@@ -1,0 +1,140 @@
+// vitrify-tetgen: runs TetGen on one PLC file and writes the mesh file, in its own
+// process (see tetmesh.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
+// Exit status: tetgen_io::kExit*; a one-line reason on stderr.
+#include <tetgen.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "../src/tetgen_io.h"
+
+using namespace vitrify;
+using namespace vitrify::tetgen_io;
+
+namespace {
+
+// Fills a tetgenio (which frees its arrays itself, with delete[]) from the PLC.
+void fill(const Plc& plc, tetgenio& in) {
+  in.firstnumber = 0;
+  in.numberofpoints = static_cast<int>(plc.points.size());
+  in.pointlist = new REAL[3 * plc.points.size()];
+  for (std::size_t i = 0; i < plc.points.size(); ++i) {
+    in.pointlist[3 * i] = plc.points[i].x;
+    in.pointlist[3 * i + 1] = plc.points[i].y;
+    in.pointlist[3 * i + 2] = plc.points[i].z;
+  }
+  in.numberoffacets = static_cast<int>(plc.facets.size());
+  in.facetlist = new tetgenio::facet[plc.facets.size()];
+  for (std::size_t i = 0; i < plc.facets.size(); ++i) {
+    tetgenio::facet& f = in.facetlist[i];
+    f.numberofpolygons = static_cast<int>(plc.facets[i].size());
+    f.polygonlist = new tetgenio::polygon[plc.facets[i].size()];
+    f.numberofholes = 0;
+    f.holelist = nullptr;
+    for (std::size_t k = 0; k < plc.facets[i].size(); ++k) {
+      const auto& ring = plc.facets[i][k];
+      f.polygonlist[k].numberofvertices = static_cast<int>(ring.size());
+      f.polygonlist[k].vertexlist = new int[ring.size()];
+      for (std::size_t v = 0; v < ring.size(); ++v) f.polygonlist[k].vertexlist[v] = ring[v];
+    }
+  }
+  in.numberofregions = static_cast<int>(plc.regions.size());
+  in.regionlist = new REAL[5 * plc.regions.size()];
+  for (std::size_t i = 0; i < plc.regions.size(); ++i) {
+    const auto& r = plc.regions[i];
+    REAL* p = in.regionlist + 5 * i;
+    p[0] = r.seed.x;
+    p[1] = r.seed.y;
+    p[2] = r.seed.z;
+    p[3] = r.attribute;
+    p[4] = -1.0;  // no per-region volume bound: the global 'a' bound applies
+  }
+}
+
+const char* tetgen_error(int code) {
+  switch (code) {
+    case 1: return "out of memory";
+    case 2: return "internal error (please report the input)";
+    case 3: return "a self-intersection was detected while meshing";
+    case 4: return "a very small input feature (an edge or facet shorter than TetGen's tolerance)";
+    case 5: return "two very close input facets";
+    case 10: return "an input error was found";
+    default: return "unknown error";
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: vitrify-tetgen IN.plc OUT.mesh\n");
+    return kExitUsage;
+  }
+  PlcFile input;
+  try {
+    input = read_plc(argv[1]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return kExitIo;
+  }
+  // 1. The 'd' pass only reports intersecting facets (as trifaces) and never meshes,
+  // so a bad PLC never reaches the meshing code, which can crash on one.
+  {
+    tetgenio in, out;
+    fill(input.plc, in);
+    char sw[] = "pdQ";
+    try {
+      tetrahedralize(sw, &in, &out);
+    } catch (int code) {
+      std::fprintf(stderr, "TetGen's intersection check failed: %s (code %d)\n", tetgen_error(code), code);
+      return kExitTetgen;
+    }
+    if (out.numberoftrifaces > 0) {
+      std::fprintf(stderr, "the PLC has %d intersecting facet triangles (first at points %d %d %d)\n",
+                   out.numberoftrifaces, out.trifacelist[0], out.trifacelist[1], out.trifacelist[2]);
+      return kExitIntersecting;
+    }
+  }
+  // 2. Meshing: p (PLC), q (radius-edge bound), a (volume bound), A (region
+  // attributes), n (neighbours), Q (quiet). TetGen merges adjacent facets within
+  // 0.1 degrees of coplanar, which would move a grain's surface; grains are built
+  // without such nearly flat edges, and the packer keeps grain faces from grazing
+  // the box faces, so only exactly coplanar facets merge. ('M', which turns merging
+  // off, crashes Debian's TetGen 1.5.0 on element PLCs.)
+  tetgenio in, out;
+  fill(input.plc, in);
+  char sw[128];
+  std::snprintf(sw, sizeof sw, "pq%.6ga%.17gAnQ", input.radius_edge, input.max_tet_volume);
+  if (const char* x = std::getenv("VITRIFY_TETGEN_SWITCHES")) std::snprintf(sw, sizeof sw, "%s", x);
+  try {
+    tetrahedralize(sw, &in, &out);
+  } catch (int code) {
+    std::fprintf(stderr, "TetGen failed: %s (code %d)\n", tetgen_error(code), code);
+    return kExitTetgen;
+  }
+  MeshFile m;
+  m.points.resize(static_cast<std::size_t>(out.numberofpoints));
+  for (std::size_t i = 0; i < m.points.size(); ++i)
+    m.points[i] = {out.pointlist[3 * i], out.pointlist[3 * i + 1], out.pointlist[3 * i + 2]};
+  const auto nt = static_cast<std::size_t>(out.numberoftetrahedra);
+  m.tets.resize(nt);
+  m.attributes.resize(nt);
+  m.neighbours.resize(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      m.tets[t][k] = out.tetrahedronlist[4 * t + k];
+      m.neighbours[t][k] = out.neighborlist[4 * t + k];
+    }
+    m.attributes[t] = out.numberoftetrahedronattributes > 0 ? out.tetrahedronattributelist[t] : 0.0;
+  }
+  try {
+    write_mesh(argv[2], m);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return kExitIo;
+  }
+  return kExitOk;
+}
