@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 # with TETLIBRARY (errors throw int). Only the worker executable links it.
 find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 find_library(TETGEN_LIBRARY tet REQUIRED)
+find_package(embree 3.13 CONFIG REQUIRED)
 
 # The core library: one source per topic; stages (grains, packing, element) sit on
 # the geometry layer (trimesh, hull, clip, bounding_sphere, collision, distance).
@@ -24,9 +25,12 @@ add_library(vitrify_core STATIC
   src/packing.cpp
   src/element.cpp
   src/tetmesh.cpp
+  src/grain_scene.cpp
+  src/bridges.cpp
+  src/bond.cpp
 )
 target_include_directories(vitrify_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r PUBLIC Threads::Threads)
+target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r embree PUBLIC Threads::Threads)
 target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSION}")
 
 # The TetGen worker process (tetmesh.h explains why meshing runs out of process).
@@ -69,6 +73,8 @@ if(VITRIFY_BUILD_TESTS)
     tests/test_packing.cpp
     tests/test_element.cpp
     tests/test_tetmesh.cpp
+    tests/test_grain_scene.cpp
+    tests/test_bond.cpp
   )
   target_link_libraries(vitrify_tests PRIVATE vitrify_core vitrify_warnings GTest::gtest_main)
   target_compile_definitions(vitrify_tests PRIVATE VITRIFY_TETGEN_WORKER="$<TARGET_FILE:vitrify_tetgen_worker>")

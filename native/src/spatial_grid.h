@@ -56,6 +56,22 @@ class SpatialGrid {
       return static_cast<std::size_t>(h ^ (h >> 29));
     }
   };
+
+ public:
+  // Calls fn(id) for the ids in every bucket overlapping the box [lo, hi].
+  template <class Fn>
+  void for_each_in_box(const Vec3& lo, const Vec3& hi, Fn&& fn) const {
+    const Key a = key(lo), b = key(hi);
+    for (std::int64_t z = a.z; z <= b.z; ++z)
+      for (std::int64_t y = a.y; y <= b.y; ++y)
+        for (std::int64_t x = a.x; x <= b.x; ++x) {
+          auto it = cells_.find({x, y, z});
+          if (it == cells_.end()) continue;
+          for (int id : it->second) fn(id);
+        }
+  }
+
+ private:
   Key key(const Vec3& p) const {
     return {static_cast<std::int64_t>(std::floor(p.x * inv_)), static_cast<std::int64_t>(std::floor(p.y * inv_)),
             static_cast<std::int64_t>(std::floor(p.z * inv_))};
