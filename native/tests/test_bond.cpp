@@ -113,7 +113,8 @@ TEST(BondCells, SyntheticPairMatchesTheSolidOfRevolution) {
   EXPECT_NEAR(bridges[0].xi.x, a / 2, 1e-9);
   EXPECT_NEAR(bridges[0].xj.x, a / 2 + gap, 1e-9);
   double previous_error = 1e300;
-  for (double max_volume : {4.0, 1.0, 0.25}) {
+  // From cells much coarser than the gap down to cells of 0.5 um (volume 0.125).
+  for (double max_volume : {64.0, 8.0, 1.0, 0.125}) {
     MeshOptions mo;
     mo.max_tet_volume = max_volume;
     mo.worker = VITRIFY_TETGEN_WORKER;
@@ -123,10 +124,11 @@ TEST(BondCells, SyntheticPairMatchesTheSolidOfRevolution) {
     // The bridge's pore part is the solid of revolution between the facing faces.
     const double exact = revolved_volume(bridges[0], a / 2, a / 2 + gap);
     const double error = std::abs(cells.volume - exact) / exact;
+    ::testing::Test::RecordProperty("error_at_" + std::to_string(max_volume), std::to_string(error));
     EXPECT_LT(error, previous_error) << "max volume " << max_volume;
     previous_error = error;
   }
-  EXPECT_LT(previous_error, 0.03);
+  EXPECT_LT(previous_error, 0.002);
 }
 
 TEST(BondGrowth, AddsCellsAtTheGrainsOnly) {
