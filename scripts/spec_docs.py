@@ -25,6 +25,8 @@ def allowed(f: spec.Field) -> str:
         return f"`[min, max]`, each {rng}, min <= max"
     if f.kind == "size":
         return f"number or `[x, y, z]`, each {rng}"
+    if f.kind == "floats":
+        return f"list of numbers, each {rng}"
     return rng or "any"
 
 
@@ -47,8 +49,9 @@ def render() -> str:
     for key, f in spec.fields():
         default = spec._toml_value(f.default)  # noqa: SLF001
         lines.append(f"| `{key}` | `{default}` | {f.unit or ''} | {allowed(f)} | {f.doc} |")
-    lines += ["", "Cross-field rule: `packing.min_gap_um` must be below a quarter of `grains.size_um` and at",
-              "least a thousandth of it.", "",
+    lines += ["", "Cross-field rules: `packing.min_gap_um` must be below a quarter of `grains.size_um` and at",
+              "least a thousandth of it; `bond.volume_fraction` must be below the pore fraction",
+              "1 - `grains.volume_fraction`.", "",
               "The default spec in full:", "", "```toml", spec.to_toml(spec.default_spec()).rstrip(), "```", ""]
     return "\n".join(lines)
 

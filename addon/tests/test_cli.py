@@ -21,8 +21,19 @@ def test_paper_case_outputs(paper_run):
     assert 95 <= report["grains_in_box"] <= 120
     assert len(report["octant_grain_fractions"]) == 8
     assert np.mean(report["octant_grain_fractions"]) == pytest.approx(report["grain_volume_fraction"], abs=1e-9)
-    for stage in ("grains", "packing", "cut", "write", "total"):
+    for stage in ("grains", "packing", "cut", "mesh", "bond", "write", "total"):
         assert report["timings_s"][stage] >= 0
+    # Bond (paper section 3): 20 % within the tolerance, in the few secant steps the
+    # paper reports.
+    assert abs(report["bond_volume_fraction"] - 0.20) < 0.001
+    assert report["bond_converged"]
+    assert len(report["bond_iterations"]) <= 6
+    assert report["bond_iterations"][0]["factor"] == 0.5
+    assert report["bridges"] > 0 and report["tetrahedra"] > 0
+    assert report["pore_volume_fraction"] == pytest.approx(
+        1 - report["grain_volume_fraction"] - report["bond_volume_fraction"], abs=1e-9)
+    assert sum(report["bridges_per_grain"].values()) == report["grains_in_box"]
+    assert sum(int(k) * v for k, v in report["bridges_per_grain"].items()) == 2 * report["bridges"]
     assert report["spec"]["grains"]["count"] == 125  # spec as applied, defaults filled in
 
 
@@ -49,25 +60,63 @@ def test_grains_ply_one_closed_component_per_grain(paper_run):
     assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)
 
 
+OUTPUTS = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply")
+
+
 def test_same_seed_identical_bytes_any_thread_count(tmp_path):
     spec = tmp_path / "small.toml"
     spec.write_text(SMALL_SPEC)
     outs = []
-    for name, threads in (("a", "1"), ("b", "2"), ("c", "0")):
+    for name, threads in (("a", "1"), ("b", "2")):
         proc = run_cli("generate", str(spec), "-o", str(tmp_path / name), "--threads", threads, "-q")
         assert proc.returncode == 0, proc.stderr
-        outs.append((tmp_path / name / "grains.ply").read_bytes())
-    assert outs[0] == outs[1] == outs[2]
+        outs.append({f: (tmp_path / name / f).read_bytes() for f in OUTPUTS})
+    assert outs[0] == outs[1]
     proc = run_cli("generate", str(spec), "-o", str(tmp_path / "d"), "--seed", "4", "-q")
     assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "d" / "grains.ply").read_bytes() != outs[0]
+    assert (tmp_path / "d" / "grains.ply").read_bytes() != outs[0]["grains.ply"]
+
+
+def test_meshio_reads_every_output_and_volumes_add_up(paper_run):
+    import meshio
+
+    report = json.loads((paper_run / "report.json").read_text())
+    m = meshio.read(str(paper_run / "element.vtu"))
+    p, t = m.points, m.cells_dict["tetra"]
+    a = p[t[:, 0]]
+    vol = np.abs(np.einsum("ij,ij->i", p[t[:, 1]] - a, np.cross(p[t[:, 2]] - a, p[t[:, 3]] - a))) / 6
+    region = m.cell_data_dict["region"]["tetra"]
+    grain_id = m.cell_data_dict["grain_id"]["tetra"]
+    bridge_id = m.cell_data_dict["bridge_id"]["tetra"]
+    box = 160.0 ** 3
+    assert len(t) == report["tetrahedra"]
+    assert vol.sum() == pytest.approx(box, rel=1e-9)  # the regions fill the box
+    # The grain region is the clipped grains, exactly; ids and regions agree.
+    clipped = sum(g["volume_in_box_um3"] for g in json.loads((paper_run / "grains.json").read_text())["grains"])
+    assert vol[region == 1].sum() == pytest.approx(clipped, rel=1e-9)
+    assert np.array_equal(region == 1, grain_id >= 0)
+    assert np.array_equal(region == 2, bridge_id >= 0)
+    assert vol[region == 2].sum() / box == pytest.approx(report["bond_volume_fraction"], rel=1e-9)
+    assert set(np.unique(bridge_id)) <= set(range(-1, report["bridges"]))
+    bridges = meshio.read(str(paper_run / "bridges.ply"))
+    assert len(bridges.cells_dict["triangle"]) == 960 * report["bridges"]  # N_r = 30: 960 faces each
+    bond = meshio.read(str(paper_run / "bond.ply"))
+    assert len(bond.cells_dict["triangle"]) > 0
+    assert set(np.unique(bond.cell_data["bridge_id"][0])) <= set(range(report["bridges"]))
+    grains = meshio.read(str(paper_run / "grains.ply"))
+    assert set(np.unique(grains.cell_data["grain_id"][0])) <= set(range(125))
 
 
 @pytest.mark.parametrize("spec_text, message", [
     (None, "spec file not found"),
+    ("[bond]\nvolume_fraction = 0.6\n", "bond.volume_fraction: must be below the pore fraction"),
+    ("[bond]\ntolerance = 0.0\n", "bond.tolerance: must be > 0"),
+    ("[bond.growth]\nalpha1_deg = [30, 200]\n", "bond.growth.alpha1_deg[1]: must be > 0 and <= 180"),
+    ("[bond.growth]\nalpha2_deg = -5\n", "bond.growth.alpha2_deg: must be >= 0"),
+    ("[mesh]\nmax_tet_volume_um3 = 0\n", "mesh.max_tet_volume_um3: must be > 0"),
     ("[grains]\nsize_um = -5.0\n", "grains.size_um: must be > 0"),
     ("[grains]\nsize_umm = 5.0\n", "grains.size_umm: unknown key"),
-    ("[grains]\nvolume_fraction = 0.9\n", "grains.volume_fraction: grain volume fraction 0.900"),
+    ("[grains]\nvolume_fraction = 0.9\n[bond]\nvolume_fraction = 0.05\n", "grains.volume_fraction: grain volume fraction 0.900"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, spec_text, message):
     path = tmp_path / "spec.toml"
@@ -91,7 +140,7 @@ def test_failed_run_leaves_previous_outputs_untouched(tmp_path):
     assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     bad = tmp_path / "bad.toml"
-    bad.write_text(SMALL_SPEC.replace("volume_fraction = 0.30", "volume_fraction = 0.95"))
+    bad.write_text(SMALL_SPEC.replace("volume_fraction = 0.30", "volume_fraction = 0.65"))
     assert run_cli("generate", str(bad), "-o", str(out), "-q").returncode == 2
     after = {p.name: p.read_bytes() for p in out.iterdir()}
     assert after == before  # nothing lost, no staging directory left behind

@@ -48,7 +48,8 @@ def test_progress_callback_can_cancel():
 def test_progress_returning_none_does_not_cancel_and_errors_propagate():
     from vitrify import pipeline, spec
 
-    s = spec.validate({"grains": {"count": 30}, "element": {"size_um": 90.0}, "packing": {"relax_sweeps": 5}})
+    s = spec.validate({"grains": {"count": 30}, "element": {"size_um": 90.0}, "packing": {"relax_sweeps": 5},
+                       "bond": {"volume_fraction": 0.22}})
     stages = []
     result = pipeline.run(s, progress=lambda stage, f: stages.append(stage))  # returns None
     assert len(result.element.grains) > 0
@@ -70,7 +71,7 @@ def test_unreachable_fraction_carries_best():
     nat = native.load()
     from vitrify import pipeline, spec
 
-    s = spec.validate({"grains": {"volume_fraction": 0.9}})
+    s = spec.validate({"grains": {"volume_fraction": 0.9}, "bond": {"volume_fraction": 0.05}})
     g = nat.make_grains(pipeline.grain_params(s, nat), 1)
     with pytest.raises(nat.UnreachableFraction) as err:
         nat.pack_grains(g, pipeline.packing_params(s, nat), 1)
@@ -91,3 +92,35 @@ def test_other_specs_through_the_pipeline(overrides):
     r = pipeline.run(s).report()
     assert r["grain_volume_fraction"] == pytest.approx(s["grains"]["volume_fraction"], abs=0.002)
     assert r["packing"]["face_clearance_violations"] == 0
+
+
+def test_bad_plc_then_good_plc_in_one_process():
+    """TetGen runs in a worker process: an intersecting PLC is a clear error, and the
+    same Python process meshes again afterwards."""
+    nat = native.load()
+    from vitrify import pipeline
+
+    opts = nat.MeshOptions()
+    opts.max_tet_volume = 0.5
+    opts.worker = pipeline.tetgen_worker(nat)
+    cube = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+
+    def two_cubes(offset):
+        pts = [(ox + (i & 1), (i >> 1) & 1, (i >> 2) & 1) for ox in (0.0, offset) for i in range(8)]
+        facets = [[list(f)] for f in cube] + [[[v + 8 for v in f]] for f in cube]
+        return np.array(pts, dtype=float), facets
+
+    for _ in range(2):
+        pts, facets = two_cubes(0.5)  # overlapping
+        with pytest.raises(nat.MeshingError, match="invalid PLC.*intersecting"):
+            nat.tetrahedralize_plc(pts, facets, [], opts)
+        pts, facets = two_cubes(2.0)  # disjoint
+        mesh = nat.tetrahedralize_plc(pts, facets, [], opts)
+        assert mesh.num_tets > 0
+
+
+def test_subdivision_masks():
+    nat = native.load()
+    q = nat.subdivide([(0, 8), (16, 64), (48, 0)], 1)
+    assert q == [(0, 8), (8, 36), (18, 49), (32, 32), (48, 0)]
+    assert len(nat.subdivide([(0, 1), (0.5, 0.5), (1, 1)], 3)) == 17

@@ -1,4 +1,5 @@
-"""Writes a run's files (grains.ply, grains.json, report.json). Everything is first
+"""Writes a run's files (grains.ply, grains.json, element.vtu, bridges.ply, bond.ply,
+report.json). Everything is first
 written to a staging directory inside
 the output directory and then moved into place; ``report.json`` is removed first and
 moved last, so a directory with a ``report.json`` always holds a complete, consistent
@@ -16,6 +17,7 @@ import time
 from . import __version__
 from .meshes import element_arrays
 from .plyio import ply_bytes
+from .vtu import vtu_bytes
 
 REPORT = "report.json"
 
@@ -29,6 +31,34 @@ def element_grains_ply(element) -> bytes:
     comment = (f"Vitrify {__version__}: box-cut grains in micrometres\n"
                f"box {' '.join(f'{x:.17g}' for x in (*lo, *hi))}")
     return ply_bytes(a.vertices, a.triangles, {"grain_id": a.grain_id, "box_face": a.box_face}, comment)
+
+
+def element_vtu(result) -> bytes:
+    """The tetrahedral mesh with cell data region (0 pore, 1 grain, 2 bond), grain_id
+    and bridge_id (-1 where none)."""
+    import numpy as np
+
+    grain = result.mesh.grain
+    bridge = result.bond.cell_bridge
+    region = np.where(grain >= 0, 1, np.where(bridge >= 0, 2, 0)).astype(np.int32)
+    return vtu_bytes(result.mesh.points, result.mesh.tets,
+                     {"region": region, "grain_id": grain, "bridge_id": bridge})
+
+
+def bridges_ply(result) -> bytes:
+    """Every bridge's surface of revolution (eqs. 15-16) with its per-face bridge_id."""
+    from .native import load
+
+    v, t, ids = load().bridge_surfaces(result.bond.bridges, 30)
+    return ply_bytes(v, t, {"bridge_id": ids}, f"Vitrify {__version__}: bond bridge surfaces in micrometres")
+
+
+def bond_ply(result) -> bytes:
+    """The boundary of the bond cells, oriented out of the bond, per-face bridge_id."""
+    from .native import load
+
+    v, t, ids = load().bond_surface(result.mesh, result.bond.cell_bridge)
+    return ply_bytes(v, t, {"bridge_id": ids}, f"Vitrify {__version__}: surface of the bond cells in micrometres")
 
 
 def grains_json(result) -> dict:
@@ -66,6 +96,9 @@ def write_outputs(result, out_dir: str) -> dict[str, str]:
         files = {
             "grains.ply": element_grains_ply(result.element),
             "grains.json": (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"),
+            "element.vtu": element_vtu(result),
+            "bridges.ply": bridges_ply(result),
+            "bond.ply": bond_ply(result),
         }
         for name, data in files.items():
             with open(os.path.join(staging, name), "wb") as fh:

@@ -1,4 +1,5 @@
-"""Runs the pipeline stages in order: spec -> grains -> packing -> element.
+"""Runs the pipeline stages in order: spec -> grains -> packing -> element (box cut)
+-> tetrahedral mesh -> bond.
 
 Pure Python over the native core; no ``bpy``. Each stage takes only the outputs of
 the stages before it. Progress goes to an optional callback
@@ -64,19 +65,72 @@ def packing_params(spec: dict, native) -> Any:
     return p
 
 
+def mesh_options(spec: dict, native) -> Any:
+    o = native.MeshOptions()
+    o.max_tet_volume = spec["mesh"]["max_tet_volume_um3"]
+    o.worker = tetgen_worker(native)
+    return o
+
+
+def tetgen_worker(native) -> str:
+    """The vitrify-tetgen executable, built beside the native module."""
+    import os
+
+    return os.path.join(os.path.dirname(os.path.abspath(native.__file__)), "vitrify-tetgen")
+
+
+def bond_params(spec: dict, native) -> Any:
+    b = spec["bond"]
+    p = native.BondParams()
+    p.target_fraction = b["volume_fraction"]
+    p.tolerance = b["tolerance"]
+    p.max_iterations = b["max_iterations"]
+    p.adjacency_min, p.adjacency_max = b["adjacency_factor"]
+    p.circle_positions = b["circle_positions"]
+    p.skip_occluded = b["skip_occluded"]
+    p.skip_unspannable = b["skip_unspannable"]
+    p.alpha1_deg = list(b["growth"]["alpha1_deg"])
+    p.alpha2_deg = b["growth"]["alpha2_deg"]
+    return p
+
+
 @dataclass
 class Result:
     spec: dict
     grains: Any          # native GrainList, all grains created
     packing: Any         # native Packing (poses and statistics)
     element: Any         # native Element (box-cut grains)
+    mesh: Any            # native TetMesh of the element
+    bond: Any            # native BondResult
     timings_s: dict = field(default_factory=dict)
+
+    def region_volumes(self) -> dict:
+        """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""
+        import numpy as np
+
+        p, t = self.mesh.points, self.mesh.tets
+        a = p[t[:, 0]]
+        vol = np.abs(np.einsum("ij,ij->i", p[t[:, 1]] - a, np.cross(p[t[:, 2]] - a, p[t[:, 3]] - a))) / 6.0
+        grain = self.mesh.grain >= 0
+        bond = self.bond.cell_bridge >= 0
+        return {"grain": float(vol[grain].sum()), "bond": float(vol[bond].sum()),
+                "pore": float(vol[~grain & ~bond].sum()), "total": float(vol.sum())}
 
     def report(self) -> dict:
         st = self.packing.stats
         octants = list(st["octants"])
         in_box = self.element.grains
         sizes = [g.size for g in self.grains]
+        lo, hi = self.element.box
+        vbox = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
+        volumes = self.region_volumes()
+        per_grain = {g.id: 0 for g in in_box}
+        for b in self.bond.bridges:
+            per_grain[b.grain_i] += 1
+            per_grain[b.grain_j] += 1
+        histogram: dict[str, int] = {}
+        for n in sorted(per_grain.values()):
+            histogram[str(n)] = histogram.get(str(n), 0) + 1
         return {
             "version": __version__,
             "spec": self.spec,
@@ -115,6 +169,18 @@ class Result:
                 "relax_moves_accepted": st["relax_moves_accepted"],
                 "relax_moves_tried": st["relax_moves_tried"],
                 "face_clearance_violations": st["face_clearance_violations"],
+            },
+            "tetrahedra": self.mesh.num_tets,
+            "bond_volume_fraction": volumes["bond"] / vbox,
+            "pore_volume_fraction": volumes["pore"] / vbox,
+            "bridges": len(self.bond.bridges),
+            "bridges_per_grain": histogram,
+            "bond_iterations": [{"factor": f, "bond_volume_fraction": v} for f, v in self.bond.iterations],
+            "bond_converged": self.bond.converged,
+            "bond": {
+                "cells_in_several_bridges": self.bond.cells_in_several_bridges,
+                "mean_end_circle_radius_um": (statistics.fmean([(b.ri + b.rj) / 2 for b in self.bond.bridges])
+                                              if len(self.bond.bridges) else 0.0),
             },
             "timings_s": dict(self.timings_s),
         }
@@ -156,5 +222,21 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     t = time.perf_counter()
     element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
-    cb("cut", 1.0)
-    return Result(spec, grains, packing, element, timings)
+    if not cb("mesh", 0.0):
+        raise native.Cancelled("cancelled by the caller")
+
+    t = time.perf_counter()
+    mesh = native.mesh_element(element, mesh_options(spec, native))
+    timings["mesh"] = time.perf_counter() - t
+    if not cb("mesh", 1.0):
+        raise native.Cancelled("cancelled by the caller")
+
+    t = time.perf_counter()
+    try:
+        bond = native.make_bond(mesh, element, grains, packing, bond_params(spec, native), seed, threads, cb)
+    except native.UnreachableBond as exc:
+        raise SpecError("bond.volume_fraction", str(exc)) from None
+    timings["bond"] = time.perf_counter() - t
+    timings["bond.init"] = bond.init_seconds
+    timings["bond.cells"] = bond.cells_seconds
+    return Result(spec, grains, packing, element, mesh, bond, timings)

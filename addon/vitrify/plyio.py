@@ -1,56 +1,62 @@
-"""PLY (binary little-endian) writing and reading for triangle meshes with per-face
-integer attributes, e.g. ``grain_id``. Coordinates are float64 so that micrometre
-positions survive exactly; ParaView, Blender and meshio read these files.
+"""PLY (ASCII) writing and reading for triangle meshes with per-face integer
+attributes, e.g. ``grain_id``.
+
+ASCII, not binary: Debian's meshio (5.0) misreads binary PLY faces that carry extra
+properties, and every tool reads ASCII PLY. Coordinates are written with 17
+significant digits, so micrometre positions survive exactly, and the bytes depend
+only on the data.
 """
 
 from __future__ import annotations
 
 import io
-from typing import BinaryIO
+from typing import TextIO
 
 import numpy as np
 
 
+def _rows(values: np.ndarray, fmt: str) -> str:
+    if len(values) == 0:
+        return ""
+    buf = io.StringIO()
+    np.savetxt(buf, values, fmt=fmt, delimiter=" ")
+    return buf.getvalue()
+
+
 def ply_bytes(vertices: np.ndarray, triangles: np.ndarray, face_attributes: dict[str, np.ndarray],
               comment: str = "") -> bytes:
-    vertices = np.ascontiguousarray(vertices, dtype="<f8")
-    triangles = np.ascontiguousarray(triangles, dtype="<i4")
+    vertices = np.asarray(vertices, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
     if vertices.ndim != 2 or vertices.shape[1] != 3:
         raise ValueError("vertices must be (N, 3)")
     if triangles.ndim != 2 or triangles.shape[1] != 3:
         raise ValueError("triangles must be (M, 3)")
     m = len(triangles)
-    header = ["ply", "format binary_little_endian 1.0"]
+    header = ["ply", "format ascii 1.0"]
     if comment:
         header += [f"comment {line}" for line in comment.splitlines()]
     header += [f"element vertex {len(vertices)}", "property double x", "property double y",
                "property double z", f"element face {m}", "property list uchar int vertex_indices"]
-    fields = [("n", "u1"), ("v", "<i4", (3,))]
+    columns = [np.full((m, 1), 3, dtype=np.int64), triangles]
     for name, values in face_attributes.items():
-        if len(values) != m:
-            raise ValueError(f"face attribute {name} has {len(values)} values for {m} faces")
+        values = np.asarray(values, dtype=np.int64)
+        if values.shape != (m,):
+            raise ValueError(f"face attribute {name} has shape {values.shape} for {m} faces")
         header.append(f"property int {name}")
-        fields.append((name, "<i4"))
+        columns.append(values.reshape(m, 1))
     header.append("end_header")
-    faces = np.empty(m, dtype=np.dtype(fields))
-    faces["n"] = 3
-    faces["v"] = triangles
-    for name, values in face_attributes.items():
-        faces[name] = np.asarray(values, dtype="<i4")
-    buf = io.BytesIO()
-    buf.write(("\n".join(header) + "\n").encode("ascii"))
-    buf.write(vertices.tobytes())
-    buf.write(faces.tobytes())
-    return buf.getvalue()
+    faces = np.hstack(columns) if m else np.zeros((0, 4 + len(face_attributes)), dtype=np.int64)
+    text = "\n".join(header) + "\n" + _rows(vertices, "%.17g") + _rows(faces, "%d")
+    return text.encode("ascii")
 
 
-def read_ply(f: BinaryIO | str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-    """Read what ``ply_bytes`` writes (binary little-endian, triangles, int face
-    properties). Returns (vertices, triangles, face_attributes)."""
+def read_ply(f: TextIO | str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """Read what ``ply_bytes`` writes (ASCII, triangles, int face properties).
+    Returns (vertices, triangles, face_attributes)."""
     if isinstance(f, str):
-        with open(f, "rb") as fh:
+        with open(f, encoding="ascii") as fh:
             return read_ply(fh)
-    if f.readline().strip() != b"ply":
+    if f.readline().strip() != "ply":
         raise ValueError("not a PLY file")
     nv = nf = 0
     face_props: list[str] = []
@@ -59,10 +65,10 @@ def read_ply(f: BinaryIO | str) -> tuple[np.ndarray, np.ndarray, dict[str, np.nd
         line = f.readline()
         if not line:
             raise ValueError("PLY header not terminated")
-        words = line.decode("ascii").split()
+        words = line.split()
         if not words or words[0] == "comment":
             continue
-        if words[0] == "format" and words[1] != "binary_little_endian":
+        if words[0] == "format" and words[1] != "ascii":
             raise ValueError(f"unsupported PLY format {words[1]}")
         if words[0] == "element":
             element = words[1]
@@ -74,9 +80,9 @@ def read_ply(f: BinaryIO | str) -> tuple[np.ndarray, np.ndarray, dict[str, np.nd
             face_props.append(words[-1])
         elif words[0] == "end_header":
             break
-    vertices = np.frombuffer(f.read(nv * 24), dtype="<f8").reshape(nv, 3)
-    fields = [("n", "u1"), ("v", "<i4", (3,))] + [(p, "<i4") for p in face_props]
-    faces = np.frombuffer(f.read(nf * np.dtype(fields).itemsize), dtype=np.dtype(fields))
-    if nf and not np.all(faces["n"] == 3):
+    body = f.read().split()
+    vertices = np.array(body[: 3 * nv], dtype=np.float64).reshape(nv, 3)
+    faces = np.array(body[3 * nv:], dtype=np.int64).reshape(nf, 4 + len(face_props))
+    if nf and not np.all(faces[:, 0] == 3):
         raise ValueError("only triangle faces are supported")
-    return vertices.copy(), faces["v"].copy(), {p: faces[p].copy() for p in face_props}
+    return vertices, faces[:, 1:4].copy(), {p: faces[:, 4 + k].copy() for k, p in enumerate(face_props)}

@@ -28,7 +28,7 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class Field:
-    kind: str  # bool | int | float | str | range | size
+    kind: str  # bool | int | float | str | range | floats | size
     default: Any
     doc: str
     unit: str = ""
@@ -88,6 +88,31 @@ SCHEMA: dict[str, Any] = {
         "min_gap_um": _f(1.0, "Smallest surface distance between two grains.", "um", 0.0, 1e3, True),
         "max_sweeps": Field("int", 4000, "Compaction gives up (and reports the best fraction) "
                             "after this many passes.", minimum=1, maximum=1000000),
+    },
+    "mesh": {
+        "max_tet_volume_um3": _f(20.0, "Largest tetrahedron of the element's mesh (TetGen's volume bound; "
+                                 "docs/bond.md has the resolution study).", "um^3", 0.0, 1e6, True),
+    },
+    "bond": {
+        "volume_fraction": _f(0.20, "Bond volume fraction in the element.", "", 0.0, 1.0, True, True),
+        "tolerance": _f(0.001, "The iteration stops when the bond fraction is this close to the target "
+                        "(eq. 22).", "", 0.0, 0.05, True),
+        "max_iterations": Field("int", 10, "At most this many iterations of the middle radius.",
+                                minimum=2, maximum=100),
+        "adjacency_factor": Field("range", [1.5, 2.5], "Range of R in eq. 1: grains closer than R times "
+                                  "the largest bounding-sphere radius may be bridged.", "", 0.0, 10.0, True),
+        "circle_positions": Field("int", 10, "Circle positions n_c tried between a grain's centre and "
+                                  "the axis exit (eq. 5).", minimum=1, maximum=1000),
+        "skip_occluded": Field("bool", True, "No bridge whose initial neck cylinder passes through a "
+                               "third grain (docs/bond.md)."),
+        "skip_unspannable": Field("bool", True, "No bridge across a gap wider than a catenoid can span "
+                                  "(docs/bond.md)."),
+        "growth": {
+            "alpha1_deg": Field("floats", [30.0, 60.0, 90.0], "Bond growth at the grains (Algorithm 2): "
+                                "one step per threshold angle alpha1; [] for none.", "deg", 0.0, 180.0, True),
+            "alpha2_deg": _f(30.0, "IntroduceAdditionalLayer runs in the steps with alpha1 <= alpha2.",
+                             "deg", 0.0, 180.0),
+        },
     },
 }
 
@@ -164,6 +189,10 @@ def _check(key: str, f: Field, v: Any) -> Any:
         if lo > hi:
             raise SpecError(key, f"min must not exceed max (got {v!r})")
         return [lo, hi]
+    if f.kind == "floats":
+        if not isinstance(v, list):
+            raise SpecError(key, f"expected a list of numbers, got {_type_name(v)} {v!r}")
+        return [_number(f"{key}[{i}]", f, x) for i, x in enumerate(v)]
     if f.kind == "size":
         if isinstance(v, list):
             if len(v) != 3:
@@ -199,6 +228,11 @@ def _cross_checks(spec: dict) -> None:
         raise SpecError("packing.min_gap_um",
                         f"must be smaller than a quarter of grains.size_um ({0.25 * g['size_um']:g} um), "
                         f"got {p['min_gap_um']:g}")
+    pore = 1.0 - g["volume_fraction"]
+    if spec["bond"]["volume_fraction"] >= pore:
+        raise SpecError("bond.volume_fraction",
+                        f"must be below the pore fraction 1 - grains.volume_fraction = {pore:g}, "
+                        f"got {spec['bond']['volume_fraction']:g}")
     if p["min_gap_um"] < 1e-3 * g["size_um"]:
         raise SpecError("packing.min_gap_um",
                         f"must be at least a thousandth of grains.size_um ({1e-3 * g['size_um']:g} um), "

@@ -7,12 +7,16 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl_bind.h>
 
+#include <cstring>
+
+#include "vitrify/bond.h"
 #include "vitrify/bounding_sphere.h"
 #include "vitrify/distance.h"
 #include "vitrify/element.h"
 #include "vitrify/grains.h"
 #include "vitrify/hull.h"
 #include "vitrify/packing.h"
+#include "vitrify/tetmesh.h"
 #include "vitrify/trimesh.h"
 
 namespace py = pybind11;
@@ -20,6 +24,7 @@ using namespace vitrify;
 
 PYBIND11_MAKE_OPAQUE(std::vector<Grain>)
 PYBIND11_MAKE_OPAQUE(std::vector<ElementGrain>)
+PYBIND11_MAKE_OPAQUE(std::vector<Bridge>)
 
 namespace {
 
@@ -98,6 +103,20 @@ py::dict stats_dict(const PackingStats& s) {
   return d;
 }
 
+template <class T, std::size_t N>
+py::array_t<T> rows_array(const std::vector<std::array<T, N>>& rows) {
+  py::array_t<T> a({static_cast<py::ssize_t>(rows.size()), static_cast<py::ssize_t>(N)});
+  if (!rows.empty()) std::memcpy(a.mutable_data(), rows.data(), rows.size() * N * sizeof(T));
+  return a;
+}
+
+template <class T>
+py::array_t<T> vector_array(const std::vector<T>& v) {
+  py::array_t<T> a(static_cast<py::ssize_t>(v.size()));
+  if (!v.empty()) std::memcpy(a.mutable_data(), v.data(), v.size() * sizeof(T));
+  return a;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
@@ -110,6 +129,9 @@ PYBIND11_MODULE(_native, m) {
   // interpreter is gone (at exit, or when Blender reloads the add-on).
   static PyObject* unreachable = PyErr_NewException("vitrify._native.UnreachableFraction", PyExc_ValueError, nullptr);
   m.attr("UnreachableFraction") = py::handle(unreachable);
+  static PyObject* unreachable_bond = PyErr_NewException("vitrify._native.UnreachableBond", PyExc_ValueError, nullptr);
+  m.attr("UnreachableBond") = py::handle(unreachable_bond);
+  py::register_exception<MeshingError>(m, "MeshingError", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -117,6 +139,10 @@ PYBIND11_MODULE(_native, m) {
       py::object err = py::handle(unreachable)(e.what());
       err.attr("best") = e.best;
       PyErr_SetObject(unreachable, err.ptr());
+    } catch (const UnreachableBond& e) {
+      py::object err = py::handle(unreachable_bond)(e.what());
+      err.attr("best") = e.best;
+      PyErr_SetObject(unreachable_bond, err.ptr());
     }
   });
 
@@ -281,4 +307,124 @@ PYBIND11_MODULE(_native, m) {
         },
         py::arg("grains"), py::arg("packing"), py::arg("box"), py::arg("threads") = 0,
         py::call_guard<py::gil_scoped_release>());
+
+  // --- stage 4: tetrahedral mesh ------------------------------------------------------
+  py::class_<MeshOptions>(m, "MeshOptions")
+      .def(py::init<>())
+      .def_readwrite("max_tet_volume", &MeshOptions::max_tet_volume)
+      .def_readwrite("radius_edge", &MeshOptions::radius_edge)
+      .def_readwrite("worker", &MeshOptions::worker)
+      .def_readwrite("timeout_s", &MeshOptions::timeout_s);
+  py::class_<TetMesh>(m, "TetMesh")
+      .def_property_readonly("points", [](const TetMesh& t) { return vertices_array(t.points); })
+      .def_property_readonly("tets", [](const TetMesh& t) { return rows_array(t.tets); })
+      .def_property_readonly("grain", [](const TetMesh& t) { return vector_array(t.grain); },
+                             "Per tet: grain id, or -1 in the pore space.")
+      .def_property_readonly("neighbours", [](const TetMesh& t) { return rows_array(t.neighbours); })
+      .def_property_readonly("num_tets", [](const TetMesh& t) { return t.tets.size(); });
+  m.def("mesh_element", &mesh_element, py::arg("element"), py::arg("options"),
+        py::call_guard<py::gil_scoped_release>(),
+        "Tetrahedral mesh of a structure element by TetGen (in the vitrify-tetgen worker).");
+  m.def("tetrahedralize_plc",
+        [](const py::array_t<double, py::array::c_style | py::array::forcecast>& points,
+           const std::vector<std::vector<std::vector<std::int32_t>>>& facets,
+           const std::vector<std::tuple<std::array<double, 3>, double>>& regions, const MeshOptions& o) {
+          Plc plc;
+          plc.points = to_points(points, "points");
+          plc.facets = facets;
+          for (const auto& [seed, attr] : regions) plc.regions.push_back({{seed[0], seed[1], seed[2]}, attr});
+          py::gil_scoped_release release;
+          return tetrahedralize(plc, o);
+        },
+        py::arg("points"), py::arg("facets"), py::arg("regions"), py::arg("options"),
+        "Tetrahedralize a raw PLC (facets: lists of polygons of point indices). For tests and tools.");
+
+  // --- stage 5: bond --------------------------------------------------------------------
+  py::class_<BondParams>(m, "BondParams")
+      .def(py::init<>())
+      .def_readwrite("target_fraction", &BondParams::target_fraction)
+      .def_readwrite("tolerance", &BondParams::tolerance)
+      .def_readwrite("max_iterations", &BondParams::max_iterations)
+      .def_readwrite("adjacency_min", &BondParams::adjacency_min)
+      .def_readwrite("adjacency_max", &BondParams::adjacency_max)
+      .def_readwrite("alpha1_deg", &BondParams::alpha1_deg)
+      .def_readwrite("alpha2_deg", &BondParams::alpha2_deg)
+      .def_readwrite("circle_positions", &BondParams::circle_positions)
+      .def_readwrite("subdivisions", &BondParams::subdivisions)
+      .def_readwrite("rotations", &BondParams::rotations)
+      .def_readwrite("max_factor", &BondParams::max_factor)
+      .def_readwrite("skip_occluded", &BondParams::skip_occluded)
+      .def_readwrite("skip_unspannable", &BondParams::skip_unspannable);
+  py::class_<Bridge>(m, "Bridge")
+      .def_readonly("grain_i", &Bridge::grain_i)
+      .def_readonly("grain_j", &Bridge::grain_j)
+      .def_readonly("adjacency_factor", &Bridge::adjacency_factor)
+      .def_property_readonly("ci", [](const Bridge& b) { return vec3(b.ci); })
+      .def_property_readonly("cj", [](const Bridge& b) { return vec3(b.cj); })
+      .def_property_readonly("xi", [](const Bridge& b) { return vec3(b.xi); })
+      .def_property_readonly("xj", [](const Bridge& b) { return vec3(b.xj); })
+      .def_property_readonly("circle_i", [](const Bridge& b) { return vec3(b.circle_i); })
+      .def_property_readonly("circle_j", [](const Bridge& b) { return vec3(b.circle_j); })
+      .def_readonly("ri", &Bridge::ri)
+      .def_readonly("rj", &Bridge::rj)
+      .def_readonly("rm", &Bridge::rm)
+      .def_property_readonly("profile", [](const Bridge& b) {
+        py::array_t<double> a({static_cast<py::ssize_t>(b.profile.size()), py::ssize_t{2}});
+        auto r = a.mutable_unchecked<2>();
+        for (std::size_t k = 0; k < b.profile.size(); ++k) {
+          r(static_cast<py::ssize_t>(k), 0) = b.profile[k].x;
+          r(static_cast<py::ssize_t>(k), 1) = b.profile[k].y;
+        }
+        return a;
+      }, "(t, d) points of the subdivided profile");
+  py::bind_vector<std::vector<Bridge>>(m, "BridgeList");
+  py::class_<BondResult>(m, "BondResult")
+      .def_readonly("bridges", &BondResult::bridges)
+      .def_property_readonly("cell_bridge", [](const BondResult& r) { return vector_array(r.cell_bridge); })
+      .def_property_readonly("iterations", [](const BondResult& r) {
+        py::list out;
+        for (const BondIteration& it : r.iterations) out.append(py::make_tuple(it.factor, it.fraction));
+        return out;
+      })
+      .def_readonly("converged", &BondResult::converged)
+      .def_readonly("bond_volume", &BondResult::bond_volume)
+      .def_readonly("bond_fraction", &BondResult::bond_fraction)
+      .def_readonly("cells_in_several_bridges", &BondResult::cells_in_several_bridges)
+      .def_readonly("init_seconds", &BondResult::init_seconds)
+      .def_readonly("cells_seconds", &BondResult::cells_seconds);
+  m.def("make_bond",
+        [](const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains, const Packing& packing,
+           const BondParams& params, std::uint64_t seed, int threads, const ProgressCallback& progress) {
+          return make_bond(mesh, element, grains, packing.poses, params, seed, threads, progress);
+        },
+        py::arg("mesh"), py::arg("element"), py::arg("grains"), py::arg("packing"), py::arg("params"),
+        py::arg("seed"), py::arg("threads") = 0, py::arg("progress") = ProgressCallback{},
+        py::call_guard<py::gil_scoped_release>());
+  m.def("bridge_surfaces", [](const std::vector<Bridge>& bridges, int rotations) {
+    std::vector<Vec3> v;
+    std::vector<Triangle> t;
+    std::vector<std::int32_t> id;
+    for (std::size_t k = 0; k < bridges.size(); ++k) {
+      const TriMesh s = bridge_surface(bridges[k], rotations);
+      const auto off = static_cast<std::int32_t>(v.size());
+      v.insert(v.end(), s.vertices.begin(), s.vertices.end());
+      for (const Triangle& tri : s.triangles) {
+        t.push_back({tri[0] + off, tri[1] + off, tri[2] + off});
+        id.push_back(static_cast<std::int32_t>(k));
+      }
+    }
+    return py::make_tuple(vertices_array(v), triangles_array(t), vector_array(id));
+  }, py::arg("bridges"), py::arg("rotations") = 30, "All bridge surfaces (eqs. 15-16): (vertices, triangles, bridge id).");
+  m.def("bond_surface", [](const TetMesh& mesh, const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& cells) {
+    std::vector<std::int32_t> c(cells.data(), cells.data() + cells.size());
+    const BondSurface s = bond_surface(mesh, c);
+    return py::make_tuple(vertices_array(s.mesh.vertices), triangles_array(s.mesh.triangles), vector_array(s.bridge));
+  }, py::arg("mesh"), py::arg("cell_bridge"), "Boundary of the bond cells: (vertices, triangles, bridge id).");
+  m.def("subdivide", [](const std::vector<std::pair<double, double>>& pts, int rounds) {
+    std::vector<Vec2> p;
+    for (const auto& [x, y] : pts) p.push_back({x, y});
+    std::vector<std::pair<double, double>> out;
+    for (const Vec2& q : subdivide(p, rounds)) out.emplace_back(q.x, q.y);
+    return out;
+  }, py::arg("polygon"), py::arg("rounds"), "Eq. 14: cubic edge splitting with fixed ends.");
 }

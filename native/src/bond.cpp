@@ -410,7 +410,9 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     const double f_next = std::clamp(f - (f - f_prev) / (v - v_prev) * (v - target), kMinFactor, params.max_factor);
     if (f_next == f)  // pinned at a bound: the target lies beyond what the bridges can give
       throw UnreachableBond("bond volume fraction " + fmt(target, 3) + " could not be reached: with the middle radius at " +
-                                fmt(f, 2) + " of the end circles the bond fraction is " + fmt(v, 4),
+                                fmt(f, 2) + " of the end circles the bond fraction is " + fmt(v, 4) +
+                                (f <= kMinFactor ? "; fewer bridges (bond.adjacency_factor), a finer mesh or less bond growth lower it"
+                                                 : "; more bridges (bond.adjacency_factor) raise it"),
                             v);
     f_prev = f;
     v_prev = v;
@@ -424,6 +426,32 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   result.cells_seconds = seconds_since(t0);
   report.report(1.0);
   return result;
+}
+
+BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& cell_bridge) {
+  if (cell_bridge.size() != mesh.tets.size()) throw std::invalid_argument("bond_surface: one bridge per tet is required");
+  BondSurface out;
+  std::unordered_map<std::int32_t, std::int32_t> remap;  // mesh point -> surface vertex
+  auto vertex = [&](std::int32_t v) {
+    auto [it, inserted] = remap.try_emplace(v, static_cast<std::int32_t>(out.mesh.vertices.size()));
+    if (inserted) out.mesh.vertices.push_back(mesh.points[static_cast<std::size_t>(v)]);
+    return it->second;
+  };
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (cell_bridge[t] < 0) continue;
+    for (std::size_t k = 0; k < 4; ++k) {
+      const std::int32_t nb = mesh.neighbours[t][k];
+      if (nb >= 0 && cell_bridge[static_cast<std::size_t>(nb)] >= 0) continue;
+      std::int32_t a = mesh.tets[t][(k + 1) % 4], b = mesh.tets[t][(k + 2) % 4], c = mesh.tets[t][(k + 3) % 4];
+      // Outward: the opposite corner k must lie behind the face.
+      const Vec3& pa = mesh.points[static_cast<std::size_t>(a)];
+      const Vec3 n = cross(mesh.points[static_cast<std::size_t>(b)] - pa, mesh.points[static_cast<std::size_t>(c)] - pa);
+      if (dot(n, mesh.points[static_cast<std::size_t>(mesh.tets[t][k])] - pa) > 0) std::swap(b, c);
+      out.mesh.triangles.push_back({vertex(a), vertex(b), vertex(c)});
+      out.bridge.push_back(cell_bridge[t]);
+    }
+  }
+  return out;
 }
 
 }  // namespace vitrify

@@ -135,6 +135,15 @@ struct BondResult {
   double init_seconds = 0.0, cells_seconds = 0.0;
 };
 
+// The boundary of the bond cells: every face of a bond cell whose other side is not
+// bond (pore, grain or outside the box), oriented out of the bond, with the bridge
+// of its cell.
+struct BondSurface {
+  TriMesh mesh;
+  std::vector<std::int32_t> bridge;  // per triangle
+};
+BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& cell_bridge);
+
 // The prescribed bond fraction cannot be met; `best` is the closest found.
 struct UnreachableBond : std::runtime_error {
   UnreachableBond(const std::string& what, double best_fraction) : std::runtime_error(what), best(best_fraction) {}
