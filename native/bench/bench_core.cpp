@@ -2,9 +2,13 @@
 // shown here and in scripts/bench.py, never asserted in tests.
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <string>
+
 #include "vitrify/bounding_sphere.h"
 #include "vitrify/clip.h"
 #include "vitrify/element.h"
+#include "vitrify/grain_scene.h"
 #include "vitrify/grains.h"
 #include "vitrify/hull.h"
 #include "vitrify/packing.h"
@@ -56,6 +60,84 @@ void BM_PackPaperCase(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(pack_grains(grains, PackingParams{}, 1));
 }
 BENCHMARK(BM_PackPaperCase)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace vitrify
+
+// --- bond queries: the paper's plain loops against Embree, by grain resolution ------
+namespace vitrify {
+namespace {
+
+// A scene of 27 grains (a 3 x 3 x 3 block of spheres with `faces` triangles each), as
+// the bond stage builds it; queries go to the middle grain.
+struct QueryScene {
+  std::vector<TriMesh> grains;
+  std::unique_ptr<GrainScene> scene;
+  explicit QueryScene(int rings) {
+    for (int i = 0; i < 27; ++i) {
+      const Vec3 c{40.0 * (i % 3), 40.0 * ((i / 3) % 3), 40.0 * (i / 9)};
+      TriMesh m;  // a UV sphere of radius 18
+      m.vertices.push_back(c + Vec3{0, 0, 18});
+      const int seg = 2 * rings;
+      for (int r = 1; r < rings; ++r)
+        for (int s = 0; s < seg; ++s) {
+          const double th = kPi * r / rings, ph = 2 * kPi * s / seg;
+          m.vertices.push_back(c + Vec3{std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)} * 18.0);
+        }
+      m.vertices.push_back(c + Vec3{0, 0, -18});
+      const int south = static_cast<int>(m.vertices.size()) - 1;
+      auto at = [&](int r, int s) { return 1 + (r - 1) * seg + (s % seg); };
+      for (int s = 0; s < seg; ++s) m.triangles.push_back({0, at(1, s), at(1, s + 1)});
+      for (int r = 1; r < rings - 1; ++r)
+        for (int s = 0; s < seg; ++s) {
+          m.triangles.push_back({at(r, s), at(r + 1, s), at(r + 1, s + 1)});
+          m.triangles.push_back({at(r, s), at(r + 1, s + 1), at(r, s + 1)});
+        }
+      for (int s = 0; s < seg; ++s) m.triangles.push_back({south, at(rings - 1, s + 1), at(rings - 1, s)});
+      grains.push_back(std::move(m));
+    }
+    scene = std::make_unique<GrainScene>(grains);
+  }
+};
+
+// Axis exits (eqs. 3-4): Embree ray or the plain loop; by grain resolution.
+void BM_AxisExit(benchmark::State& state) {
+  const bool embree = state.range(0) != 0;
+  const QueryScene qs(static_cast<int>(state.range(1)));
+  const std::size_t k = 13;  // the middle grain
+  const Vec3 c{40, 40, 40};
+  Rng rng(1);
+  std::vector<Vec3> targets;
+  for (int i = 0; i < 64; ++i) targets.push_back(c + rng.unit_vector() * 40.0);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Vec3& t = targets[i++ % targets.size()];
+    benchmark::DoNotOptimize(embree ? qs.scene->axis_exit(k, c, t) : axis_exit_plain(qs.grains[k], c, t));
+  }
+  state.SetLabel(std::string(embree ? "embree" : "plain") + ", " + std::to_string(qs.grains[k].num_triangles()) +
+                 " triangles per grain");
+}
+BENCHMARK(BM_AxisExit)->ArgsProduct({{0, 1}, {4, 16, 64}});
+
+// Circle clearances (eqs. 6-12): Embree point query or the plain loop.
+void BM_CircleClearance(benchmark::State& state) {
+  const bool embree = state.range(0) != 0;
+  const QueryScene qs(static_cast<int>(state.range(1)));
+  const std::size_t k = 13;
+  const Vec3 c{40, 40, 40};
+  Rng rng(2);
+  std::vector<std::pair<Vec3, Vec3>> queries;
+  for (int i = 0; i < 64; ++i) queries.emplace_back(c + rng.unit_vector() * 8.0, rng.unit_vector());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& [q, n] = queries[i++ % queries.size()];
+    benchmark::DoNotOptimize(embree ? qs.scene->circle_clearance(k, q, n, 40.0)
+                                    : circle_clearance_plain(qs.grains[k], q, n, 40.0));
+  }
+  state.SetLabel(std::string(embree ? "embree" : "plain") + ", " + std::to_string(qs.grains[k].num_triangles()) +
+                 " triangles per grain");
+}
+BENCHMARK(BM_CircleClearance)->ArgsProduct({{0, 1}, {4, 16, 64}});
 
 }  // namespace
 }  // namespace vitrify

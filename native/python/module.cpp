@@ -313,6 +313,7 @@ PYBIND11_MODULE(_native, m) {
       .def(py::init<>())
       .def_readwrite("max_tet_volume", &MeshOptions::max_tet_volume)
       .def_readwrite("radius_edge", &MeshOptions::radius_edge)
+      .def_readwrite("max_grain_face_area", &MeshOptions::max_grain_face_area)
       .def_readwrite("worker", &MeshOptions::worker)
       .def_readwrite("timeout_s", &MeshOptions::timeout_s);
   py::class_<TetMesh>(m, "TetMesh")
@@ -354,7 +355,17 @@ PYBIND11_MODULE(_native, m) {
       .def_readwrite("rotations", &BondParams::rotations)
       .def_readwrite("max_factor", &BondParams::max_factor)
       .def_readwrite("skip_occluded", &BondParams::skip_occluded)
-      .def_readwrite("skip_unspannable", &BondParams::skip_unspannable);
+      .def_readwrite("skip_unspannable", &BondParams::skip_unspannable)
+      .def_property("queries",
+                    [](const BondParams& p) {
+                      return p.queries == BondParams::Queries::Auto ? "auto" : p.queries == BondParams::Queries::Embree ? "embree" : "plain";
+                    },
+                    [](BondParams& p, const std::string& q) {
+                      if (q == "auto") p.queries = BondParams::Queries::Auto;
+                      else if (q == "embree") p.queries = BondParams::Queries::Embree;
+                      else if (q == "plain") p.queries = BondParams::Queries::Plain;
+                      else throw py::value_error("queries must be 'auto', 'embree' or 'plain', got '" + q + "'");
+                    });
   py::class_<Bridge>(m, "Bridge")
       .def_readonly("grain_i", &Bridge::grain_i)
       .def_readonly("grain_j", &Bridge::grain_j)
@@ -391,7 +402,8 @@ PYBIND11_MODULE(_native, m) {
       .def_readonly("bond_fraction", &BondResult::bond_fraction)
       .def_readonly("cells_in_several_bridges", &BondResult::cells_in_several_bridges)
       .def_readonly("init_seconds", &BondResult::init_seconds)
-      .def_readonly("cells_seconds", &BondResult::cells_seconds);
+      .def_readonly("cells_seconds", &BondResult::cells_seconds)
+      .def_readonly("query_seconds", &BondResult::query_seconds);
   m.def("make_bond",
         [](const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains, const Packing& packing,
            const BondParams& params, std::uint64_t seed, int threads, const ProgressCallback& progress) {

@@ -378,7 +378,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   }
   result.bridges = find_bridges(ids, centres, r_bs_max, params, seed);
   const GrainScene scene(world);
-  init_bridges(result.bridges, ids, scene, radius, params, threads);
+  result.query_seconds = init_bridges(result.bridges, ids, scene, radius, params, threads);
   result.init_seconds = seconds_since(t0);
 
   // Section 3.8: f_1 = 0.5; f_2 = 0.75 or 0.25; then the secant method (eq. 21),

@@ -1,6 +1,8 @@
 // Bond bridge geometry (paper, sections 3.2-3.5): adjacency, initialisation,
 // profile and surface mesh.
 #include <algorithm>
+#include <chrono>
+#include <numeric>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -116,11 +118,12 @@ namespace {
 // c = 0 .. n_c - 1 between the grain centre and the axis exit; the position whose
 // largest admissible circle (eqs. 6-12) is largest gives the end circle.
 void end_circle(const GrainScene& scene, std::size_t k, const Vec3& centre, const Vec3& exit, const Vec3& normal,
-                double r_max, int positions, Vec3& circle, double& radius) {
+                double r_max, int positions, bool plain, Vec3& circle, double& radius) {
   radius = -1.0;
   for (int c = 0; c < positions; ++c) {
     const Vec3 p = centre + (exit - centre) * (static_cast<double>(c) / positions);
-    const double r = scene.circle_clearance(k, p, normal, r_max);
+    const double r = plain ? circle_clearance_plain(scene.grain(k), p, normal, r_max)
+                               : scene.circle_clearance(k, p, normal, r_max);
     if (r > radius) {
       radius = r;
       circle = p;
@@ -130,19 +133,26 @@ void end_circle(const GrainScene& scene, std::size_t k, const Vec3& centre, cons
 
 }  // namespace
 
-void init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, const GrainScene& scene,
-                  const std::vector<double>& bounding_radius, const BondParams& params, int threads) {
+double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, const GrainScene& scene,
+                    const std::vector<double>& bounding_radius, const BondParams& params, int threads) {
   std::vector<std::size_t> index_of;  // grain id -> scene geometry
   for (std::size_t k = 0; k < ids.size(); ++k) {
     if (static_cast<std::size_t>(ids[k]) >= index_of.size()) index_of.resize(static_cast<std::size_t>(ids[k]) + 1, SIZE_MAX);
     index_of[static_cast<std::size_t>(ids[k])] = k;
   }
+  auto plain_for = [&](std::size_t k) {
+    return params.queries == BondParams::Queries::Plain ||
+           (params.queries == BondParams::Queries::Auto && scene.grain(k).num_triangles() < kEmbreeMinTriangles);
+  };
+  std::vector<double> query_time(bridges.size(), 0.0);
   parallel_for(bridges.size(), threads, [&](std::size_t n) {
     Bridge& b = bridges[n];
     const std::size_t ki = index_of.at(static_cast<std::size_t>(b.grain_i));
     const std::size_t kj = index_of.at(static_cast<std::size_t>(b.grain_j));
+    const auto q0 = std::chrono::steady_clock::now();
     // Eq. 2: the axis from c_i to c_j; eqs. 3-4: where it leaves each grain.
-    const AxisHit hi = scene.axis_exit(ki, b.ci, b.cj), hj = scene.axis_exit(kj, b.cj, b.ci);
+    const AxisHit hi = plain_for(ki) ? axis_exit_plain(scene.grain(ki), b.ci, b.cj) : scene.axis_exit(ki, b.ci, b.cj);
+    const AxisHit hj = plain_for(kj) ? axis_exit_plain(scene.grain(kj), b.cj, b.ci) : scene.axis_exit(kj, b.cj, b.ci);
     if (!hi.hit || !hj.hit)
       throw std::runtime_error("bond: the axis between grains " + std::to_string(b.grain_i) + " and " +
                                std::to_string(b.grain_j) + " does not leave a grain (centre outside it?)");
@@ -152,8 +162,9 @@ void init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, con
     Vec3 u, w;
     orthonormal_basis(axis, u, w);
     b.normal = u;
-    end_circle(scene, ki, b.ci, b.xi, axis, bounding_radius[ki], params.circle_positions, b.circle_i, b.ri);
-    end_circle(scene, kj, b.cj, b.xj, axis, bounding_radius[kj], params.circle_positions, b.circle_j, b.rj);
+    end_circle(scene, ki, b.ci, b.xi, axis, bounding_radius[ki], params.circle_positions, plain_for(ki), b.circle_i, b.ri);
+    end_circle(scene, kj, b.cj, b.xj, axis, bounding_radius[kj], params.circle_positions, plain_for(kj), b.circle_j, b.rj);
+    query_time[n] = std::chrono::duration<double>(std::chrono::steady_clock::now() - q0).count();
     if (params.skip_occluded) {
       // The axis and eight lines on the neck cylinder (radius r_m of eq. 13) from
       // x_i to x_j must not cross a third grain.
@@ -178,6 +189,7 @@ void init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, con
   });
   bridges.erase(std::remove_if(bridges.begin(), bridges.end(), [](const Bridge& b) { return b.grain_j < 0; }),
                 bridges.end());
+  return std::accumulate(query_time.begin(), query_time.end(), 0.0);
 }
 
 }  // namespace vitrify

@@ -253,13 +253,44 @@ bool GrainScene::segment_blocked(std::size_t a, std::size_t b, const Vec3& p, co
 }
 
 double GrainScene::circle_clearance(std::size_t k, const Vec3& c, const Vec3& n, double r_max) const {
+  // An upper bound first: a ray in the circle's plane from c meets the grain's section
+  // at a point of its boundary, so the clearance is at most that distance. Starting
+  // the point query there keeps it to the few triangles near c, instead of every
+  // triangle (of every grain) within r_max.
+  double bound = r_max;
+  {
+    Vec3 u, w;
+    orthonormal_basis(n, u, w);
+    OneGrainContext ctx;
+    rtcInitIntersectContext(&ctx.base);
+    ctx.base.filter = only_this_grain;
+    ctx.geometry = static_cast<unsigned>(k);
+    RTCRayHit rh;
+    rh.ray.org_x = static_cast<float>(c.x);
+    rh.ray.org_y = static_cast<float>(c.y);
+    rh.ray.org_z = static_cast<float>(c.z);
+    rh.ray.dir_x = static_cast<float>(u.x);
+    rh.ray.dir_y = static_cast<float>(u.y);
+    rh.ray.dir_z = static_cast<float>(u.z);
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = static_cast<float>(r_max);
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.0f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(impl_->scene, &ctx.base, &rh);
+    // The float hit distance, padded for rounding; the exact minimum follows.
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+      bound = std::min(r_max, static_cast<double>(rh.ray.tfar) * (1.0 + 1e-5) + 1e-5);
+  }
   CircleQuery q{&grains_[k], static_cast<unsigned>(k), c, n, r_max};
   RTCPointQuery pq;
   pq.x = static_cast<float>(c.x);
   pq.y = static_cast<float>(c.y);
   pq.z = static_cast<float>(c.z);
   pq.time = 0.0f;
-  pq.radius = static_cast<float>(r_max * (1 + 1e-6) + 1e-6);
+  pq.radius = static_cast<float>(bound * (1 + 1e-6) + 1e-6);
   RTCPointQueryContext ctx;
   rtcInitPointQueryContext(&ctx);
   rtcPointQuery(impl_->scene, &pq, &ctx, circle_query, &q);

@@ -12,7 +12,7 @@
 
 namespace vitrify::tetgen_io {
 
-constexpr char kPlcMagic[8] = {'V', 'T', 'P', 'L', 'C', '1', 0, 0};
+constexpr char kPlcMagic[8] = {'V', 'T', 'P', 'L', 'C', '2', 0, 0};
 constexpr char kMeshMagic[8] = {'V', 'T', 'M', 'S', 'H', '1', 0, 0};
 
 // Worker exit codes.
@@ -62,6 +62,7 @@ struct PlcFile {
   Plc plc;
   double max_tet_volume = 0.0;
   double radius_edge = 0.0;
+  double max_grain_face_area = 0.0;  // for facets marked kGrainSurface; 0: none
 };
 
 inline void write_plc(const std::string& path, const PlcFile& in) {
@@ -69,6 +70,7 @@ inline void write_plc(const std::string& path, const PlcFile& in) {
   f.write(kPlcMagic, 8);
   f.write(&in.max_tet_volume, sizeof(double));
   f.write(&in.radius_edge, sizeof(double));
+  f.write(&in.max_grain_face_area, sizeof(double));
   f.put_u64(in.plc.points.size());
   f.write(in.plc.points.data(), in.plc.points.size() * sizeof(Vec3));
   f.put_u64(in.plc.facets.size());
@@ -79,6 +81,8 @@ inline void write_plc(const std::string& path, const PlcFile& in) {
       f.write(poly.data(), poly.size() * sizeof(std::int32_t));
     }
   }
+  f.put_u64(in.plc.facet_markers.size());
+  f.write(in.plc.facet_markers.data(), in.plc.facet_markers.size() * sizeof(std::int32_t));
   f.put_u64(in.plc.regions.size());
   for (const auto& r : in.plc.regions) {
     f.write(&r.seed, sizeof(Vec3));
@@ -95,6 +99,7 @@ inline PlcFile read_plc(const std::string& path) {
   PlcFile out;
   f.read(&out.max_tet_volume, sizeof(double));
   f.read(&out.radius_edge, sizeof(double));
+  f.read(&out.max_grain_face_area, sizeof(double));
   out.plc.points.resize(f.get_u64());
   f.read(out.plc.points.data(), out.plc.points.size() * sizeof(Vec3));
   out.plc.facets.resize(f.get_u64());
@@ -105,6 +110,8 @@ inline PlcFile read_plc(const std::string& path) {
       f.read(poly.data(), poly.size() * sizeof(std::int32_t));
     }
   }
+  out.plc.facet_markers.resize(f.get_u64());
+  f.read(out.plc.facet_markers.data(), out.plc.facet_markers.size() * sizeof(std::int32_t));
   out.plc.regions.resize(f.get_u64());
   for (auto& r : out.plc.regions) {
     f.read(&r.seed, sizeof(Vec3));

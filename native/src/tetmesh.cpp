@@ -131,8 +131,12 @@ Plc element_plc(const Element& e) {
       std::vector<std::int32_t> ring{global[static_cast<std::size_t>(tri[0])], global[static_cast<std::size_t>(tri[1])],
                                      global[static_cast<std::size_t>(tri[2])]};
       const std::int32_t tag = g.face_tags[t];
-      if (tag < 0) plc.facets.push_back({std::move(ring)});
-      else caps[static_cast<std::size_t>(tag)].push_back(std::move(ring));
+      if (tag < 0) {
+        plc.facets.push_back({std::move(ring)});
+        plc.facet_markers.push_back(kGrainSurface);
+      } else {
+        caps[static_cast<std::size_t>(tag)].push_back(std::move(ring));
+      }
     }
     // Region seed: the centroid lies inside a convex grain piece.
     plc.regions.push_back({mass_properties(g.mesh).centroid, static_cast<double>(g.id) + 1.0});
@@ -175,6 +179,7 @@ Plc element_plc(const Element& e) {
     std::vector<std::vector<std::int32_t>> facet{std::move(ring)};
     for (auto& cap : caps[face]) facet.push_back(std::move(cap));
     plc.facets.push_back(std::move(facet));
+    plc.facet_markers.push_back(kBoxFace);
   }
   plc.regions.push_back({pore_seed(e), 0.0});
   return plc;
@@ -187,7 +192,10 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options) {
     throw MeshingError("the TetGen worker '" + options.worker + "' is missing or not executable (rebuild with ./setup)");
   TempDir dir;
   const std::string in = dir.file("in.plc"), out = dir.file("out.mesh"), err = dir.file("stderr.txt");
-  tetgen_io::write_plc(in, {plc, options.max_tet_volume, options.radius_edge});
+  if (!(options.max_grain_face_area >= 0)) throw std::invalid_argument("tetrahedralize: max_grain_face_area must be >= 0");
+  if (!plc.facet_markers.empty() && plc.facet_markers.size() != plc.facets.size())
+    throw std::invalid_argument("tetrahedralize: one marker per facet (or none)");
+  tetgen_io::write_plc(in, {plc, options.max_tet_volume, options.radius_edge, options.max_grain_face_area});
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);

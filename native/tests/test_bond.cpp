@@ -233,6 +233,24 @@ TEST_F(PaperElement, BridgesFollowEquationOne) {
   }
 }
 
+TEST_F(PaperElement, EmbreeQueriesMatchThePlainLoops) {
+  BondParams fast, plain;
+  fast.queries = BondParams::Queries::Embree;
+  plain.queries = BondParams::Queries::Plain;
+  fast.max_iterations = plain.max_iterations = 2;
+  const BondResult a = make_bond(*mesh_, *element_, *grains_, packing_->poses, fast, 1);
+  const BondResult b = make_bond(*mesh_, *element_, *grains_, packing_->poses, plain, 1);
+  ASSERT_EQ(a.bridges.size(), b.bridges.size());
+  for (std::size_t k = 0; k < a.bridges.size(); ++k) {
+    EXPECT_EQ(a.bridges[k].grain_i, b.bridges[k].grain_i);
+    EXPECT_NEAR(distance(a.bridges[k].xi, b.bridges[k].xi), 0.0, 1e-6);
+    EXPECT_NEAR(distance(a.bridges[k].xj, b.bridges[k].xj), 0.0, 1e-6);
+    EXPECT_NEAR(a.bridges[k].ri, b.bridges[k].ri, 1e-9);
+    EXPECT_NEAR(a.bridges[k].rj, b.bridges[k].rj, 1e-9);
+  }
+  EXPECT_NEAR(a.iterations[0].fraction, b.iterations[0].fraction, 1e-9);
+}
+
 TEST_F(PaperElement, UnreachableBondIsAnError) {
   BondParams p;
   p.target_fraction = 0.65;  // more than the pore space (0.60)

@@ -4,7 +4,6 @@
 #include <tetgen.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
@@ -16,8 +15,9 @@ using namespace vitrify::tetgen_io;
 
 namespace {
 
-// Fills a tetgenio (which frees its arrays itself, with delete[]) from the PLC.
-void fill(const Plc& plc, tetgenio& in) {
+// Fills a tetgenio (which frees its arrays itself, with delete[]) from the PLC; a
+// positive max_grain_face_area bounds the triangles of the kGrainSurface facets.
+void fill(const Plc& plc, tetgenio& in, double max_grain_face_area) {
   in.firstnumber = 0;
   in.numberofpoints = static_cast<int>(plc.points.size());
   in.pointlist = new REAL[3 * plc.points.size()];
@@ -40,6 +40,16 @@ void fill(const Plc& plc, tetgenio& in) {
       f.polygonlist[k].vertexlist = new int[ring.size()];
       for (std::size_t v = 0; v < ring.size(); ++v) f.polygonlist[k].vertexlist[v] = ring[v];
     }
+  }
+  if (!plc.facet_markers.empty()) {
+    in.facetmarkerlist = new int[plc.facets.size()];
+    for (std::size_t i = 0; i < plc.facets.size(); ++i) in.facetmarkerlist[i] = plc.facet_markers[i];
+  }
+  if (max_grain_face_area > 0) {
+    in.numberoffacetconstraints = 1;
+    in.facetconstraintlist = new REAL[2];
+    in.facetconstraintlist[0] = kGrainSurface;
+    in.facetconstraintlist[1] = max_grain_face_area;
   }
   in.numberofregions = static_cast<int>(plc.regions.size());
   in.regionlist = new REAL[5 * plc.regions.size()];
@@ -84,7 +94,7 @@ int main(int argc, char** argv) {
   // so a bad PLC never reaches the meshing code, which can crash on one.
   {
     tetgenio in, out;
-    fill(input.plc, in);
+    fill(input.plc, in, 0.0);
     char sw[] = "pdQ";
     try {
       tetrahedralize(sw, &in, &out);
@@ -105,10 +115,9 @@ int main(int argc, char** argv) {
   // the box faces, so only exactly coplanar facets merge. ('M', which turns merging
   // off, crashes Debian's TetGen 1.5.0 on element PLCs.)
   tetgenio in, out;
-  fill(input.plc, in);
+  fill(input.plc, in, input.max_grain_face_area);
   char sw[128];
   std::snprintf(sw, sizeof sw, "pq%.6ga%.17gAnQ", input.radius_edge, input.max_tet_volume);
-  if (const char* x = std::getenv("VITRIFY_TETGEN_SWITCHES")) std::snprintf(sw, sizeof sw, "%s", x);
   try {
     tetrahedralize(sw, &in, &out);
   } catch (int code) {

@@ -47,7 +47,15 @@ struct BondParams {
   // up to a separation of 1.3255 rho. Here rho is the smaller radius of the initial
   // profile where it meets the two grains, and the separation the gap between them.
   bool skip_unspannable = true;
+  // How the axis and circle queries (eqs. 3-12) run: the paper's plain loops over a
+  // grain's faces, Embree, or (Auto) whichever is faster for the grain: Embree from
+  // kEmbreeMinTriangles faces on (measured: docs/bond.md). All give the same results.
+  enum class Queries { Auto, Embree, Plain };
+  Queries queries = Queries::Auto;
 };
+
+// Below this many triangles per grain the plain loops beat Embree's per-query cost.
+constexpr std::size_t kEmbreeMinTriangles = 256;
 
 // Largest separation, in units of the circles' radius, at which a catenoid spans two
 // equal coaxial circles: 2 x0 / cosh(x0), x0 solving x tanh(x) = 1.
@@ -97,8 +105,9 @@ std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<
 // Eqs. 2-12 for every bridge: axis exits, circle positions and radii. `scene`
 // holds the posed grains in the order of `ids` (scene geometry k is grain ids[k]).
 // Bridges failing the limits of params.skip_occluded / skip_unspannable are removed.
-void init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, const GrainScene& scene,
-                  const std::vector<double>& bounding_radius, const BondParams& params, int threads);
+// Returns the seconds spent in the axis and circle queries.
+double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, const GrainScene& scene,
+                    const std::vector<double>& bounding_radius, const BondParams& params, int threads);
 
 // What the cell algorithms need of a tetrahedral mesh (cells around mesh points,
 // pore cells' faces on grains with their normals, a grid over pore cells), built
@@ -133,6 +142,7 @@ struct BondResult {
   double bond_volume = 0.0, bond_fraction = 0.0;
   int cells_in_several_bridges = 0;  // profile cells claimed by more than one bridge (resolved by depth)
   double init_seconds = 0.0, cells_seconds = 0.0;
+  double query_seconds = 0.0;  // of init_seconds: the axis and circle queries (eqs. 3-12)
 };
 
 // The boundary of the bond cells: every face of a bond cell whose other side is not

@@ -25,12 +25,17 @@ namespace vitrify {
 struct Plc {
   std::vector<Vec3> points;
   std::vector<std::vector<std::vector<std::int32_t>>> facets;
+  // Per facet (empty: none): kGrainSurface for a grain's own surface, kBoxFace for a
+  // box face with its caps.
+  std::vector<std::int32_t> facet_markers;
   struct Region {
     Vec3 seed;
     double attribute = 0.0;
   };
   std::vector<Region> regions;
 };
+
+constexpr std::int32_t kGrainSurface = 1, kBoxFace = 2;
 
 struct TetMesh {
   std::vector<Vec3> points;
@@ -45,6 +50,10 @@ struct TetMesh {
 
 struct MeshOptions {
   double max_tet_volume = 50.0;  // um^3 ('a' switch)
+  // Largest triangle on the grains' surfaces (um^2; 0 = no bound). It sets the size
+  // of the cells at the grains, and so the thickness of the cell layers bond growth
+  // (Algorithm 2) adds, independently of max_tet_volume (docs/bond.md).
+  double max_grain_face_area = 0.0;
   double radius_edge = 2.0;      // quality bound ('q' switch)
   std::string worker;            // path of the vitrify-tetgen executable
   double timeout_s = 1800.0;     // the worker is killed after this long
