@@ -80,18 +80,55 @@ def test_unreachable_fraction_carries_best():
 
 
 @pytest.mark.parametrize("overrides", [
-    {"grains": {"shape": "mixed", "count": 60}, "element": {"size_um": 120.0}},
+    {"grains": {"shape": "mixed", "count": 60}, "element": {"size_um": 120.0},
+     "bond": {"volume_fraction": 0.25}},
     {"grains": {"shape": "hexahedron", "count": 60, "volume_fraction": 0.3},
-     "element": {"size_um": [150.0, 120.0, 100.0]}, "packing": {"rotations": False}},
-    {"grains": {"volume_fraction": 0.3}, "packing": {"compact_toward": "plane", "plane_axis": "y"}},
+     "element": {"size_um": [150.0, 120.0, 100.0]}, "packing": {"rotations": False},
+     "bond": {"volume_fraction": 0.25, "growth": {"alpha1_deg": [45.0, 90.0]}}},
+    {"grains": {"volume_fraction": 0.3}, "packing": {"compact_toward": "plane", "plane_axis": "y"},
+     "mesh": {"max_tet_volume_um3": 30.0}},
 ])
 def test_other_specs_through_the_pipeline(overrides):
+    """Two or more specs besides the paper's case: packing, and the bond iteration
+    (section 3.8) reaching its target within the tolerance in at most 6 iterations."""
     from vitrify import pipeline, spec
 
     s = spec.validate(overrides)
     r = pipeline.run(s).report()
     assert r["grain_volume_fraction"] == pytest.approx(s["grains"]["volume_fraction"], abs=0.002)
     assert r["packing"]["face_clearance_violations"] == 0
+    assert r["bond_converged"]
+    assert abs(r["bond_volume_fraction"] - s["bond"]["volume_fraction"]) < s["bond"]["tolerance"]
+    assert len(r["bond_iterations"]) <= 6, r["bond_iterations"]
+
+
+def test_grain_face_area_bound_refines_the_grain_surfaces():
+    """mesh.max_grain_face_area_um2 reaches TetGen: a bound below the natural triangle
+    size adds triangles on the grains (counted as pore-grain cell faces)."""
+    nat = native.load()
+    from vitrify import pipeline, spec
+
+    counts = []
+    for area in (0.0, 4.0):
+        s = spec.validate({"grains": {"count": 20}, "element": {"size_um": 70.0},
+                           "mesh": {"max_grain_face_area_um2": area}})
+        g = nat.make_grains(pipeline.grain_params(s, nat), 1)
+        params = pipeline.packing_params(s, nat)
+        pk = nat.pack_grains(g, params, 1)
+        mesh = nat.mesh_element(nat.cut_element(g, pk, params.box), pipeline.mesh_options(s, nat))
+        region = np.asarray(mesh.grain)
+        nb = np.asarray(mesh.neighbours)
+        pore = region < 0
+        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
+        on_grain = (other >= 0) & pore[:, None]
+        counts.append(int(on_grain.sum()))
+        if area > 0:  # the largest grain-surface triangle respects the bound
+            pts, tets = np.asarray(mesh.points), np.asarray(mesh.tets)
+            t, k = np.nonzero(on_grain)
+            tri = pts[np.stack([tets[t, (k + j) % 4] for j in (1, 2, 3)], axis=1)]
+            areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+            assert areas.max() <= area * (1 + 1e-9)
+    assert counts[1] > 1.3 * counts[0], counts
 
 
 def test_bad_plc_then_good_plc_in_one_process():

@@ -68,6 +68,7 @@ def packing_params(spec: dict, native) -> Any:
 def mesh_options(spec: dict, native) -> Any:
     o = native.MeshOptions()
     o.max_tet_volume = spec["mesh"]["max_tet_volume_um3"]
+    o.max_grain_face_area = spec["mesh"]["max_grain_face_area_um2"]
     o.worker = tetgen_worker(native)
     return o
 

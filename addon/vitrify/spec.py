@@ -92,6 +92,10 @@ SCHEMA: dict[str, Any] = {
     "mesh": {
         "max_tet_volume_um3": _f(20.0, "Largest tetrahedron of the element's mesh (TetGen's volume bound; "
                                  "docs/bond.md has the resolution study).", "um^3", 0.0, 1e6, True),
+        "max_grain_face_area_um2": _f(0.0, "Largest triangle on the grain surfaces; 0 for no bound beyond "
+                                      "the volume bound. Bond growth (Algorithm 2) adds cell layers, so this "
+                                      "sets the thickness of the bond films on the grains (docs/bond.md).",
+                                      "um^2", 0.0, 1e6),
     },
     "bond": {
         "volume_fraction": _f(0.20, "Bond volume fraction in the element.", "", 0.0, 1.0, True, True),
