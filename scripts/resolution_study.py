@@ -25,7 +25,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--volumes", type=float, nargs="+", default=[80.0, 40.0, 20.0, 10.0, 5.0])
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--rows", help="re-plot the JSON lines a previous run printed, without computing")
     args = ap.parse_args()
+    if args.rows:
+        with open(args.rows, encoding="utf-8") as fh:
+            rows = [json.loads(line) for line in fh if line.startswith("{")]
+        return report(rows)
     nat = native.load()
     base = spec.validate({"seed": args.seed})
     grains = nat.make_grains(pipeline.grain_params(base, nat), base["seed"])
@@ -58,6 +63,10 @@ def main() -> int:
         row["bond_s"] = time.perf_counter() - t
         rows.append(row)
         print(json.dumps(row), flush=True)
+    return report(rows)
+
+
+def report(rows: list[dict]) -> int:
     print("\n| max tet volume (um^3) | tetrahedra | mesh (s) | V(f=0.5), profile only | V(f=0.5), with growth "
           "| factor for 0.20 | iterations |")
     print("|---|---|---|---|---|---|---|")
@@ -74,6 +83,9 @@ def main() -> int:
     fig, ax = plt.subplots(figsize=(6.5, 4))
     ax.semilogx(vols, [r["V_f0.5_profile"] for r in rows], "o-", label="profile cells only (sect. 3.6)")
     ax.semilogx(vols, [r["V_f0.5_grown"] for r in rows], "s-", label="with bond growth (Alg. 2)")
+    ax.set_xticks(vols)
+    ax.set_xticklabels([f"{v:g}" for v in vols])
+    ax.minorticks_off()
     ax.invert_xaxis()
     ax.set_xlabel("largest tetrahedron volume [µm³] (finer →)")
     ax.set_ylabel("bond volume fraction at f = 0.5")

@@ -94,3 +94,28 @@ def test_spec_reference_in_docs_is_current():
     mod_spec.loader.exec_module(mod)
     with open(os.path.join(root, "docs", "spec.md"), encoding="utf-8") as fh:
         assert fh.read() == mod.render(), "docs/spec.md is stale: run scripts/spec_docs.py"
+
+
+def test_readme_example_is_valid_and_the_default():
+    """The README's spec example validates and states the built-in defaults."""
+    import os
+    import re
+    import tomllib
+
+    readme = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                          "README.md")
+    with open(readme, encoding="utf-8") as fh:
+        block = re.findall(r"```toml\n(.*?)```", fh.read(), re.S)[0]
+    given = tomllib.loads(block)
+    assert specmod.validate(given) == specmod.default_spec()
+
+    def leaves(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from leaves(v, f"{prefix}{k}.")
+            else:
+                yield f"{prefix}{k}", v
+
+    defaults = dict(leaves(specmod.default_spec()))
+    for key, value in leaves(given):
+        assert defaults[key] == value, key

@@ -240,4 +240,5 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     timings["bond"] = time.perf_counter() - t
     timings["bond.init"] = bond.init_seconds
     timings["bond.cells"] = bond.cells_seconds
+    timings["bond.queries"] = bond.query_seconds
     return Result(spec, grains, packing, element, mesh, bond, timings)

@@ -151,6 +151,30 @@ bool circle_query(RTCPointQueryFunctionArguments* args) {
   return false;
 }
 
+// The first hit of a ray on grain k only (Embree filters the other grains out).
+RTCRayHit first_hit(RTCScene scene, std::size_t k, const Vec3& origin, const Vec3& unit_dir, float tfar) {
+  OneGrainContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  ctx.base.filter = only_this_grain;
+  ctx.geometry = static_cast<unsigned>(k);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(origin.x);
+  rh.ray.org_y = static_cast<float>(origin.y);
+  rh.ray.org_z = static_cast<float>(origin.z);
+  rh.ray.dir_x = static_cast<float>(unit_dir.x);
+  rh.ray.dir_y = static_cast<float>(unit_dir.y);
+  rh.ray.dir_z = static_cast<float>(unit_dir.z);
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = tfar;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0.0f;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &ctx.base, &rh);
+  return rh;
+}
+
 }  // namespace
 
 GrainScene::GrainScene(const std::vector<TriMesh>& grains) : impl_(std::make_unique<Impl>()), grains_(grains) {
@@ -184,28 +208,10 @@ GrainScene::GrainScene(const std::vector<TriMesh>& grains) : impl_(std::make_uni
 
 GrainScene::~GrainScene() = default;
 
+
 AxisHit GrainScene::axis_exit(std::size_t k, const Vec3& ci, const Vec3& cj) const {
   const Vec3 dir = cj - ci;
-  const double len = norm(dir);
-  OneGrainContext ctx;
-  rtcInitIntersectContext(&ctx.base);
-  ctx.base.filter = only_this_grain;
-  ctx.geometry = static_cast<unsigned>(k);
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(ci.x);
-  rh.ray.org_y = static_cast<float>(ci.y);
-  rh.ray.org_z = static_cast<float>(ci.z);
-  rh.ray.dir_x = static_cast<float>(dir.x / len);
-  rh.ray.dir_y = static_cast<float>(dir.y / len);
-  rh.ray.dir_z = static_cast<float>(dir.z / len);
-  rh.ray.tnear = 0.0f;
-  rh.ray.tfar = std::numeric_limits<float>::infinity();
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.flags = 0;
-  rh.ray.time = 0.0f;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(impl_->scene, &ctx.base, &rh);
+  const RTCRayHit rh = first_hit(impl_->scene, k, ci, dir * (1.0 / norm(dir)), std::numeric_limits<float>::infinity());
   AxisHit out;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
   // Refine in double on the triangle Embree found (eq. 4); fall back to the ray
@@ -261,25 +267,7 @@ double GrainScene::circle_clearance(std::size_t k, const Vec3& c, const Vec3& n,
   {
     Vec3 u, w;
     orthonormal_basis(n, u, w);
-    OneGrainContext ctx;
-    rtcInitIntersectContext(&ctx.base);
-    ctx.base.filter = only_this_grain;
-    ctx.geometry = static_cast<unsigned>(k);
-    RTCRayHit rh;
-    rh.ray.org_x = static_cast<float>(c.x);
-    rh.ray.org_y = static_cast<float>(c.y);
-    rh.ray.org_z = static_cast<float>(c.z);
-    rh.ray.dir_x = static_cast<float>(u.x);
-    rh.ray.dir_y = static_cast<float>(u.y);
-    rh.ray.dir_z = static_cast<float>(u.z);
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = static_cast<float>(r_max);
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.flags = 0;
-    rh.ray.time = 0.0f;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(impl_->scene, &ctx.base, &rh);
+    const RTCRayHit rh = first_hit(impl_->scene, k, c, u, static_cast<float>(r_max));
     // The float hit distance, padded for rounding; the exact minimum follows.
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
       bound = std::min(r_max, static_cast<double>(rh.ray.tfar) * (1.0 + 1e-5) + 1e-5);
