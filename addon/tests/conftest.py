@@ -28,3 +28,11 @@ def paper_run(tmp_path_factory):
 # A small, fast element shared with the Blender tier.
 with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "small.toml"), encoding="utf-8") as _fh:
     SMALL_SPEC = _fh.read()
+
+
+@pytest.fixture(scope="session")
+def small_result():
+    """The small element's pipeline result, computed once per session."""
+    from vitrify import pipeline, spec
+
+    return pipeline.run(spec.parse(SMALL_SPEC))

@@ -67,3 +67,38 @@ def vtu_bytes(points: np.ndarray, tets: np.ndarray, cell_data: dict[str, np.ndar
   <AppendedData encoding="raw">
 _"""
     return header.encode("ascii") + payload.getvalue() + b"\n  </AppendedData>\n</VTKFile>\n"
+
+
+def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """Read back a file written by ``vtu_bytes`` (tetrahedra, raw appended data):
+    points (N, 3), tets (M, 4) and the cell data. Other VTU flavours are refused with
+    a message that names the file (use meshio for those)."""
+    import re
+
+    with open(path, "rb") as fh:
+        data = fh.read()
+    start = data.find(b'<AppendedData encoding="raw">')
+    if start < 0 or b'header_type="UInt64"' not in data[:start]:
+        raise ValueError(f"{path}: not a Vitrify element.vtu (raw appended data with UInt64 headers expected)")
+    xml = data[:start].decode("ascii", errors="replace")
+    payload = data.index(b"_", start) + 1
+    arrays = {}
+    for m in re.finditer(r'<DataArray type="(\w+)"(?: Name="(\w+)")?(?: NumberOfComponents="(\d+)")? '
+                         r'format="appended" offset="(\d+)"/>', xml):
+        vtype, name, _, off = m.group(1), m.group(2) or "Points", m.group(3), int(m.group(4))
+        dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}.get(vtype)
+        if dtype is None:
+            raise ValueError(f"{path}: unsupported data type {vtype} of {name}")
+        at = payload + off
+        size = int(np.frombuffer(data, "<u8", 1, at)[0])
+        arrays[name] = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
+    try:
+        points = arrays.pop("Points").reshape(-1, 3)
+        tets = arrays.pop("connectivity").reshape(-1, 4)
+        types = arrays.pop("types")
+        arrays.pop("offsets")
+    except KeyError as exc:
+        raise ValueError(f"{path}: missing array {exc}") from None
+    if not np.all(types == _VTK_TETRA):
+        raise ValueError(f"{path}: only tetrahedra are supported")
+    return points, tets, arrays

@@ -1,0 +1,51 @@
+"""Scene data from memory and from a generate directory agree; the VTU reader and the
+neighbour reconstruction against the native mesh."""
+
+import numpy as np
+import pytest
+
+from conftest import SMALL_SPEC, run_cli
+from vitrify import scene_data
+
+
+@pytest.fixture(scope="module")
+def small_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small")
+    spec = out / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    proc = run_cli("generate", str(spec), "-o", str(out / "run"), "-q")
+    assert proc.returncode == 0, proc.stderr
+    return out / "run"
+
+
+def test_directory_and_memory_agree(small_dir, small_result):
+    a = scene_data.from_directory(str(small_dir))
+    b = scene_data.from_result(small_result)
+    assert np.allclose(np.array(a.box), np.array(b.box), rtol=0, atol=1e-12)
+    for name in ("grains", "bridges", "bond"):
+        sa, sb = getattr(a, name), getattr(b, name)
+        assert np.array_equal(sa.vertices, sb.vertices), name  # 17 digits: exact
+        assert np.array_equal(sa.triangles, sb.triangles) and np.array_equal(sa.ids, sb.ids), name
+    assert np.array_equal(a.tets.points, b.tets.points) and np.array_equal(a.tets.tets, b.tets.tets)
+    assert np.array_equal(a.tets.grain_id, b.tets.grain_id) and np.array_equal(a.tets.bridge_id, b.tets.bridge_id)
+    # Neighbours rebuilt from the tetrahedra equal TetGen's.
+    assert np.array_equal(a.tets.neighbours, b.tets.neighbours)
+    assert a.report["bridges"] == len(np.unique(a.bridges.ids)) == b.report["bridges"]
+    assert a.spec == b.spec
+
+
+def test_incomplete_directory_is_a_clear_error(tmp_path, small_dir):
+    with pytest.raises(FileNotFoundError, match="no such directory"):
+        scene_data.from_directory(str(tmp_path / "nothing"))
+    (tmp_path / "grains.ply").write_text("ply\n")
+    with pytest.raises(FileNotFoundError, match="missing report.json"):
+        scene_data.from_directory(str(tmp_path))
+
+
+def test_vtu_reader_refuses_other_files(tmp_path):
+    from vitrify.vtu import read_vtu
+
+    p = tmp_path / "x.vtu"
+    p.write_text('<?xml version="1.0"?><VTKFile type="UnstructuredGrid"></VTKFile>')
+    with pytest.raises(ValueError, match="not a Vitrify element.vtu"):
+        read_vtu(str(p))

@@ -1,0 +1,115 @@
+"""What the Blender scene is built from, as plain arrays: from a pipeline result in
+memory, or from the files of a ``vitrify generate`` directory. No ``bpy`` here, so the
+conversion is tested in plain pytest and ``vitrify render`` reads the same files a
+user would."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .section import tet_regions
+
+
+@dataclass
+class TriSurface:
+    vertices: np.ndarray   # (N, 3) float64, micrometres
+    triangles: np.ndarray  # (M, 3) int64
+    ids: np.ndarray        # (M,) int32: grain or bridge id per face
+
+
+@dataclass
+class TetData:
+    points: np.ndarray
+    tets: np.ndarray
+    neighbours: np.ndarray
+    grain_id: np.ndarray
+    bridge_id: np.ndarray
+
+    @property
+    def region(self) -> np.ndarray:
+        return tet_regions(self.grain_id, self.bridge_id)
+
+
+@dataclass
+class SceneData:
+    box: tuple[tuple[float, float, float], tuple[float, float, float]]
+    grains: TriSurface
+    bridges: TriSurface
+    bond: TriSurface
+    tets: TetData
+    spec: dict
+    report: dict = field(default_factory=dict)
+
+
+def tet_neighbours(tets: np.ndarray) -> np.ndarray:
+    """Face neighbours of tetrahedra (-1 on the boundary): neighbours[t, k] shares the
+    face opposite corner k. For meshes read from a file, which does not store them."""
+    tets = np.asarray(tets, dtype=np.int64)
+    m = len(tets)
+    faces = np.concatenate([np.sort(np.delete(tets, k, axis=1), axis=1) for k in range(4)])
+    owner = np.tile(np.arange(m), 4)
+    corner = np.repeat(np.arange(4), m)
+    order = np.lexsort((faces[:, 2], faces[:, 1], faces[:, 0]))
+    f = faces[order]
+    same = np.all(f[1:] == f[:-1], axis=1)
+    nb = -np.ones((m, 4), dtype=np.int64)
+    i = np.nonzero(same)[0]
+    a, b = order[i], order[i + 1]
+    nb[owner[a], corner[a]] = owner[b]
+    nb[owner[b], corner[b]] = owner[a]
+    return nb
+
+
+def from_result(result) -> SceneData:
+    from .meshes import element_arrays
+    from .native import load
+
+    nat = load()
+    a = element_arrays(result.element)
+    bv, bt, bids = nat.bridge_surfaces(result.bond.bridges, 30)
+    sv, st, sids = nat.bond_surface(result.mesh, result.bond.cell_bridge)
+    m = result.mesh
+    lo, hi = result.element.box
+    return SceneData(
+        box=(tuple(lo), tuple(hi)),
+        grains=TriSurface(a.vertices, a.triangles.astype(np.int64), a.grain_id),
+        bridges=TriSurface(np.asarray(bv), np.asarray(bt, dtype=np.int64), np.asarray(bids, dtype=np.int32)),
+        bond=TriSurface(np.asarray(sv), np.asarray(st, dtype=np.int64), np.asarray(sids, dtype=np.int32)),
+        tets=TetData(np.asarray(m.points), np.asarray(m.tets, dtype=np.int64), np.asarray(m.neighbours, dtype=np.int64),
+                     np.asarray(m.grain, dtype=np.int32), np.asarray(result.bond.cell_bridge, dtype=np.int32)),
+        spec=result.spec, report=result.report())
+
+
+FILES = ("report.json", "grains.ply", "bridges.ply", "bond.ply", "element.vtu")
+
+
+def from_directory(path: str) -> SceneData:
+    """Read a complete ``vitrify generate`` output directory. A directory without
+    ``report.json`` is not a complete run (outputs.py writes it last)."""
+    from .plyio import read_ply
+    from .vtu import read_vtu
+
+    if not os.path.isdir(path):
+        raise FileNotFoundError(f"{path}: no such directory (run 'vitrify generate -o {path}' first)")
+    missing = [f for f in FILES if not os.path.exists(os.path.join(path, f))]
+    if missing:
+        raise FileNotFoundError(f"{path}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
+    with open(os.path.join(path, "report.json"), encoding="utf-8") as fh:
+        report = json.load(fh)
+    gv, gt, ga = read_ply(os.path.join(path, "grains.ply"))
+    bv, bt, ba = read_ply(os.path.join(path, "bridges.ply"))
+    sv, st, sa = read_ply(os.path.join(path, "bond.ply"))
+    points, tets, cells = read_vtu(os.path.join(path, "element.vtu"))
+    lo = tuple(float(x) for x in points.min(axis=0))
+    hi = tuple(float(x) for x in points.max(axis=0))
+    return SceneData(
+        box=(lo, hi),
+        grains=TriSurface(gv, gt.astype(np.int64), ga["grain_id"].astype(np.int32)),
+        bridges=TriSurface(bv, bt.astype(np.int64), ba["bridge_id"].astype(np.int32)),
+        bond=TriSurface(sv, st.astype(np.int64), sa["bridge_id"].astype(np.int32)),
+        tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
+        spec=report["spec"], report=report)

@@ -1,0 +1,272 @@
+"""Cutting the element open: the tetrahedral mesh cut by an axis-aligned plane.
+
+For every region (grain, bond) this gives the closed surface of the part of the region
+on the kept side of the plane: the region's boundary faces clipped by the plane, plus
+the caps, the polygons in which the region's tetrahedra meet the plane. Cut points are
+computed once per mesh edge and shared, so each surface is watertight by construction
+(tested: every edge on exactly two faces, and the enclosed volume equals the volume of
+the clipped tetrahedra). Pure NumPy: no ``bpy``; the Blender layer only turns the
+arrays into meshes.
+
+A plane through mesh points would make zero-volume slivers; the plane is moved by a
+tiny, reported amount (at most 1e-6 of the box) off every mesh point instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+REGION_PORE, REGION_GRAIN, REGION_BOND = 0, 1, 2
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+class SectionError(ValueError):
+    """An invalid section plane (names the field and what is allowed)."""
+
+
+@dataclass
+class Surface:
+    """Triangles with per-face data: ``region``, ``label`` (grain or bridge id) and
+    ``cap`` (True on the section plane)."""
+
+    vertices: np.ndarray   # (N, 3) float64
+    triangles: np.ndarray  # (M, 3) int64
+    region: np.ndarray     # (M,) int32
+    label: np.ndarray      # (M,) int32
+    cap: np.ndarray        # (M,) bool
+
+    def select(self, mask: np.ndarray) -> "Surface":
+        """The faces where mask holds, with only the vertices they use."""
+        tri = self.triangles[mask]
+        used, inverse = np.unique(tri.ravel(), return_inverse=True)
+        return Surface(self.vertices[used], inverse.reshape(-1, 3).astype(np.int64), self.region[mask],
+                       self.label[mask], self.cap[mask])
+
+
+@dataclass
+class Section:
+    surface: Surface
+    axis: int
+    position: float        # the plane actually used (see the module docstring)
+    requested: float
+    keep_positive: bool
+
+
+def tet_regions(grain_id: np.ndarray, bridge_id: np.ndarray) -> np.ndarray:
+    """Region per tetrahedron as in element.vtu: 0 pore, 1 grain, 2 bond."""
+    return np.where(grain_id >= 0, REGION_GRAIN, np.where(bridge_id >= 0, REGION_BOND, REGION_PORE)).astype(np.int32)
+
+
+def _plane(points: np.ndarray, axis: int, position: float) -> float:
+    lo, hi = points[:, axis].min(), points[:, axis].max()
+    if not lo < position < hi:
+        raise SectionError(f"section.position: must lie inside the element along {'xyz'[axis]} "
+                           f"({lo:g} < position < {hi:g} um), got {position:g}")
+    span = float(points.max(axis=0).max() - points.min(axis=0).min())
+    eps = 1e-9 * span
+    coord = np.sort(points[:, axis])
+    for k in range(1000):
+        c = position + (k + 1) // 2 * (1 if k % 2 else -1) * 1e-9 * span if k else position
+        i = np.searchsorted(coord, c)
+        near = coord[max(i - 1, 0):i + 1]
+        if not np.any(np.abs(near - c) < eps):
+            return float(c)
+    raise SectionError("section.position: no plane free of mesh points found near it; move it slightly")
+
+
+def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np.ndarray, label: np.ndarray,
+        axis: int | str, position: float, keep_positive: bool = False,
+        regions: tuple[int, ...] = (REGION_GRAIN, REGION_BOND)) -> Section:
+    """Cut the mesh by the plane x[axis] = position, keeping the side where x[axis] is
+    above the plane (``keep_positive``) or below it, and return the closed surfaces of
+    ``regions`` on that side, caps included. ``label`` is a per-tet id kept per face
+    (grain id for grains, bridge id for bond)."""
+    if isinstance(axis, str):
+        if axis not in AXES:
+            raise SectionError(f"section.axis: must be one of x, y, z, got {axis!r}")
+        axis = AXES[axis]
+    if axis not in (0, 1, 2):
+        raise SectionError(f"section.axis: must be 0, 1 or 2, got {axis!r}")
+    points = np.asarray(points, dtype=np.float64)
+    tets = np.asarray(tets, dtype=np.int64)
+    neighbours = np.asarray(neighbours, dtype=np.int64)
+    region = np.asarray(region, dtype=np.int32)
+    label = np.asarray(label, dtype=np.int32)
+    c = _plane(points, axis, float(position))
+    f = points[:, axis] - c
+    if not keep_positive:
+        f = -f
+    pos = f > 0  # kept side; no point lies on the plane (_plane)
+
+    in_regions = np.isin(region, regions)
+    n_pos = pos[tets].sum(axis=1)
+    live = in_regions & (n_pos > 0)  # tets with something on the kept side
+
+    # Shared cut points, one per crossing mesh edge.
+    edge_keys: list[np.ndarray] = []
+
+    def key(a, b):
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return lo * len(points) + hi
+
+    # Boundary faces of each region: faces whose other side is another region (or
+    # outside the box), oriented out of the tet.
+    t_idx = np.nonzero(live)[0]
+    faces = []
+    for k in range(4):
+        nb = neighbours[t_idx, k]
+        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
+        on_boundary = other != region[t_idx]
+        tt = t_idx[on_boundary]
+        a = tets[tt, (k + 1) % 4]
+        b = tets[tt, (k + 2) % 4]
+        cc = tets[tt, (k + 3) % 4]
+        opp = tets[tt, k]
+        n = np.cross(points[b] - points[a], points[cc] - points[a])
+        flip = np.einsum("ij,ij->i", n, points[opp] - points[a]) > 0
+        b, cc = np.where(flip, cc, b), np.where(flip, b, cc)
+        faces.append((np.stack([a, b, cc], axis=1), tt))
+    tri = np.concatenate([f_[0] for f_ in faces]) if faces else np.zeros((0, 3), np.int64)
+    tri_tet = np.concatenate([f_[1] for f_ in faces]) if faces else np.zeros(0, np.int64)
+
+    # Clip the boundary triangles (Sutherland-Hodgman per case, orientation kept).
+    tp = pos[tri]
+    npos = tp.sum(axis=1)
+    out_polys: list[tuple[list[np.ndarray], np.ndarray, bool]] = []  # (vertex refs per corner, tet, cap)
+    whole = npos == 3
+    out_polys.append(([("p", tri[whole, i]) for i in range(3)], tri_tet[whole], False))
+    for case in (1, 2):
+        sel = npos == case
+        if not sel.any():
+            continue
+        t3, tt = tri[sel], tri_tet[sel]
+        p3 = tp[sel]
+        # Roll so that the lone vertex (positive for case 1, negative for case 2) is first.
+        lone = np.argmax(p3 if case == 1 else ~p3, axis=1)
+        r = np.stack([t3[np.arange(len(t3)), (lone + j) % 3] for j in range(3)], axis=1)
+        u, v, w = r[:, 0], r[:, 1], r[:, 2]
+        if case == 1:  # (u, E(u, v), E(w, u))
+            corners = [("p", u), ("e", u, v), ("e", w, u)]
+        else:  # u negative: (E(u, v), v, w, E(w, u))
+            corners = [("e", u, v), ("p", v), ("p", w), ("e", w, u)]
+        out_polys.append((corners, tt, False))
+
+    # Caps: each clipped tet meets the plane in a triangle or a quad, oriented out of
+    # the kept side (normal toward the removed side).
+    cut_t = np.nonzero(live & (n_pos < 4))[0]
+    tpos = pos[tets[cut_t]]
+    npc = tpos.sum(axis=1)
+    for case in (1, 3):
+        sel = npc == case
+        if not sel.any():
+            continue
+        tt = cut_t[sel]
+        lone = np.argmax(tpos[sel] if case == 1 else ~tpos[sel], axis=1)
+        T = tets[tt]
+        ar = np.arange(len(tt))
+        l_ = T[ar, lone]
+        o = [T[ar, (lone + j) % 4] for j in (1, 2, 3)]
+        corners = [("e", l_, o[0]), ("e", l_, o[1]), ("e", l_, o[2])]
+        out_polys.append((corners, tt, True))
+    sel = npc == 2
+    if sel.any():
+        tt = cut_t[sel]
+        T = tets[tt]
+        P = tpos[sel]
+        order = np.argsort(~P, axis=1, kind="stable")  # two positive first, then two negative
+        ar = np.arange(len(tt))
+        a, b = T[ar, order[:, 0]], T[ar, order[:, 1]]
+        cneg, d = T[ar, order[:, 2]], T[ar, order[:, 3]]
+        corners = [("e", a, cneg), ("e", a, d), ("e", b, d), ("e", b, cneg)]
+        out_polys.append((corners, tt, True))
+
+    # Resolve corners to output vertices: kept mesh points and shared edge points.
+    for corners, _, _ in out_polys:
+        for cr in corners:
+            if cr[0] == "e":
+                edge_keys.append(key(cr[1], cr[2]))
+    ekeys = np.unique(np.concatenate(edge_keys)) if edge_keys else np.zeros(0, np.int64)
+    ea, eb = ekeys // len(points), ekeys % len(points)
+    s = f[ea] / (f[ea] - f[eb])
+    epts = points[ea] + s[:, None] * (points[eb] - points[ea])
+    epts[:, axis] = c  # exactly on the plane
+    npts = len(points)
+
+    def ref(cr):
+        if cr[0] == "p":
+            return cr[1]
+        return npts + np.searchsorted(ekeys, key(cr[1], cr[2]))
+
+    tris, ttet, tcap = [], [], []
+    for corners, tt, is_cap in out_polys:
+        if len(tt) == 0:
+            continue
+        refs = [ref(cr) for cr in corners]
+        for j in range(1, len(refs) - 1):
+            tris.append(np.stack([refs[0], refs[j], refs[j + 1]], axis=1))
+            ttet.append(tt)
+            tcap.append(np.full(len(tt), is_cap))
+    allv = np.concatenate([points, epts])
+    tri_all = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+    tet_all = np.concatenate(ttet) if ttet else np.zeros(0, np.int64)
+    cap_all = np.concatenate(tcap) if tcap else np.zeros(0, bool)
+    # Caps point to the removed side: -axis when keeping the positive side.
+    if cap_all.any():
+        ci = np.nonzero(cap_all)[0]
+        t = tri_all[ci]
+        n = np.cross(allv[t[:, 1]] - allv[t[:, 0]], allv[t[:, 2]] - allv[t[:, 0]])[:, axis]
+        want = -1.0 if keep_positive else 1.0
+        flip = n * want < 0
+        tri_all[ci[flip]] = tri_all[ci[flip]][:, [0, 2, 1]]
+    used, inverse = np.unique(tri_all.ravel(), return_inverse=True)
+    surface = Surface(allv[used], inverse.reshape(-1, 3).astype(np.int64), region[tet_all], label[tet_all], cap_all)
+    return Section(surface, axis, c, float(position), keep_positive)
+
+
+def clip_open_surface(vertices: np.ndarray, triangles: np.ndarray, axis: int, position: float,
+                      keep_positive: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clip an open or closed triangle surface by the same plane, without caps (the
+    bridges' surfaces of revolution). Returns vertices, triangles and the index of the
+    input triangle each output triangle comes from."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    f = vertices[:, axis] - position
+    if not keep_positive:
+        f = -f
+    pos = f > 0
+    npos = pos[triangles].sum(axis=1)
+    out_v = [vertices]
+    out_t, src = [], []
+    whole = np.nonzero(npos == 3)[0]
+    out_t.append(triangles[whole])
+    src.append(whole)
+    base = len(vertices)
+    for case in (1, 2):
+        idx = np.nonzero(npos == case)[0]
+        if not len(idx):
+            continue
+        t3 = triangles[idx]
+        p3 = pos[t3]
+        lone = np.argmax(p3 if case == 1 else ~p3, axis=1)
+        r = np.stack([t3[np.arange(len(t3)), (lone + j) % 3] for j in range(3)], axis=1)
+        u, v, w = r[:, 0], r[:, 1], r[:, 2]
+
+        def edge_point(a, b):
+            s = f[a] / (f[a] - f[b])
+            return vertices[a] + s[:, None] * (vertices[b] - vertices[a])
+
+        e1, e2 = edge_point(u, v), edge_point(w, u)
+        n = len(idx)
+        i1 = base + np.arange(n)
+        i2 = base + n + np.arange(n)
+        out_v += [e1, e2]
+        base += 2 * n
+        if case == 1:
+            out_t.append(np.stack([u, i1, i2], axis=1))
+            src.append(idx)
+        else:
+            out_t += [np.stack([i1, v, w], axis=1), np.stack([i1, w, i2], axis=1)]
+            src += [idx, idx]
+    return np.concatenate(out_v), np.concatenate(out_t), np.concatenate(src)
