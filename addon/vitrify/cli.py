@@ -54,7 +54,8 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="vitrify",
         description="Model volumetric structure elements of vitrified CBN grinding wheels "
-                    "(grains, packing, box cut). Lengths are in micrometres.")
+                    "(grains, packing, box cut, tetrahedral mesh, bond bridges) and render figures of them. "
+                    "Lengths are in micrometres.")
     p.add_argument("--version", action="version", version=f"vitrify {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     # Also accepted after the command; SUPPRESS keeps it from resetting the value
@@ -67,8 +68,9 @@ def _parser() -> argparse.ArgumentParser:
     g = sub.add_parser(
         "generate", parents=[common], help="generate a structure element",
         description="Generate a structure element from SPEC (TOML; the paper's first element, "
-                    "Fig. 16 left, when omitted) and write DIR/grains.ply, "
-                    "DIR/grains.json (every grain and its pose) and DIR/report.json. "
+                    "Fig. 16 left, when omitted) and write DIR/element.vtu, DIR/grains.ply, "
+                    "DIR/bridges.ply, DIR/bond.ply, DIR/grains.json (every grain and its pose) and "
+                    "DIR/report.json. "
                     "DIR/report.json is written last: its presence marks a complete run.")
     g.add_argument("spec", nargs="?", metavar="SPEC.toml",
                    help="specification file (default: the built-in paper case; see 'vitrify spec')")
@@ -77,6 +79,25 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--threads", type=int, default=0, metavar="N",
                    help="worker threads (0 = all cores); results do not depend on it")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+    r = sub.add_parser(
+        "render", parents=[common], help="render figures of a generated element with Blender",
+        description="Build the element of DIR (the output of 'vitrify generate') in Blender "
+                    "(blender -b), cut it open and write DIR/cutaway.png (3D), DIR/section.png "
+                    "(2D cut: grains grey, bond black, pores white, scale bar in um) and "
+                    "DIR/element.blend. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
+    r.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
+    r.add_argument("--engine", choices=("cycles", "workbench"), default="cycles",
+                   help="Cycles on the CPU (denoising off) or Workbench (default: cycles)")
+    r.add_argument("--resolution", type=int, nargs=2, default=(1280, 960), metavar=("W", "H"),
+                   help="image size in pixels (default: 1280 960)")
+    r.add_argument("--samples", type=int, default=32, metavar="N", help="Cycles samples (default: 32)")
+    r.add_argument("--axis", choices=("x", "y", "z"), default="y", help="normal of the section plane (default: y)")
+    r.add_argument("--position", type=float, metavar="UM",
+                   help="position of the section plane along the axis, um (default: the middle)")
+    r.add_argument("--keep", choices=("below", "above"), default="below",
+                   help="which side of the plane to keep (default: below)")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
     s = sub.add_parser("spec", parents=[common], help="print a specification with all defaults filled in",
                        description="Print SPEC (or the built-in default) as applied, with every key "
@@ -124,6 +145,55 @@ def _generate(args) -> int:
     return EXIT_OK
 
 
+def _render(args) -> int:
+    import json
+    import shutil
+    import subprocess
+
+    from .scene_data import FILES
+
+    w, h = args.resolution
+    if not (16 <= w <= 16384 and 16 <= h <= 16384):
+        raise _Invalid(f"--resolution: width and height must be in [16, 16384], got {w} {h}")
+    if not 1 <= args.samples <= 65536:
+        raise _Invalid(f"--samples: must be in [1, 65536], got {args.samples}")
+    if not os.path.isdir(args.dir):
+        raise _Invalid(f"{args.dir}: no such directory (run 'vitrify generate -o {args.dir}' first)")
+    missing = [f for f in FILES if not os.path.exists(os.path.join(args.dir, f))]
+    if missing:
+        raise _Invalid(f"{args.dir}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
+    if args.position is not None:
+        with open(os.path.join(args.dir, "report.json"), encoding="utf-8") as fh:
+            size = json.load(fh)["spec"]["element"]["size_um"]
+        size = size if isinstance(size, list) else [size] * 3
+        extent = size["xyz".index(args.axis)]
+        if not 0 < args.position < extent:
+            raise _Invalid(f"--position: must lie inside the element along {args.axis} (0 < position < {extent:g} um), "
+                           f"got {args.position:g}")
+    blender = os.environ.get("VITRIFY_BLENDER") or shutil.which("blender")
+    if not blender:
+        raise RuntimeError("Blender not found: install it (./setup does) or set VITRIFY_BLENDER")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender", "render_main.py")
+    cmd = [blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python", script, "--",
+           os.path.abspath(args.dir), "--engine", args.engine, "--resolution", str(w), str(h),
+           "--samples", str(args.samples), "--axis", args.axis, "--keep", args.keep]
+    if args.position is not None:
+        cmd += ["--position", repr(args.position)]
+    if not args.quiet:
+        print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]
+    if proc.returncode != 0 or not result:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        raise RuntimeError(f"Blender failed (exit {proc.returncode}):\n{tail}")
+    if not args.quiet:
+        times = json.loads(result[-1][len("vitrify-render: "):])
+        print("vitrify: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), file=sys.stderr)
+        print(f"wrote {', '.join(os.path.join(args.dir, f) for f in ('cutaway.png', 'section.png', 'element.blend'))}",
+              file=sys.stderr)
+    return EXIT_OK
+
+
 class _Invalid(Exception):
     pass
 
@@ -139,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "generate":
             return _generate(args)
+        if args.command == "render":
+            return _render(args)
         if args.command == "spec":
             from .spec import to_toml
 

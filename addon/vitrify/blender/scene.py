@@ -1,36 +1,144 @@
-"""Builds Blender data from pipeline results (main thread only)."""
+"""Builds Blender data from scene data (main thread only).
+
+One collection per element holds four objects: Grains, Bond bridges, Bond and Box.
+Each is one mesh with an integer face attribute (``grain_id`` or ``bridge_id``), not
+one object per grain: a hundred objects cost seconds to create and make the outliner
+unusable at 1000 grains, one mesh is built in milliseconds with ``foreach_set``, and
+the attribute keeps every grain selectable and colourable by id (docs/blender.md).
+"""
 
 from __future__ import annotations
+
+import json
 
 import bpy
 import numpy as np
 
-from ..meshes import element_arrays
+from .. import __version__
+from . import materials
+
+ELEMENT_TAG = "vitrify_element"  # custom property marking an element's collection
 
 
-def grains_object(element, name: str = "Grains") -> bpy.types.Object:
-    """One mesh for all box-cut grains, with an integer face attribute ``grain_id``.
-
-    One mesh rather than one object per grain: creating a hundred objects costs
-    seconds in Blender, one mesh milliseconds, and the attribute keeps each grain
-    selectable by id (docs/blender.md).
-    """
-    a = element_arrays(element)
-    v, t = a.vertices, a.triangles
+def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
+                face_attributes: dict[str, np.ndarray] | None = None,
+                material_index: np.ndarray | None = None) -> bpy.types.Object:
+    """A mesh object from (N, 3) vertices and (M, 3) triangles, with integer face
+    attributes; Blender's validation must not have to correct anything."""
+    v = np.ascontiguousarray(vertices, dtype=np.float32)
+    t = np.ascontiguousarray(triangles, dtype=np.int32)
     mesh = bpy.data.meshes.new(name)
     mesh.vertices.add(len(v))
-    mesh.vertices.foreach_set("co", v.astype(np.float32).ravel())
+    mesh.vertices.foreach_set("co", v.ravel())
     mesh.loops.add(3 * len(t))
-    mesh.loops.foreach_set("vertex_index", t.astype(np.int32).ravel())
+    mesh.loops.foreach_set("vertex_index", t.ravel())
     mesh.polygons.add(len(t))
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(t), 3, dtype=np.int32))
     mesh.polygons.foreach_set("loop_total", np.full(len(t), 3, dtype=np.int32))
-    for name_, values in (("grain_id", a.grain_id), ("box_face", a.box_face)):
-        attr = mesh.attributes.new(name_, "INT", "FACE")
+    for attr_name, values in (face_attributes or {}).items():
+        attr = mesh.attributes.new(attr_name, "INT", "FACE")
         if len(t):
-            attr.data.foreach_set("value", values)
+            attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.int32))
+    if material_index is not None and len(t):
+        mesh.polygons.foreach_set("material_index", np.ascontiguousarray(material_index, dtype=np.int32))
     mesh.update()
     if mesh.validate(verbose=False):
-        raise RuntimeError("Blender had to correct the grain mesh: the native box cut produced invalid geometry")
+        bpy.data.meshes.remove(mesh)
+        raise RuntimeError(f"Blender had to correct the mesh {name!r}: invalid geometry from the pipeline")
+    return bpy.data.objects.new(name, mesh)
+
+
+def box_object(box, name: str = "Box") -> bpy.types.Object:
+    """The element's box as 12 edges (shown as wire, not rendered)."""
+    lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
+    corners = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
+                        for i in range(8)], dtype=np.float32)
+    edges = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(corners.tolist(), edges, [])
+    mesh.update()
     obj = bpy.data.objects.new(name, mesh)
+    obj.display_type = "WIRE"
+    obj.hide_render = True
     return obj
+
+
+def set_micrometre_units(scene: bpy.types.Scene) -> None:
+    """1 Blender unit = 1 um, shown as um."""
+    us = scene.unit_settings
+    us.system = "METRIC"
+    us.scale_length = 1e-6
+    us.length_unit = "MICROMETERS"
+
+
+def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | None = None) -> bpy.types.Collection:
+    """Create the element's collection and objects and link them into the scene. All
+    objects are made before anything is linked, so a failure leaves the scene as it
+    was (the created data is removed again)."""
+    scene = scene or bpy.context.scene
+    created: list = []
+    try:
+        grains = mesh_object("Grains", data.grains.vertices, data.grains.triangles, {"grain_id": data.grains.ids})
+        created.append(grains)
+        bridges = mesh_object("Bond bridges", data.bridges.vertices, data.bridges.triangles,
+                              {"bridge_id": data.bridges.ids})
+        created.append(bridges)
+        bond = mesh_object("Bond", data.bond.vertices, data.bond.triangles, {"bridge_id": data.bond.ids})
+        created.append(bond)
+        box = box_object(data.box)
+        created.append(box)
+        mats = materials.ensure()
+        grains.data.materials.append(mats.grain)
+        bridges.data.materials.append(mats.bridge)
+        bond.data.materials.append(mats.bond)
+        coll = bpy.data.collections.new(name)
+        created.append(coll)
+    except Exception:
+        remove_data(created)
+        raise
+    r = data.report
+    coll[ELEMENT_TAG] = __version__
+    coll["vitrify_spec"] = json.dumps(data.spec, sort_keys=True)
+    coll["vitrify_report"] = json.dumps(r, sort_keys=True)
+    coll["vitrify_box_um"] = [float(x) for x in (*data.box[0], *data.box[1])]
+    grains["vitrify_grains_in_box"] = int(len(np.unique(data.grains.ids)))
+    grains["vitrify_grain_volume_fraction"] = float(r.get("grain_volume_fraction", 0.0))
+    bond["vitrify_bond_volume_fraction"] = float(r.get("bond_volume_fraction", 0.0))
+    bridges["vitrify_bridges"] = int(r.get("bridges", len(np.unique(data.bridges.ids))))
+    for obj in (grains, bridges, bond, box):
+        coll.objects.link(obj)
+    scene.collection.children.link(coll)
+    set_micrometre_units(scene)
+    return coll
+
+
+def remove_data(items) -> None:
+    """Remove objects, their meshes and collections created by a failed build."""
+    for item in reversed(items):
+        if isinstance(item, bpy.types.Object):
+            mesh = item.data
+            bpy.data.objects.remove(item)
+            if mesh is not None and mesh.users == 0:
+                bpy.data.meshes.remove(mesh)
+        elif isinstance(item, bpy.types.Collection):
+            bpy.data.collections.remove(item)
+
+
+def remove_element(coll: bpy.types.Collection) -> None:
+    """Remove an element's collection with everything in it (its cutaway too)."""
+    for child in list(coll.children):
+        remove_element(child)
+    remove_data(list(coll.objects) + [coll])
+
+
+def elements(scene: bpy.types.Scene | None = None) -> list[bpy.types.Collection]:
+    scene = scene or bpy.context.scene
+    return [c for c in scene.collection.children if ELEMENT_TAG in c]
+
+
+def element_spec(coll: bpy.types.Collection) -> dict:
+    return json.loads(coll["vitrify_spec"])
+
+
+def element_report(coll: bpy.types.Collection) -> dict:
+    return json.loads(coll["vitrify_report"])

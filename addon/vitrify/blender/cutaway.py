@@ -1,0 +1,87 @@
+"""The cutaway: the element cut open by an axis-aligned plane, with closed caps from
+the tetrahedral mesh (vitrify.section), coloured by region. A real cut of the geometry,
+not a camera clip: the cut objects replace the uncut ones in viewport and renders."""
+
+from __future__ import annotations
+
+import json
+
+import bpy
+import numpy as np
+
+from .. import section
+from . import materials
+from .scene import mesh_object, remove_data
+
+CUTAWAY = "vitrify_cutaway"
+UNCUT = ("Grains", "Bond", "Bond bridges")
+
+
+def _uncut(coll):
+    return [o for o in coll.objects if o.name.split(".")[0] in UNCUT]
+
+
+def remove_cutaway(coll: bpy.types.Collection) -> None:
+    """Remove the element's cutaway, if any, and show the uncut objects again."""
+    for child in list(coll.children):
+        if CUTAWAY in child:
+            remove_data(list(child.objects) + [child])
+    for obj in _uncut(coll):
+        obj.hide_viewport = obj.hide_render = False
+
+
+def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, keep: str = "below"):
+    """Cut the element by the plane x[axis] = position (um), keeping the part below or
+    above it. Returns the cutaway collection (a child of the element's collection)."""
+    if keep not in ("below", "above"):
+        raise section.SectionError(f"section.keep: must be 'below' or 'above', got {keep!r}")
+    t = data.tets
+    region = t.region
+    label = np.where(t.grain_id >= 0, t.grain_id, t.bridge_id).astype(np.int32)
+    sec = section.cut(t.points, t.tets, t.neighbours, region, label, axis, position, keep == "above",
+                      regions=(section.REGION_GRAIN, section.REGION_BOND))
+    s = sec.surface
+    mats = materials.ensure()
+    created = []
+    try:
+        objs = []
+        for reg, name, attr, surface_mat, cap_mat in (
+                (section.REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
+                (section.REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
+            part = s.select(s.region == reg)
+            obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
+                              material_index=part.cap.astype(np.int32))
+            created.append(obj)
+            obj.data.materials.append(surface_mat)
+            obj.data.materials.append(cap_mat)
+            objs.append(obj)
+        # The 2D section: the caps alone, grains grey and bond black (pores stay empty).
+        caps = s.select(s.cap)
+        flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region},
+                           material_index=(caps.region == section.REGION_BOND).astype(np.int32))
+        created.append(flat)
+        flat.data.materials.append(mats.section_grain)
+        flat.data.materials.append(mats.section_bond)
+        flat.hide_viewport = flat.hide_render = True
+        objs.append(flat)
+        sub = bpy.data.collections.new("Cutaway")
+        created.append(sub)
+    except Exception:
+        remove_data(created)
+        raise
+    remove_cutaway(coll)
+    sub[CUTAWAY] = json.dumps({"axis": "xyz"[sec.axis], "position_um": sec.requested, "plane_um": sec.position,
+                               "keep": keep})
+    for obj in objs:
+        sub.objects.link(obj)
+    coll.children.link(sub)
+    for obj in _uncut(coll):
+        obj.hide_viewport = obj.hide_render = True
+    return sub
+
+
+def cutaway_of(coll: bpy.types.Collection):
+    for child in coll.children:
+        if CUTAWAY in child:
+            return child
+    return None

@@ -1,0 +1,257 @@
+"""Figures: the cutaway in 3D (cutaway.png) and the 2D structure cut (section.png,
+grains grey, bond black, pores white, with a scale bar in um), with Cycles on the CPU
+(denoising off: Debian's build has no OpenImageDenoise) or Workbench."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+
+import bpy
+import numpy as np
+from mathutils import Matrix, Vector
+
+from . import materials
+from .cutaway import cutaway_of
+
+ENGINES = ("cycles", "workbench")
+RENDER_TAG = "vitrify_render"
+
+
+def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], samples: int) -> None:
+    if engine not in ENGINES:
+        raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGB"
+    scene.render.film_transparent = False
+    if engine == "cycles":
+        scene.render.engine = "CYCLES"
+        scene.cycles.device = "CPU"
+        scene.cycles.samples = samples
+        scene.cycles.use_denoising = False
+        scene.cycles.use_adaptive_sampling = False
+    else:
+        scene.render.engine = "BLENDER_WORKBENCH"
+        scene.display.shading.color_type = "MATERIAL"
+        scene.display.render_aa = "8"
+
+
+def _frame(axis: int, keep: str):
+    """Right, up and toward-camera unit vectors for a view onto the cut face: the cap
+    faces the removed side, n = +axis when keeping the part below the plane."""
+    e = np.eye(3)
+    n = e[axis] * (1.0 if keep == "below" else -1.0)
+    u, w = e[(axis + 1) % 3], e[(axis + 2) % 3]
+    if keep != "below":
+        u = -u
+    return u, w, n
+
+
+def _render_collection(scene) -> bpy.types.Collection:
+    for c in scene.collection.children:
+        if RENDER_TAG in c:
+            return c
+    c = bpy.data.collections.new("Vitrify render")
+    c[RENDER_TAG] = 1
+    scene.collection.children.link(c)
+    return c
+
+
+def _replace(coll, name, data):
+    old = bpy.data.objects.get(name)
+    if old is not None:
+        old_data = old.data
+        bpy.data.objects.remove(old)
+        if old_data is not None and old_data.users == 0:
+            if isinstance(old_data, bpy.types.Mesh):
+                bpy.data.meshes.remove(old_data)
+            elif isinstance(old_data, bpy.types.Camera):
+                bpy.data.cameras.remove(old_data)
+            elif isinstance(old_data, bpy.types.Light):
+                bpy.data.lights.remove(old_data)
+            elif isinstance(old_data, bpy.types.Curve):
+                bpy.data.curves.remove(old_data)
+    obj = bpy.data.objects.new(name, data)
+    coll.objects.link(obj)
+    return obj
+
+
+def _world(scene, colour, strength):
+    world = scene.world or bpy.data.worlds.new("Vitrify world")
+    scene.world = world
+    world.color = colour[:3]
+    world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    if bg is not None:
+        bg.inputs["Color"].default_value = colour
+        bg.inputs["Strength"].default_value = strength
+
+
+def _look(obj, direction: Vector, up: Vector):
+    back = -direction.normalized()
+    right = up.cross(back).normalized()
+    up2 = back.cross(right)
+    obj.matrix_world = Matrix((
+        (right.x, up2.x, back.x, obj.location.x),
+        (right.y, up2.y, back.y, obj.location.y),
+        (right.z, up2.z, back.z, obj.location.z),
+        (0, 0, 0, 1)))
+
+
+def _element_box(coll):
+    b = list(coll["vitrify_box_um"])
+    return np.array(b[:3]), np.array(b[3:])
+
+
+def _section_info(coll):
+    sub = cutaway_of(coll)
+    if sub is None:
+        raise RuntimeError("no cutaway: cut the element first (vitrify.cut)")
+    info = json.loads(sub["vitrify_cutaway"])
+    return sub, info, "xyz".index(info["axis"]), info["plane_um"], info["keep"]
+
+
+def _render(scene, path):
+    tmp = path + ".partial.png"
+    scene.render.filepath = tmp
+    bpy.ops.render.render(write_still=True)
+    if not os.path.exists(tmp):
+        raise RuntimeError(f"Blender did not write {tmp}")
+    os.replace(tmp, path)
+
+
+def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
+                   scene=None) -> float:
+    """Render the cut-open element in 3D; returns the seconds taken."""
+    scene = scene or bpy.context.scene
+    sub, info, axis, plane, keep = _section_info(coll)
+    configure(scene, engine, resolution, samples)
+    scene.view_settings.view_transform = "Filmic"
+    lo, hi = _element_box(coll)
+    kept_lo, kept_hi = lo.copy(), hi.copy()
+    if keep == "below":
+        kept_hi[axis] = plane
+    else:
+        kept_lo[axis] = plane
+    centre = Vector((kept_lo + kept_hi) / 2)
+    diag = float(np.linalg.norm(hi - lo))
+    u, w, n = _frame(axis, keep)
+    view_from = Vector(0.95 * n + 0.75 * u - 0.55 * w).normalized()
+    rc = _render_collection(scene)
+    cam_data = bpy.data.cameras.new("Vitrify cutaway camera")
+    cam_data.lens = 50
+    cam_data.clip_start, cam_data.clip_end = 0.01 * diag, 10 * diag
+    cam = _replace(rc, "Vitrify cutaway camera", cam_data)
+    cam.location = centre + view_from * (1.75 * diag)
+    up = Vector(w) if abs(float(np.dot(w, n))) < 0.9 else Vector(u)
+    _look(cam, -view_from, Vector((0, 0, 1)) if abs(view_from.z) < 0.95 else up)
+    sun_data = bpy.data.lights.new("Vitrify sun", "SUN")
+    sun_data.energy = 3.0
+    sun_data.angle = math.radians(8)
+    sun = _replace(rc, "Vitrify sun", sun_data)
+    sun.location = centre + Vector(n + u + w) * diag
+    _look(sun, -Vector(0.8 * n + 0.4 * u + 0.5 * w), Vector((0, 0, 1)) if abs(n[2]) < 0.9 else Vector(u))
+    _world(scene, (0.85, 0.86, 0.88, 1.0), 0.6)
+    scene.camera = cam
+    section = [o for o in sub.objects if o.name.startswith("Section")]
+    for o in section:
+        o.hide_render = True
+    for o in sub.objects:
+        if not o.name.startswith("Section"):
+            o.hide_render = False
+    t0 = time.perf_counter()
+    _render(scene, path)
+    return time.perf_counter() - t0
+
+
+def _nice_length(span: float) -> float:
+    """The largest 1, 2 or 5 x 10^k not above a quarter of the span."""
+    target = span / 4
+    k = math.floor(math.log10(target))
+    for m in (5, 2, 1):
+        if m * 10 ** k <= target:
+            return m * 10 ** k
+    return 10 ** k
+
+
+def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, length: float, height: float,
+               text_size: float):
+    mats = materials.ensure()
+    p = [origin, origin + right * length, origin + right * length + up * height, origin + up * height]
+    mesh = bpy.data.meshes.new("Vitrify scale bar")
+    mesh.from_pydata([tuple(x) for x in p], [], [(0, 1, 2, 3)])
+    mesh.materials.append(mats.scale_bar)
+    bar = _replace(rc, "Vitrify scale bar", mesh)
+    curve = bpy.data.curves.new("Vitrify scale label", "FONT")
+    curve.body = f"{length:g} µm"
+    curve.size = text_size
+    curve.align_y = "BOTTOM"
+    curve.materials.append(mats.scale_bar)
+    label = _replace(rc, "Vitrify scale label", curve)
+    label.location = origin + right * (length + 0.6 * text_size) - up * (0.1 * text_size)
+    _look(label, -toward, up)
+    label.location = origin + right * (length + 0.6 * text_size) - up * (0.1 * text_size)
+    return bar, label
+
+
+def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
+                   scene=None) -> float:
+    """Render the 2D structure cut: the caps alone, orthographic, flat colours (grains
+    grey, bond black, pores white), with a scale bar below the element."""
+    scene = scene or bpy.context.scene
+    sub, info, axis, plane, keep = _section_info(coll)
+    configure(scene, engine, resolution, samples)
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    if engine == "workbench":
+        scene.display.shading.light = "FLAT"
+    lo, hi = _element_box(coll)
+    u, w, n = _frame(axis, keep)
+    ext = hi - lo
+    width, height = float(abs(np.dot(ext, u))), float(abs(np.dot(ext, w)))
+    centre = (lo + hi) / 2
+    centre[axis] = plane
+    margin = 0.04 * max(width, height)
+    bar_band = 0.14 * height
+    W, H = resolution
+    need_w = width + 2 * margin
+    need_h = height + 2 * margin + bar_band
+    scale = max(need_w, need_h * W / H) if W >= H else max(need_h, need_w * H / W)
+    rc = _render_collection(scene)
+    cam_data = bpy.data.cameras.new("Vitrify section camera")
+    cam_data.type = "ORTHO"
+    cam_data.ortho_scale = scale
+    diag = float(np.linalg.norm(ext))
+    cam_data.clip_start, cam_data.clip_end = 0.01 * diag, 4 * diag
+    cam = _replace(rc, "Vitrify section camera", cam_data)
+    view_centre = centre - w * (bar_band / 2)
+    cam.location = Vector(view_centre + n * diag)
+    _look(cam, -Vector(n), Vector(w))
+    length = _nice_length(width)
+    bar_origin = centre - u * (width / 2) - w * (height / 2 + margin + 0.55 * bar_band) + n * (0.01 * diag)
+    bar, label = _scale_bar(rc, Vector(bar_origin), Vector(u), Vector(w), Vector(n), length, 0.12 * bar_band,
+                            0.45 * bar_band)
+    _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
+    scene.camera = cam
+    hidden = []
+    for obj in scene.objects:
+        if obj in (bar, label) or obj.name.startswith("Section"):
+            obj.hide_render = False
+        elif not obj.hide_render:
+            obj.hide_render = True
+            hidden.append(obj)
+    t0 = time.perf_counter()
+    try:
+        _render(scene, path)
+    finally:
+        for obj in hidden:
+            obj.hide_render = False
+        bar.hide_render = label.hide_render = True
+        for o in sub.objects:
+            if o.name.startswith("Section"):
+                o.hide_render = True
+    return time.perf_counter() - t0

@@ -1,0 +1,61 @@
+"""Run inside ``blender -b`` by ``vitrify render``: build the element of a generate
+directory, cut it open, render cutaway.png and section.png and save element.blend.
+
+    blender -b --factory-startup --python-exit-code 1 --python render_main.py -- \
+        DIR --engine cycles --resolution 1280 960 --samples 32 --axis y --position P --keep below
+
+Prints one ``vitrify-render: {json}`` line with the timings; any failure raises, so
+Blender exits 1 (--python-exit-code 1).
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+import bpy  # noqa: E402
+
+from vitrify import scene_data  # noqa: E402
+from vitrify.blender import cutaway, render, scene  # noqa: E402
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="render_main")
+    ap.add_argument("dir")
+    ap.add_argument("--engine", default="cycles")
+    ap.add_argument("--resolution", type=int, nargs=2, default=(1280, 960))
+    ap.add_argument("--samples", type=int, default=32)
+    ap.add_argument("--axis", default="y")
+    ap.add_argument("--position", type=float, default=None)
+    ap.add_argument("--keep", default="below")
+    a = ap.parse_args(argv)
+    times = {}
+    t = time.perf_counter()
+    data = scene_data.from_directory(a.dir)
+    times["read"] = time.perf_counter() - t
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    t = time.perf_counter()
+    coll = scene.build_element(data)
+    times["scene"] = time.perf_counter() - t
+    axis = "xyz".index(a.axis)
+    position = a.position if a.position is not None else 0.5 * (data.box[0][axis] + data.box[1][axis])
+    t = time.perf_counter()
+    cutaway.make_cutaway(coll, data, a.axis, position, a.keep)
+    times["cut"] = time.perf_counter() - t
+    times["cutaway.png"] = render.render_cutaway(coll, os.path.join(a.dir, "cutaway.png"), a.engine,
+                                                 tuple(a.resolution), a.samples)
+    times["section.png"] = render.render_section(coll, os.path.join(a.dir, "section.png"), a.engine,
+                                                 tuple(a.resolution), a.samples)
+    t = time.perf_counter()
+    blend = os.path.join(a.dir, "element.blend")
+    tmp = os.path.join(a.dir, ".element.partial.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=tmp, check_existing=False, compress=True, copy=True)
+    os.replace(tmp, blend)
+    times["save"] = time.perf_counter() - t
+    print("vitrify-render: " + json.dumps(times), flush=True)
+
+
+main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])
