@@ -227,7 +227,7 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
         raise native.Cancelled("cancelled by the caller")
 
     t = time.perf_counter()
-    mesh = native.mesh_element(element, mesh_options(spec, native))
+    mesh = native.mesh_element(element, mesh_options(spec, native), cb)
     timings["mesh"] = time.perf_counter() - t
     if not cb("mesh", 1.0):
         raise native.Cancelled("cancelled by the caller")

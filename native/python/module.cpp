@@ -324,7 +324,7 @@ PYBIND11_MODULE(_native, m) {
       .def_property_readonly("neighbours", [](const TetMesh& t) { return rows_array(t.neighbours); })
       .def_property_readonly("num_tets", [](const TetMesh& t) { return t.tets.size(); });
   m.def("mesh_element", &mesh_element, py::arg("element"), py::arg("options"),
-        py::call_guard<py::gil_scoped_release>(),
+        py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>(),
         "Tetrahedral mesh of a structure element by TetGen (in the vitrify-tetgen worker).");
   m.def("tetrahedralize_plc",
         [](const py::array_t<double, py::array::c_style | py::array::forcecast>& points,

@@ -185,7 +185,7 @@ Plc element_plc(const Element& e) {
   return plc;
 }
 
-TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options) {
+TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const ProgressCallback& progress) {
   if (!(options.max_tet_volume > 0)) throw std::invalid_argument("tetrahedralize: max_tet_volume must be > 0");
   if (!(options.radius_edge >= 1.0)) throw std::invalid_argument("tetrahedralize: radius_edge must be >= 1");
   if (options.worker.empty() || access(options.worker.c_str(), X_OK) != 0)
@@ -208,20 +208,42 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options) {
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) throw MeshingError("cannot start the TetGen worker: " + std::string(std::strerror(rc)));
 
-  // Wait, with a timeout; the worker is killed if it hangs.
+  // Wait, with a timeout; the worker is killed if it hangs or the caller cancels.
+  // Progress is an estimate: about 3.6 tetrahedra per largest-tet volume of the PLC's
+  // bounding box, made at about 50 000 per second (measured on the paper's case).
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const Vec3& p : plc.points) lo = cwise_min(lo, p), hi = cwise_max(hi, p);
+  const Vec3 ext = hi - lo;
+  const double expected_s = std::max(1.0, 3.6 * ext.x * ext.y * ext.z / options.max_tet_volume / 5e4);
+  Progress report(progress, "mesh");
   int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + std::chrono::duration<double>(options.timeout_s);
+  auto last_poll = start;
   for (;;) {
     const pid_t r = waitpid(pid, &status, WNOHANG);
     if (r == pid) break;
     if (r < 0) throw MeshingError("lost the TetGen worker: " + std::string(std::strerror(errno)));
-    if (std::chrono::steady_clock::now() > deadline) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now > deadline) {
       kill(pid, SIGKILL);
       waitpid(pid, &status, 0);
       throw MeshingError("TetGen did not finish within " + std::to_string(options.timeout_s) + " s");
     }
+    if (progress && now - last_poll > std::chrono::milliseconds(100)) {
+      last_poll = now;
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      try {
+        report.report(std::min(0.95, elapsed / expected_s), true);
+      } catch (...) {  // Cancelled, or an exception from the callback: stop the worker first
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        throw;
+      }
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  report.report(1.0);
   const std::string message = read_text(err);
   if (WIFSIGNALED(status))
     throw MeshingError("TetGen crashed (signal " + std::to_string(WTERMSIG(status)) + ")" +
@@ -241,8 +263,8 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options) {
   return mesh;
 }
 
-TetMesh mesh_element(const Element& element, const MeshOptions& options) {
-  TetMesh mesh = tetrahedralize(element_plc(element), options);
+TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
+  TetMesh mesh = tetrahedralize(element_plc(element), options, progress);
   // The region attributes must be exactly one per grain in the box plus the pore
   // space, and each grain region must have its grain's volume: a seed outside its
   // grain, or a leaking region, would break one of the two.

@@ -21,9 +21,11 @@ class Progress {
   explicit Progress(ProgressCallback cb = {}, std::string stage = {})
       : cb_(std::move(cb)), stage_(std::move(stage)) {}
   // Report `fraction`; throws Cancelled if the callback asks to stop.
-  void report(double fraction) {
+  // `force` calls the callback even without progress: a stage that waits (for the
+  // TetGen worker) must still give its caller the chance to cancel.
+  void report(double fraction, bool force = false) {
     if (!cb_) return;
-    if (fraction < 1.0 && fraction - last_ < 0.005) return;
+    if (!force && fraction < 1.0 && fraction - last_ < 0.005) return;
     last_ = fraction;
     if (!cb_(stage_, fraction)) throw Cancelled();
   }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "vitrify/element.h"
+#include "vitrify/progress.h"
 #include "vitrify/vec.h"
 
 namespace vitrify {
@@ -70,12 +71,15 @@ Plc element_plc(const Element& element);
 
 // Checks the PLC for intersecting facets (TetGen's 'd' switch) and, if there are
 // none, tetrahedralizes it, both in the worker process. Throws MeshingError.
-TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options);
+// `progress` gets an estimate while the worker runs (from the expected number of
+// tetrahedra: TetGen reports none), about every 0.1 s; returning false kills the
+// worker and throws Cancelled.
+TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const ProgressCallback& progress = {});
 
 // Meshes an element: element_plc + tetrahedralize, mapping region attributes back
 // to grain ids, and checks that the attributes are exactly the expected set (one
 // per grain in the box, plus the pore space) and that each grain region's volume
 // equals its clipped grain's volume.
-TetMesh mesh_element(const Element& element, const MeshOptions& options);
+TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress = {});
 
 }  // namespace vitrify

@@ -1,0 +1,71 @@
+"""The background job behind the Blender operator: results, errors and cancellation
+in every stage, without Blender."""
+
+import time
+
+import pytest
+
+from vitrify import jobs, native, spec
+
+
+@pytest.fixture(scope="module")
+def small_spec():
+    from conftest import SMALL_SPEC
+
+    return spec.parse(SMALL_SPEC)
+
+
+def test_job_produces_scene_data_and_files(small_spec, tmp_path):
+    job = jobs.Job(small_spec, str(tmp_path)).start()
+    assert job.wait(600)
+    assert job.error is None
+    assert (tmp_path / "report.json").exists()
+    assert job.data.report["grains_in_box"] == len(set(job.data.grains.ids.tolist()))
+
+
+@pytest.mark.parametrize("stage", ["grains", "packing", "mesh", "bond"])
+def test_cancel_in_each_stage_ends_with_cancelled(small_spec, tmp_path, stage):
+    job = jobs.Job(small_spec, str(tmp_path / "out"))
+    seen = []
+    original = job._progress
+
+    def progress(s, f):
+        seen.append(s)
+        if s == stage and f > 0:
+            job.cancel()
+        return original(s, f)
+
+    job._progress = progress
+    job.start()
+    assert job.wait(600)
+    assert isinstance(job.error, native.load().Cancelled), job.error
+    assert stage in seen
+    assert not (tmp_path / "out" / "report.json").exists()  # nothing written
+
+
+def test_cancel_while_tetgen_runs_kills_the_worker(small_spec):
+    """The mesh stage polls while the worker runs: a cancel request during meshing
+    ends the run without waiting for TetGen."""
+    s = spec.validate(dict(small_spec, mesh={"max_tet_volume_um3": 0.5}))  # a long mesh
+    job = jobs.Job(s)
+    requested = []
+    original = job._progress
+
+    def progress(st, f):
+        if st == "mesh" and 0 < f < 1 and not requested:
+            requested.append(time.perf_counter())
+            job.cancel()
+        return original(st, f)
+
+    job._progress = progress
+    job.start()
+    assert job.wait(600)
+    assert isinstance(job.error, native.load().Cancelled)
+    assert requested and job.data is None
+
+
+def test_errors_reach_the_caller(small_spec):
+    bad = dict(small_spec, bond=dict(small_spec["bond"], volume_fraction=0.69))
+    job = jobs.Job(spec.validate(dict(bad, grains=dict(small_spec["grains"], volume_fraction=0.3)))).start()
+    assert job.wait(600)
+    assert job.error is not None and job.data is None

@@ -1,0 +1,74 @@
+"""A pipeline run in a worker thread, for the Blender add-on's modal operator (no
+``bpy`` here: the Blender layer polls the job from the main thread and builds the
+scene there, since bpy may only be used on the main thread).
+
+The native stages release the GIL and call the progress callback often (the mesh
+stage about every 0.1 s while TetGen runs in its own process), so a cancel request is
+seen within a fraction of a second and the run ends with ``Cancelled``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+
+class Job:
+    """Run the stages for a validated spec, write the outputs to ``out_dir`` (when
+    given) and prepare the scene data. Poll ``done``; then ``error`` or ``data``."""
+
+    def __init__(self, spec: dict, out_dir: str | None = None, threads: int = 0):
+        self.spec, self.out_dir, self.threads = spec, out_dir, threads
+        self.stage, self.fraction = "start", 0.0
+        self.data = None
+        self.error: BaseException | None = None
+        self.done = False
+        self.started = self.finished = 0.0
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="vitrify-job", daemon=True)
+
+    def start(self) -> "Job":
+        self.started = time.perf_counter()
+        self._thread.start()
+        return self
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        self._thread.join(timeout)
+        return self.done
+
+    def _progress(self, stage: str, fraction: float) -> bool:
+        self.stage, self.fraction = stage, fraction
+        return not self._cancel.is_set()
+
+    def _run(self) -> None:
+        from . import scene_data
+        from .outputs import write_outputs
+        from .pipeline import run
+
+        try:
+            result = run(self.spec, progress=self._progress, threads=self.threads)
+            if self._cancel.is_set():
+                raise _cancelled()
+            self.stage, self.fraction = "write", 0.0
+            if self.out_dir:
+                write_outputs(result, self.out_dir)
+            self.stage = "scene"
+            self.data = scene_data.from_result(result)
+        except BaseException as exc:  # handed to the main thread, which reports it
+            self.error = exc
+        finally:
+            self.finished = time.perf_counter()
+            self.done = True
+
+
+def _cancelled():
+    from .native import load
+
+    return load().Cancelled("cancelled by the caller")
