@@ -1,20 +1,53 @@
+"""The add-on inside ``blender -b``: registration, generation, the cut, renders,
+save and reopen, errors and cancellation. Each test starts from a factory reset
+(conftest.py)."""
+
+import json
 import os
 import sys
 
 import bpy
+import numpy as np
 import pytest
 
-# The same small element as the Python tier.
-SMALL_SPEC_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "addon", "tests", "data",
-                               "small.toml")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SMALL_SPEC_PATH = os.path.join(ROOT, "addon", "tests", "data", "small.toml")
 
+
+@pytest.fixture(scope="session")
+def small_dir(tmp_path_factory):
+    """The small element generated once, as 'vitrify generate' writes it."""
+    from vitrify import outputs, pipeline, spec
+
+    out = tmp_path_factory.mktemp("small")
+    outputs.write_outputs(pipeline.run(spec.load(SMALL_SPEC_PATH)), str(out))
+    return str(out)
+
+
+def counts():
+    return (len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes), len(bpy.data.materials))
+
+
+def build_from(directory):
+    from vitrify import scene_data
+    from vitrify.blender import scene
+
+    coll = scene.build_element(scene_data.from_directory(directory))
+    coll["vitrify_output_dir"] = directory
+    bpy.context.scene.vitrify_active = coll.name
+    return coll
+
+
+def face_ids(obj, name):
+    ids = np.zeros(len(obj.data.polygons), dtype=np.int32)
+    obj.data.attributes[name].data.foreach_get("value", ids)
+    return ids
 
 
 def test_native_module_loads_in_blenders_python():
     from vitrify import native
 
-    nat = native.load()
-    assert nat.__version__
+    assert native.load().__version__
     assert sys.version_info[:2] == (3, 11)
 
 
@@ -23,39 +56,157 @@ def test_register_and_unregister_cleanly():
 
     for _ in range(2):  # twice: unregister must leave nothing behind
         assert addon_utils.enable("vitrify", default_set=True, handle_error=None) is not None
-        assert hasattr(bpy.types, "VITRIFY_PT_main")
-        assert hasattr(bpy.ops.vitrify, "generate")
-        assert hasattr(bpy.types.Scene, "vitrify_spec_path")
+        assert hasattr(bpy.types, "VITRIFY_PT_main") and hasattr(bpy.types, "VITRIFY_PT_spec_grains")
+        for op in ("generate", "cancel", "cut", "uncut", "render", "load_spec", "save_spec"):
+            assert hasattr(bpy.ops.vitrify, op), op
+        assert hasattr(bpy.types.Scene, "vitrify")
         addon_utils.disable("vitrify", default_set=True)
         assert not hasattr(bpy.types, "VITRIFY_PT_main")
-        assert not hasattr(bpy.types.Scene, "vitrify_spec_path")
+        assert not hasattr(bpy.types, "VITRIFY_PT_spec_grains")
+        assert not hasattr(bpy.types.Scene, "vitrify")
 
 
-def test_generate_headless_builds_grains_with_ids(addon):
-    spec = SMALL_SPEC_PATH
-    bpy.context.scene.vitrify_spec_path = spec
+def test_every_spec_field_is_a_property_with_limits(addon):
+    from vitrify import spec
+    from vitrify.blender.props import VitrifySettings, prop_name, spec_from_props
+
+    s = bpy.context.scene.vitrify
+    for key, f in spec.fields():
+        rna = VitrifySettings.bl_rna.properties[prop_name(key)]
+        assert f.doc.split()[0] in rna.description, key
+        if f.unit:
+            assert f.unit in rna.name, key
+        if f.kind in ("int", "float") and f.minimum is not None:
+            assert rna.hard_min == pytest.approx(max(f.minimum, -(2**31))), key
+    assert spec_from_props(s) == spec.default_spec()  # the defaults are the schema's
+
+
+def test_presets_and_toml_round_trip(addon, tmp_path):
+    from vitrify import presets, spec
+    from vitrify.blender.props import spec_from_props
+
+    s = bpy.context.scene.vitrify
+    for name in presets.PRESETS:
+        s.preset = name
+        assert spec_from_props(s) == presets.preset(name), name
+    s.preset = "quick"
+    s.spec_path = str(tmp_path / "quick.toml")
+    assert bpy.ops.vitrify.save_spec() == {"FINISHED"}
+    assert spec.load(s.spec_path) == presets.preset("quick")  # the file the command reads
+    s.preset = "paper_left"
+    assert bpy.ops.vitrify.load_spec() == {"FINISHED"}
+    assert spec_from_props(s) == presets.preset("quick")
+
+
+def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path):
+    s = bpy.context.scene.vitrify
+    s.preset = "quick"
+    s.output_dir = str(tmp_path)
     assert bpy.ops.vitrify.generate() == {"FINISHED"}
-    obj = bpy.data.objects["Grains"]
-    mesh = obj.data
-    ids = [0] * len(mesh.polygons)
-    mesh.attributes["grain_id"].data.foreach_get("value", ids)
-    faces = [0] * len(mesh.polygons)
-    mesh.attributes["box_face"].data.foreach_get("value", faces)
-    assert set(faces) <= {-1, 0, 1, 2, 3, 4, 5} and -1 in faces
+    coll = bpy.data.collections[bpy.context.scene.vitrify_active]
+    report = json.loads(coll["vitrify_report"])
+    names = sorted(o.name for o in coll.objects)
+    assert names == ["Bond", "Bond bridges", "Box", "Grains"]
+    grains, bridges, bond = (bpy.data.objects[n] for n in ("Grains", "Bond bridges", "Bond"))
+    assert len(set(face_ids(grains, "grain_id"))) == report["grains_in_box"] == grains["vitrify_grains_in_box"]
+    assert len(set(face_ids(bridges, "bridge_id"))) == report["bridges"]
+    assert len(bridges.data.polygons) == 960 * report["bridges"]
+    assert set(face_ids(bond, "bridge_id")) <= set(range(report["bridges"]))
+    assert json.loads(coll["vitrify_spec"]) == report["spec"]
+    assert grains.active_material.name == "Vitrify CBN grain" and bond.active_material.name == "Vitrify bond"
+    assert bpy.context.scene.unit_settings.length_unit == "MICROMETERS"
+    # The run's files are where the collection says, as 'vitrify generate' writes them.
+    assert os.path.exists(os.path.join(coll["vitrify_output_dir"], "report.json"))
 
-    from vitrify import pipeline, spec as specmod
 
-    result = pipeline.run(specmod.load(str(spec)))  # same spec and seed, plain pipeline
-    assert sorted(set(ids)) == [g.id for g in result.element.grains]
-    assert len(mesh.polygons) == sum(len(g.triangles) for g in result.element.grains)
-    assert obj["vitrify_grain_volume_fraction"] == pytest.approx(0.30, abs=0.002)
+def test_cut_produces_closed_caps(addon, small_dir):
+    import bmesh
+
+    coll = build_from(small_dir)
+    s = bpy.context.scene.vitrify
+    s.section_axis, s.section_position, s.section_keep = "z", 0.43, "below"
+    assert bpy.ops.vitrify.cut() == {"FINISHED"}
+    cut = next(c for c in coll.children if "vitrify_cutaway" in c)
+    plane = json.loads(cut["vitrify_cutaway"])["plane_um"]
+    for name, manifold in (("Grains (cut)", True), ("Bond (cut)", False)):
+        obj = bpy.data.objects[name]
+        bm = bmesh.new()
+        bm.from_mesh(obj.data)
+        # Closed: every edge on an even number of faces (grains: exactly two).
+        links = [len(e.link_faces) for e in bm.edges]
+        assert all(n % 2 == 0 and n > 0 for n in links), name
+        if manifold:
+            assert all(n == 2 for n in links), name
+        caps = [f for f in bm.faces if f.material_index == 1]
+        assert caps, name
+        assert all(abs(v.co.z - plane) < 1e-3 for f in caps for v in f.verts), name
+        bm.free()
+    assert all(o.hide_render for o in coll.objects if o.name in ("Grains", "Bond", "Bond bridges"))
+    assert bpy.ops.vitrify.uncut() == {"FINISHED"}
+    assert not any("vitrify_cutaway" in c for c in coll.children)
+    assert not bpy.data.objects["Grains"].hide_render
 
 
-def test_bad_spec_reports_error_and_leaves_scene_unchanged(addon, tmp_path):
-    spec = tmp_path / "bad.toml"
-    spec.write_text("[grains]\ncount = -3\n")
-    bpy.context.scene.vitrify_spec_path = str(spec)
-    before = (len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes))
-    with pytest.raises(RuntimeError, match="grains.count"):
+@pytest.mark.parametrize("engine", ["workbench", "cycles"])
+def test_renders_write_pngs_of_the_requested_size(addon, small_dir, tmp_path, engine):
+    from vitrify.blender import cutaway, render
+
+    coll = build_from(small_dir)
+    from vitrify import scene_data
+
+    cutaway.make_cutaway(coll, scene_data.from_directory(small_dir), "y", 50.0, "below")
+    for fn, name in ((render.render_cutaway, "cutaway.png"), (render.render_section, "section.png")):
+        path = str(tmp_path / name)
+        fn(coll, path, engine, (96, 72), 4)
+        img = bpy.data.images.load(path)
+        assert tuple(img.size) == (96, 72)
+        px = np.array(img.pixels[:]).reshape(72, 96, 4)[..., :3]
+        assert px.std() > 0.05, f"{name} is uniform"
+        if name == "section.png":  # grains grey, bond black, pores white: all three present
+            grey = (px.min(axis=-1) > 0.2) & (px.max(axis=-1) < 0.85) & (np.ptp(px, axis=-1) < 0.03)
+            black = px.max(axis=-1) < 0.05
+            white = px.min(axis=-1) > 0.95
+            assert grey.mean() > 0.05 and black.mean() > 0.01 and white.mean() > 0.05
+        bpy.data.images.remove(img)
+
+
+def test_saved_file_reopens_with_objects_materials_and_spec(addon, small_dir, tmp_path):
+    coll = build_from(small_dir)
+    spec, coll_name = coll["vitrify_spec"], coll.name
+    names = sorted(o.name for o in bpy.data.objects)
+    path = str(tmp_path / "element.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    assert "Grains" not in bpy.data.objects
+    bpy.ops.wm.open_mainfile(filepath=path)
+    assert sorted(o.name for o in bpy.data.objects) == names
+    assert bpy.data.collections[coll_name]["vitrify_spec"] == spec
+    assert bpy.data.objects["Grains"].active_material.name == "Vitrify CBN grain"
+    assert bpy.data.materials["Vitrify bond"].node_tree is not None
+
+
+def test_invalid_spec_leaves_the_scene_unchanged_and_reports(addon):
+    s = bpy.context.scene.vitrify
+    s.s_bond__volume_fraction = 0.65  # above the pore fraction 0.6
+    before = counts()
+    with pytest.raises(RuntimeError, match="bond.volume_fraction"):
         bpy.ops.vitrify.generate()
-    assert (len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes)) == before
+    assert counts() == before
+
+
+def test_cancelled_run_leaves_the_scene_as_it_was(addon, monkeypatch):
+    from vitrify import jobs
+
+    original = jobs.Job._progress
+
+    def cancel_in_mesh(self, stage, fraction):
+        if stage == "mesh":
+            self.cancel()
+        return original(self, stage, fraction)
+
+    monkeypatch.setattr(jobs.Job, "_progress", cancel_in_mesh)
+    s = bpy.context.scene.vitrify
+    s.preset = "quick"
+    before = counts()
+    assert bpy.ops.vitrify.generate() == {"CANCELLED"}
+    assert counts() == before

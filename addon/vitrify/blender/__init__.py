@@ -1,4 +1,4 @@
-"""The thin ``bpy`` layer: registration, the sidebar panel and operators.
+"""The thin ``bpy`` layer: registration, the sidebar panel, operators, the scene.
 
 Everything below runs inside Blender only. The pipeline itself is ``vitrify.pipeline``
 (pure Python over the native core); this layer only turns its results into Blender
@@ -11,9 +11,7 @@ from __future__ import annotations
 import bpy
 
 from .. import native
-from . import operators, panel
-
-_classes = (operators.VITRIFY_OT_generate, panel.VITRIFY_PT_main)
+from . import operators, panel, props
 
 native_status: str = ""  # empty when the native module loaded
 
@@ -25,14 +23,15 @@ def register():
         native_status = ""
     except native.NativeModuleError as exc:
         native_status = str(exc)
-    for cls in _classes:
+    props.register()
+    bpy.types.Scene.vitrify_active = bpy.props.StringProperty(
+        name="Active element", description="The element collection the panel's report and cut refer to")
+    for cls in operators.classes + panel.classes:
         bpy.utils.register_class(cls)
-    bpy.types.Scene.vitrify_spec_path = bpy.props.StringProperty(
-        name="Spec", subtype="FILE_PATH",
-        description="Specification file (TOML); empty for the paper's first element")
 
 
 def unregister():
-    del bpy.types.Scene.vitrify_spec_path
-    for cls in reversed(_classes):
+    for cls in reversed(operators.classes + panel.classes):
         bpy.utils.unregister_class(cls)
+    del bpy.types.Scene.vitrify_active
+    props.unregister()

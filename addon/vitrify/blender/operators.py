@@ -1,44 +1,303 @@
-"""Operators. Under ``blender -b`` there is no event loop, so generation runs
-synchronously in ``execute`` (the modal, threaded variant is issue 4)."""
+"""Operators: Generate (a modal operator running the pipeline in a worker thread;
+synchronous under ``blender -b``, which has no event loop), Cancel, Cut, Uncut,
+Render, and spec Load/Save.
+
+All ``bpy`` calls stay on the main thread: the worker (vitrify.jobs) only runs the
+native pipeline, writes the files and prepares arrays; the scene is built when it is
+done, so a cancelled or failed run leaves the scene as it was.
+"""
 
 from __future__ import annotations
+
+import os
+import tempfile
+import time
 
 import bpy
 
 from .. import native
 
+# The running job (at most one), read by the panel for stage and percent.
+_job = None
+# Scene data of elements built in this session, by collection name (the cutaway
+# needs the tetrahedra); after reopening a file they are read from the element's
+# output directory.
+_data: dict[str, object] = {}
+
+
+def running_job():
+    return _job
+
+
+def _output_dir(settings, name: str) -> str:
+    path = settings.output_dir
+    if path.startswith("//") and not bpy.data.filepath:
+        base = os.path.join(tempfile.gettempdir(), "vitrify")
+        os.makedirs(base, exist_ok=True)
+        return tempfile.mkdtemp(prefix=f"{name}-", dir=base)
+    root = bpy.path.abspath(path)
+    return os.path.join(root, f"{name}-{time.strftime('%Y%m%d-%H%M%S')}")
+
+
+def _save_recovery_copy() -> str:
+    """TetGen runs in its own process, but the rest of the native core runs in
+    Blender's: before a run, unsaved work is copied to a recovery file, so that even a
+    crash cannot lose it (File > Open the copy). The open file is not changed."""
+    name = os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "untitled"
+    path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True, check_existing=False)
+    return path
+
+
+def _finish(operator, context, job) -> set:
+    """Turn a finished job into the scene (main thread), or a report."""
+    from ..spec import SpecError
+    from .scene import build_element
+
+    if job.error is not None:
+        err = job.error
+        if isinstance(err, native.load().Cancelled):
+            operator.report({"WARNING"}, "Vitrify: cancelled; the scene is unchanged")
+        elif isinstance(err, SpecError):
+            operator.report({"ERROR"}, f"Vitrify: invalid input: {err}")
+        else:
+            operator.report({"ERROR"}, f"Vitrify failed: {type(err).__name__}: {err}")
+        return {"CANCELLED"}
+    try:
+        coll = build_element(job.data, scene=context.scene)
+    except Exception as exc:
+        operator.report({"ERROR"}, f"Vitrify: building the scene failed: {type(exc).__name__}: {exc}")
+        return {"CANCELLED"}
+    if job.out_dir:
+        coll["vitrify_output_dir"] = job.out_dir
+    _data[coll.name] = job.data
+    r = job.data.report
+    operator.report({"INFO"}, f"Vitrify: {r['grains_in_box']} grains, grain {r['grain_volume_fraction']:.4f}, "
+                              f"bond {r['bond_volume_fraction']:.4f} in {len(r['bond_iterations'])} iterations, "
+                              f"{r['bridges']} bridges, {job.finished - job.started:.1f} s")
+    context.scene.vitrify_active = coll.name
+    return {"FINISHED"}
+
 
 class VITRIFY_OT_generate(bpy.types.Operator):
-    """Generate a structure element from the spec file (or the paper's default)"""
+    """Generate a structure element from the panel's fields"""
 
     bl_idname = "vitrify.generate"
     bl_label = "Generate"
+    bl_options = {"REGISTER"}
+
+    _timer = None
+
+    def _start(self, context):
+        global _job
+        from ..jobs import Job
+        from ..spec import SpecError
+        from .props import spec_from_props
+
+        if _job is not None and not _job.done:
+            self.report({"ERROR"}, "Vitrify: a run is already in progress")
+            return None
+        try:
+            native.load()
+            spec = spec_from_props(context.scene.vitrify)
+        except (native.NativeModuleError, SpecError) as exc:
+            self.report({"ERROR"}, f"Vitrify: invalid input: {exc}" if isinstance(exc, SpecError) else str(exc))
+            return None
+        if not bpy.app.background and bpy.data.is_dirty:
+            _save_recovery_copy()
+        _job = Job(spec, _output_dir(context.scene.vitrify, "element"))
+        return _job
+
+    def execute(self, context):
+        job = self._start(context)
+        if job is None:
+            return {"CANCELLED"}
+        job.start()
+        job.wait()
+        return _finish(self, context, job)
+
+    def invoke(self, context, event):
+        if bpy.app.background:  # no event loop: run synchronously
+            return self.execute(context)
+        job = self._start(context)
+        if job is None:
+            return {"CANCELLED"}
+        job.start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = _job
+        if event.type == "ESC":
+            job.cancel()
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        wm = context.window_manager
+        wm.progress_update(int(100 * job.fraction))
+        context.workspace.status_text_set(f"Vitrify: {job.stage} {100 * job.fraction:.0f} % (Esc to cancel)")
+        for area in context.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+        if not job.done:
+            return {"RUNNING_MODAL"}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+        return _finish(self, context, job)
+
+
+class VITRIFY_OT_cancel(bpy.types.Operator):
+    """Stop the running generation; the scene stays as it was"""
+
+    bl_idname = "vitrify.cancel"
+    bl_label = "Cancel"
+
+    def execute(self, context):
+        if _job is None or _job.done:
+            return {"CANCELLED"}
+        _job.cancel()
+        return {"FINISHED"}
+
+
+def _active_element(context):
+    from .scene import elements
+
+    els = elements(context.scene)
+    name = context.scene.vitrify_active
+    for c in els:
+        if c.name == name:
+            return c
+    return els[-1] if els else None
+
+
+def element_data(coll):
+    """The scene data of an element: from this session, or read from its directory."""
+    from ..scene_data import from_directory
+
+    data = _data.get(coll.name)
+    if data is None:
+        path = coll.get("vitrify_output_dir", "")
+        data = from_directory(path)  # raises FileNotFoundError naming what is missing
+        _data[coll.name] = data
+    return data
+
+
+class VITRIFY_OT_cut(bpy.types.Operator):
+    """Cut the element open by the section plane, with closed caps coloured by region"""
+
+    bl_idname = "vitrify.cut"
+    bl_label = "Cut open"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from .. import spec as specmod
-        from ..pipeline import run
-        from .scene import grains_object
+        from ..section import SectionError
+        from .cutaway import make_cutaway
 
+        coll = _active_element(context)
+        if coll is None:
+            self.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
+            return {"CANCELLED"}
+        s = context.scene.vitrify
         try:
-            native.load()
-            path = bpy.path.abspath(context.scene.vitrify_spec_path)
-            spec = specmod.load(path) if path else specmod.default_spec()
-            spec = specmod.validate(spec)
-            result = run(spec)
-            obj = grains_object(result.element)
-        except (native.NativeModuleError, specmod.SpecError) as exc:
-            self.report({"ERROR"}, str(exc))
+            data = element_data(coll)
+            axis = "xyz".index(s.section_axis)
+            lo, hi = data.box[0][axis], data.box[1][axis]
+            make_cutaway(coll, data, s.section_axis, lo + s.section_position * (hi - lo), s.section_keep)
+        except (SectionError, FileNotFoundError) as exc:
+            self.report({"ERROR"}, f"Vitrify: {exc}")
             return {"CANCELLED"}
-        except Exception as exc:  # a native failure must not leave a traceback popup only
-            self.report({"ERROR"}, f"Vitrify failed: {type(exc).__name__}: {exc}")
-            return {"CANCELLED"}
-        # Only now, with everything built, touch the scene.
-        coll = bpy.data.collections.new("Vitrify element")
-        context.scene.collection.children.link(coll)
-        obj["vitrify_grain_volume_fraction"] = result.element.grain_fraction
-        obj["vitrify_grains_in_box"] = len(result.element.grains)
-        coll.objects.link(obj)
-        self.report({"INFO"}, f"{len(result.element.grains)} grains, fraction "
-                              f"{result.element.grain_fraction:.4f}")
         return {"FINISHED"}
+
+
+class VITRIFY_OT_uncut(bpy.types.Operator):
+    """Remove the cut and show the whole element"""
+
+    bl_idname = "vitrify.uncut"
+    bl_label = "Uncut"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        from .cutaway import remove_cutaway
+
+        coll = _active_element(context)
+        if coll is None:
+            return {"CANCELLED"}
+        remove_cutaway(coll)
+        return {"FINISHED"}
+
+
+class VITRIFY_OT_render(bpy.types.Operator):
+    """Render cutaway.png and section.png of the cut element into its output directory"""
+
+    bl_idname = "vitrify.render"
+    bl_label = "Render figures"
+
+    def execute(self, context):
+        from .render import render_cutaway, render_section
+
+        coll = _active_element(context)
+        if coll is None or not any("vitrify_cutaway" in c for c in coll.children):
+            self.report({"ERROR"}, "Vitrify: cut an element open first")
+            return {"CANCELLED"}
+        s = context.scene.vitrify
+        out = coll.get("vitrify_output_dir") or tempfile.mkdtemp(prefix="vitrify-render-")
+        size = tuple(s.render_size)
+        t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples)
+        t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples)
+        self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t1:.1f} s) and section.png ({t2:.1f} s) to {out}")
+        return {"FINISHED"}
+
+
+class VITRIFY_OT_load_spec(bpy.types.Operator):
+    """Load the spec file (TOML, as the vitrify command reads it) into the fields"""
+
+    bl_idname = "vitrify.load_spec"
+    bl_label = "Load"
+
+    def execute(self, context):
+        from ..spec import SpecError, load
+        from .props import props_from_spec
+
+        s = context.scene.vitrify
+        path = bpy.path.abspath(s.spec_path)
+        try:
+            props_from_spec(s, load(path))
+        except (SpecError, OSError) as exc:
+            self.report({"ERROR"}, f"Vitrify: {exc}")
+            return {"CANCELLED"}
+        s.preset = "custom"
+        return {"FINISHED"}
+
+
+class VITRIFY_OT_save_spec(bpy.types.Operator):
+    """Save the fields as a spec file (TOML) for the vitrify command"""
+
+    bl_idname = "vitrify.save_spec"
+    bl_label = "Save"
+
+    def execute(self, context):
+        from ..spec import SpecError, to_toml
+        from .props import spec_from_props
+
+        s = context.scene.vitrify
+        path = bpy.path.abspath(s.spec_path)
+        if not path:
+            self.report({"ERROR"}, "Vitrify: choose a spec file first")
+            return {"CANCELLED"}
+        try:
+            text = to_toml(spec_from_props(s))
+            tmp = path + ".partial"
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.replace(tmp, path)
+        except (SpecError, OSError) as exc:
+            self.report({"ERROR"}, f"Vitrify: {exc}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+classes = (VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut, VITRIFY_OT_render,
+           VITRIFY_OT_load_spec, VITRIFY_OT_save_spec)

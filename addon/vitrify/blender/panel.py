@@ -1,31 +1,15 @@
-"""Sidebar panel: 3D View > Sidebar > Vitrify."""
+"""Sidebar panel: 3D View > Sidebar > Vitrify. Every spec field (generated from the
+schema), presets, spec load/save, Generate with stage and percent, the last report,
+the cutaway and the figures."""
 
 from __future__ import annotations
+
+import json
 
 import bpy
 
 from .. import __version__
-
-
-class VITRIFY_PT_main(bpy.types.Panel):
-    bl_label = f"Vitrify {__version__}"
-    bl_idname = "VITRIFY_PT_main"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Vitrify"
-
-    def draw(self, context):
-        from . import native_status
-
-        layout = self.layout
-        if native_status:
-            box = layout.box()
-            box.alert = True
-            for line in _wrap(native_status, 40):
-                box.label(text=line)
-            return
-        layout.prop(context.scene, "vitrify_spec_path")
-        layout.operator("vitrify.generate")
+from ..spec import SCHEMA, fields
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -37,3 +21,115 @@ def _wrap(text: str, width: int) -> list[str]:
         else:
             cur = f"{cur} {word}".strip()
     return lines + ([cur] if cur else [])
+
+
+class VITRIFY_PT_main(bpy.types.Panel):
+    bl_label = f"Vitrify {__version__}"
+    bl_idname = "VITRIFY_PT_main"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Vitrify"
+
+    def draw(self, context):
+        from . import native_status
+        from .operators import running_job
+
+        layout = self.layout
+        if native_status:
+            box = layout.box()
+            box.alert = True
+            for line in _wrap(native_status, 40):
+                box.label(text=line)
+            return
+        s = context.scene.vitrify
+        layout.prop(s, "preset")
+        row = layout.row(align=True)
+        row.prop(s, "spec_path", text="")
+        row.operator("vitrify.load_spec", text="", icon="FILE_FOLDER")
+        row.operator("vitrify.save_spec", text="", icon="FILE_TICK")
+        from .props import prop_name
+
+        layout.prop(s, prop_name("seed"))
+        layout.prop(s, "output_dir")
+        job = running_job()
+        if job is not None and not job.done:
+            col = layout.column()
+            col.label(text=f"{job.stage}: {100 * job.fraction:.0f} %", icon="TIME")
+            col.operator("vitrify.cancel", icon="CANCEL")
+        else:
+            layout.operator("vitrify.generate", icon="PLAY")
+
+
+def _section_panel(table: str, schema: dict):
+    keys = [(k, f) for k, f in fields() if k.startswith(table + ".")]
+
+    def draw(self, context):
+        s = context.scene.vitrify
+        from .props import prop_name
+
+        col = self.layout.column()
+        for key, _ in keys:
+            col.prop(s, prop_name(key))
+
+    return type(f"VITRIFY_PT_spec_{table}", (bpy.types.Panel,), {
+        "bl_label": f"Spec: {table}", "bl_idname": f"VITRIFY_PT_spec_{table}", "bl_space_type": "VIEW_3D",
+        "bl_region_type": "UI", "bl_category": "Vitrify", "bl_parent_id": "VITRIFY_PT_main",
+        "bl_options": {"DEFAULT_CLOSED"}, "draw": draw})
+
+
+class VITRIFY_PT_report(bpy.types.Panel):
+    bl_label = "Last run"
+    bl_idname = "VITRIFY_PT_report"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Vitrify"
+    bl_parent_id = "VITRIFY_PT_main"
+
+    def draw(self, context):
+        from .operators import _active_element
+
+        coll = _active_element(context)
+        col = self.layout.column(align=True)
+        if coll is None:
+            col.label(text="No element yet")
+            return
+        r = json.loads(coll["vitrify_report"])
+        col.label(text=coll.name)
+        col.label(text=f"Grains in box: {r['grains_in_box']} of {r['grains_created']}")
+        col.label(text=f"Grain fraction: {r['grain_volume_fraction']:.4f}")
+        col.label(text=f"Bond fraction: {r['bond_volume_fraction']:.4f} "
+                       f"({len(r['bond_iterations'])} iterations)")
+        col.label(text=f"Pore fraction: {r['pore_volume_fraction']:.4f}")
+        col.label(text=f"Bridges: {r['bridges']}, tetrahedra: {r['tetrahedra']}")
+        col.label(text=f"Time: {r['timings_s'].get('total', 0.0):.1f} s")
+
+
+class VITRIFY_PT_cut(bpy.types.Panel):
+    bl_label = "Cutaway and figures"
+    bl_idname = "VITRIFY_PT_cut"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Vitrify"
+    bl_parent_id = "VITRIFY_PT_main"
+
+    def draw(self, context):
+        s = context.scene.vitrify
+        col = self.layout.column()
+        row = col.row(align=True)
+        row.prop(s, "section_axis", expand=True)
+        col.prop(s, "section_position")
+        row = col.row(align=True)
+        row.prop(s, "section_keep", expand=True)
+        row = col.row(align=True)
+        row.operator("vitrify.cut", icon="MOD_BOOLEAN")
+        row.operator("vitrify.uncut")
+        col.separator()
+        col.prop(s, "render_engine")
+        col.prop(s, "render_size")
+        if s.render_engine == "cycles":
+            col.prop(s, "render_samples")
+        col.operator("vitrify.render", icon="RENDER_STILL")
+
+
+spec_panels = tuple(_section_panel(t, sub) for t, sub in SCHEMA.items() if isinstance(sub, dict))
+classes = (VITRIFY_PT_main, VITRIFY_PT_report, *spec_panels, VITRIFY_PT_cut)
