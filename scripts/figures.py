@@ -5,6 +5,11 @@
 
 grains.png   randomized grains of each solid with the default randomization
 element.png  the paper's first element after the box cut, and its octant fractions
+cutaway.png  the paper's first element cut open (vitrify render, Cycles, 32 samples)
+section.png  its 2D structure cut (grains grey, bond black, pores white)
+cutaway_workbench.png  the same cutaway rendered with Workbench
+
+    --no-render   skip the Blender figures (they take about two minutes)
 """
 
 from __future__ import annotations
@@ -103,8 +108,34 @@ def element_figure():
     plt.close(fig)
 
 
+def rendered_figures():
+    """The paper's first element through the user's own commands: vitrify generate,
+    then vitrify render with each engine, at 960x720."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "addon"))
+    cmd = [sys.executable, "-m", "vitrify"]
+    with tempfile.TemporaryDirectory() as tmp:
+        run = os.path.join(tmp, "paper")
+        subprocess.run(cmd + ["generate", "-o", run, "-q"], check=True, env=env)
+        wb = os.path.join(tmp, "paper_wb")
+        shutil.copytree(run, wb)
+        subprocess.run(cmd + ["render", wb, "--engine", "workbench", "--resolution", "960", "720", "-q"],
+                       check=True, env=env)
+        subprocess.run(cmd + ["render", run, "--engine", "cycles", "--samples", "32", "--resolution", "960", "720",
+                              "-q"], check=True, env=env)
+        shutil.copy(os.path.join(run, "cutaway.png"), os.path.join(OUT, "cutaway.png"))
+        shutil.copy(os.path.join(run, "section.png"), os.path.join(OUT, "section.png"))
+        shutil.copy(os.path.join(wb, "cutaway.png"), os.path.join(OUT, "cutaway_workbench.png"))
+
+
 if __name__ == "__main__":
     os.makedirs(OUT, exist_ok=True)
     grains_figure()
     element_figure()
     print(f"wrote {OUT}/grains.png, {OUT}/element.png")
+    if "--no-render" not in sys.argv:
+        rendered_figures()
+        print(f"wrote {OUT}/cutaway.png, {OUT}/section.png, {OUT}/cutaway_workbench.png")

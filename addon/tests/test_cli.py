@@ -209,3 +209,39 @@ def test_usage_errors_are_one_line():
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "unrecognized arguments: --bogus" in proc.stderr
+
+
+def test_render_writes_figures_and_blend(tmp_path):
+    """vitrify render end to end on the small element (Workbench, tiny images)."""
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    out = tmp_path / "run"
+    assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
+    proc = run_cli("render", str(out), "--engine", "workbench", "--resolution", "80", "60", "-q")
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+
+    for name in ("cutaway.png", "section.png"):
+        with Image.open(out / name) as im:
+            assert im.size == (80, 60)
+            assert len(set(im.convert("L").getdata())) > 10, name  # not uniform
+    assert (out / "element.blend").stat().st_size > 0
+    assert not list(out.glob("*.partial*")), "no half-written outputs left"
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--resolution", "8", "8"], "--resolution"),
+    (["--samples", "0"], "--samples"),
+    (["--position", "500"], "--position"),
+    (["--engine", "eevee"], "invalid choice"),
+])
+def test_render_bad_arguments_exit_2(paper_run, args, message):
+    proc = run_cli("render", str(paper_run), *args)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_render_of_an_incomplete_directory_exits_2(tmp_path):
+    proc = run_cli("render", str(tmp_path))
+    assert proc.returncode == 2
+    assert "not a complete 'vitrify generate' output" in proc.stderr

@@ -60,8 +60,8 @@ def _grain() -> bpy.types.Material:
     noise = nt.nodes.new("ShaderNodeTexWhiteNoise")
     noise.noise_dimensions = "1D"
     ramp = nt.nodes.new("ShaderNodeValToRGB")
-    ramp.color_ramp.elements[0].color = (0.60, 0.28, 0.04, 1.0)  # amber
-    ramp.color_ramp.elements[1].color = (0.12, 0.04, 0.01, 1.0)  # dark brown
+    ramp.color_ramp.elements[0].color = (0.42, 0.16, 0.015, 1.0)  # amber
+    ramp.color_ramp.elements[1].color = (0.07, 0.022, 0.005, 1.0)  # dark brown
     nt.links.new(attr.outputs["Fac"], noise.inputs["W"])
     nt.links.new(noise.outputs["Value"], ramp.inputs["Fac"])
     nt.links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
@@ -104,7 +104,7 @@ def ensure() -> Materials:
         bridge=get("Vitrify bond bridge", lambda: _glass("Vitrify bond bridge", BOND_VIEW,
                                                           (0.85, 0.93, 0.90, 1.0), 0.95)),
         grain_cap=get("Vitrify grain cap", lambda: _principled(
-            "Vitrify grain cap", GRAIN_CAP_VIEW, values={"Base Color": (0.70, 0.36, 0.06, 1.0),
+            "Vitrify grain cap", GRAIN_CAP_VIEW, values={"Base Color": (0.50, 0.22, 0.03, 1.0),
                                                          "Roughness": 0.6})[0]),
         bond_cap=get("Vitrify bond cap", lambda: _principled(
             "Vitrify bond cap", BOND_CAP_VIEW, values={"Base Color": (0.12, 0.40, 0.50, 1.0),

@@ -150,12 +150,12 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     up = Vector(w) if abs(float(np.dot(w, n))) < 0.9 else Vector(u)
     _look(cam, -view_from, Vector((0, 0, 1)) if abs(view_from.z) < 0.95 else up)
     sun_data = bpy.data.lights.new("Vitrify sun", "SUN")
-    sun_data.energy = 3.0
+    sun_data.energy = 2.2
     sun_data.angle = math.radians(8)
     sun = _replace(rc, "Vitrify sun", sun_data)
     sun.location = centre + Vector(n + u + w) * diag
     _look(sun, -Vector(0.8 * n + 0.4 * u + 0.5 * w), Vector((0, 0, 1)) if abs(n[2]) < 0.9 else Vector(u))
-    _world(scene, (0.85, 0.86, 0.88, 1.0), 0.6)
+    _world(scene, (0.85, 0.86, 0.88, 1.0), 0.45)
     scene.camera = cam
     section = [o for o in sub.objects if o.name.startswith("Section")]
     for o in section:
