@@ -113,6 +113,14 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
     assert len(bridges.data.polygons) == 960 * report["bridges"]
     assert set(face_ids(bond, "bridge_id")) <= set(range(report["bridges"]))
     assert json.loads(coll["vitrify_spec"]) == report["spec"]
+    # Volumes: per grain (custom property and face attribute) and per bridge.
+    vols = dict(zip(grains["vitrify_grain_ids"], grains["vitrify_grain_volumes_um3"]))
+    assert sorted(vols) == sorted(set(face_ids(grains, "grain_id")))
+    box = coll["vitrify_box_um"]
+    vbox = (box[3] - box[0]) * (box[4] - box[1]) * (box[5] - box[2])
+    assert sum(vols.values()) / vbox == pytest.approx(report["grain_volume_fraction"], rel=1e-9)
+    assert sum(bond["vitrify_bond_volumes_um3"]) / vbox == pytest.approx(report["bond_volume_fraction"], rel=1e-9)
+    assert "grain_volume_um3" in grains.data.attributes and "bond_volume_um3" in bond.data.attributes
     assert grains.active_material.name == "Vitrify CBN grain" and bond.active_material.name == "Vitrify bond"
     assert bpy.context.scene.unit_settings.length_unit == "MICROMETERS"
     # The run's files are where the collection says, as 'vitrify generate' writes them.
@@ -210,3 +218,16 @@ def test_cancelled_run_leaves_the_scene_as_it_was(addon, monkeypatch):
     before = counts()
     assert bpy.ops.vitrify.generate() == {"CANCELLED"}
     assert counts() == before
+
+
+def test_recovery_copy_keeps_unsaved_work(addon, tmp_path, monkeypatch):
+    """Before a run, unsaved work is copied aside (a crash in the native core cannot
+    lose it); the open file itself is unchanged."""
+    import tempfile
+
+    from vitrify.blender import operators
+
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path))
+    bpy.ops.mesh.primitive_cube_add()
+    path = operators._save_recovery_copy()
+    assert os.path.exists(path) and bpy.data.filepath == ""

@@ -32,6 +32,12 @@ def test_directory_and_memory_agree(small_dir, small_result):
     assert np.array_equal(a.tets.neighbours, b.tets.neighbours)
     assert a.report["bridges"] == len(np.unique(a.bridges.ids)) == b.report["bridges"]
     assert a.spec == b.spec
+    assert a.grain_volume == pytest.approx(b.grain_volume, rel=1e-12)
+    assert set(a.grain_volume) == set(np.unique(a.grains.ids).tolist())
+    bond = a.bond_volume()
+    assert len(bond) == a.report["bridges"]
+    vbox = np.prod(np.subtract(a.box[1], a.box[0]))
+    assert bond.sum() / vbox == pytest.approx(a.report["bond_volume_fraction"], rel=1e-9)
 
 
 def test_incomplete_directory_is_a_clear_error(tmp_path, small_dir):

@@ -43,6 +43,16 @@ class SceneData:
     tets: TetData
     spec: dict
     report: dict = field(default_factory=dict)
+    grain_volume: dict = field(default_factory=dict)  # grain id -> volume in the box, um^3
+
+    def bond_volume(self) -> np.ndarray:
+        """Bond volume per bridge (um^3), summed from its tetrahedra."""
+        t = self.tets
+        p = t.points[t.tets]
+        v = np.abs(np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])) / 6
+        n = int(self.report.get("bridges", 0)) or int(t.bridge_id.max(initial=-1)) + 1
+        bond = t.bridge_id >= 0
+        return np.bincount(t.bridge_id[bond], weights=v[bond], minlength=n)
 
 
 def tet_neighbours(tets: np.ndarray) -> np.ndarray:
@@ -81,7 +91,8 @@ def from_result(result) -> SceneData:
         bond=TriSurface(np.asarray(sv), np.asarray(st, dtype=np.int64), np.asarray(sids, dtype=np.int32)),
         tets=TetData(np.asarray(m.points), np.asarray(m.tets, dtype=np.int64), np.asarray(m.neighbours, dtype=np.int64),
                      np.asarray(m.grain, dtype=np.int32), np.asarray(result.bond.cell_bridge, dtype=np.int32)),
-        spec=result.spec, report=result.report())
+        spec=result.spec, report=result.report(),
+        grain_volume={g.id: g.volume for g in result.element.grains})
 
 
 FILES = ("report.json", "grains.ply", "bridges.ply", "bond.ply", "element.vtu")
@@ -104,6 +115,8 @@ def from_directory(path: str) -> SceneData:
     bv, bt, ba = read_ply(os.path.join(path, "bridges.ply"))
     sv, st, sa = read_ply(os.path.join(path, "bond.ply"))
     points, tets, cells = read_vtu(os.path.join(path, "element.vtu"))
+    with open(os.path.join(path, "grains.json"), encoding="utf-8") as fh:
+        volumes = {g["id"]: g["volume_in_box_um3"] for g in json.load(fh)["grains"] if g["in_box"]}
     lo = tuple(float(x) for x in points.min(axis=0))
     hi = tuple(float(x) for x in points.max(axis=0))
     return SceneData(
@@ -112,4 +125,4 @@ def from_directory(path: str) -> SceneData:
         bridges=TriSurface(bv, bt.astype(np.int64), ba["bridge_id"].astype(np.int32)),
         bond=TriSurface(sv, st.astype(np.int64), sa["bridge_id"].astype(np.int32)),
         tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
-        spec=report["spec"], report=report)
+        spec=report["spec"], report=report, grain_volume=volumes)

@@ -22,9 +22,10 @@ ELEMENT_TAG = "vitrify_element"  # custom property marking an element's collecti
 
 def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
                 face_attributes: dict[str, np.ndarray] | None = None,
-                material_index: np.ndarray | None = None) -> bpy.types.Object:
-    """A mesh object from (N, 3) vertices and (M, 3) triangles, with integer face
-    attributes; Blender's validation must not have to correct anything."""
+                material_index: np.ndarray | None = None,
+                float_attributes: dict[str, np.ndarray] | None = None) -> bpy.types.Object:
+    """A mesh object from (N, 3) vertices and (M, 3) triangles, with integer (and
+    float) face attributes; Blender's validation must not have to correct anything."""
     v = np.ascontiguousarray(vertices, dtype=np.float32)
     t = np.ascontiguousarray(triangles, dtype=np.int32)
     mesh = bpy.data.meshes.new(name)
@@ -39,6 +40,10 @@ def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
         attr = mesh.attributes.new(attr_name, "INT", "FACE")
         if len(t):
             attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.int32))
+    for attr_name, values in (float_attributes or {}).items():
+        attr = mesh.attributes.new(attr_name, "FLOAT", "FACE")
+        if len(t):
+            attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.float32))
     if material_index is not None and len(t):
         mesh.polygons.foreach_set("material_index", np.ascontiguousarray(material_index, dtype=np.int32))
     mesh.update()
@@ -78,12 +83,16 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
     scene = scene or bpy.context.scene
     created: list = []
     try:
-        grains = mesh_object("Grains", data.grains.vertices, data.grains.triangles, {"grain_id": data.grains.ids})
+        gvol = np.array([data.grain_volume.get(int(i), 0.0) for i in data.grains.ids])
+        grains = mesh_object("Grains", data.grains.vertices, data.grains.triangles, {"grain_id": data.grains.ids},
+                             float_attributes={"grain_volume_um3": gvol})
         created.append(grains)
+        bvol = data.bond_volume()
         bridges = mesh_object("Bond bridges", data.bridges.vertices, data.bridges.triangles,
-                              {"bridge_id": data.bridges.ids})
+                              {"bridge_id": data.bridges.ids}, float_attributes={"bond_volume_um3": bvol[data.bridges.ids]})
         created.append(bridges)
-        bond = mesh_object("Bond", data.bond.vertices, data.bond.triangles, {"bridge_id": data.bond.ids})
+        bond = mesh_object("Bond", data.bond.vertices, data.bond.triangles, {"bridge_id": data.bond.ids},
+                           float_attributes={"bond_volume_um3": bvol[data.bond.ids]})
         created.append(bond)
         box = box_object(data.box)
         created.append(box)
@@ -105,6 +114,11 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
     grains["vitrify_grain_volume_fraction"] = float(r.get("grain_volume_fraction", 0.0))
     bond["vitrify_bond_volume_fraction"] = float(r.get("bond_volume_fraction", 0.0))
     bridges["vitrify_bridges"] = int(r.get("bridges", len(np.unique(data.bridges.ids))))
+    # Per grain and per bridge, in double precision (the face attributes are float32).
+    ids = sorted(data.grain_volume)
+    grains["vitrify_grain_ids"] = ids
+    grains["vitrify_grain_volumes_um3"] = [float(data.grain_volume[i]) for i in ids]
+    bond["vitrify_bond_volumes_um3"] = [float(x) for x in bvol]
     for obj in (grains, bridges, bond, box):
         coll.objects.link(obj)
     scene.collection.children.link(coll)
