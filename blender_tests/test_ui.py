@@ -1,0 +1,33 @@
+"""The modal operator in Blender's event loop (a UI Blender under a virtual display):
+progress during the run, the element at the end, Cancel restoring the scene."""
+
+import json
+import os
+import shutil
+import subprocess
+
+import bpy
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SPEC = os.path.join(os.path.dirname(HERE), "addon", "tests", "data", "small.toml")
+
+
+def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
+    xvfb = shutil.which("xvfb-run")
+    assert xvfb, "xvfb-run is needed for the UI scenarios (./setup installs xvfb)"
+    out = tmp_path / "ui.json"
+    proc = subprocess.run([xvfb, "-a", "-s", "-screen 0 1280x1024x24", bpy.app.binary_path, "--factory-startup",
+                           "--python", os.path.join(HERE, "ui_scenarios.py"), "--", str(out), SPEC],
+                          capture_output=True, text=True, timeout=600)
+    assert out.exists(), proc.stdout[-3000:] + proc.stderr[-3000:]
+    r = json.loads(out.read_text())
+    assert r["errors"] == [], r["errors"]
+    assert r["generate_invoke"] == ["RUNNING_MODAL"]  # returned at once: the run is in the worker thread
+    assert "mesh" in r["generate_stages"]  # the other stages take milliseconds for this element
+    assert r["generate_fractions"] > 3  # the panel saw the percent move
+    assert r["generate_error"] is None
+    assert r["after_generate"][0] == r["before_generate"][0] + 4  # Grains, Bond bridges, Bond, Box
+    assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]
+    assert r["cancel_error"] == "Cancelled"
+    assert r["after_cancel"] == r["before_cancel"]  # the scene as it was
+    print(f"cancel stopped the run {r['cancel_seconds']:.3f} s after the request")

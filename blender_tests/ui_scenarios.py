@@ -1,0 +1,134 @@
+"""Scenarios that need Blender's event loop (the modal Generate, Cancel), run in a
+Blender with a UI under a virtual display by test_ui.py:
+
+    xvfb-run -a blender --factory-startup --python blender_tests/ui_scenarios.py -- OUT.json SPEC.toml
+
+Timers drive the scenarios one after the other and the results go to OUT.json; the
+test asserts on them. Blender quits at the end (or after a timeout).
+"""
+
+import json
+import os
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "addon"))
+
+import addon_utils  # noqa: E402
+import bpy  # noqa: E402
+
+args = sys.argv[sys.argv.index("--") + 1:]
+OUT, SPEC = args[0], args[1]
+results = {"errors": []}
+t_start = time.perf_counter()
+
+
+def finish():
+    with open(OUT, "w", encoding="utf-8") as fh:
+        json.dump(results, fh, indent=1)
+    bpy.ops.wm.quit_blender()
+
+
+def view3d():
+    win = bpy.context.window_manager.windows[0]
+    area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
+    return win, area
+
+
+def counts():
+    return [len(bpy.data.objects), len(bpy.data.collections), len(bpy.data.meshes)]
+
+
+def job():
+    from vitrify.blender.operators import running_job
+
+    return running_job()
+
+
+class Scenario:
+    """generate: a modal run to the end; cancel: a modal run cancelled in the mesh stage."""
+
+    def __init__(self):
+        self.steps = [self.start_generate, self.wait_generate, self.start_cancel, self.wait_mesh, self.wait_cancelled]
+        self.i = 0
+        self.seen = []
+
+    def __call__(self):
+        try:
+            if time.perf_counter() - t_start > 300:
+                results["errors"].append(f"timeout in step {self.i}")
+                finish()
+                return None
+            if self.steps[self.i]():
+                self.i += 1
+                if self.i == len(self.steps):
+                    finish()
+                    return None
+        except Exception as exc:  # recorded for the test, which fails on it
+            import traceback
+
+            results["errors"].append(traceback.format_exc())
+            finish()
+            return None
+        return 0.05
+
+    def invoke(self):
+        win, area = view3d()
+        with bpy.context.temp_override(window=win, area=area):
+            return sorted(bpy.ops.vitrify.generate("INVOKE_DEFAULT"))
+
+    def start_generate(self):
+        s = bpy.context.scene.vitrify
+        s.spec_path = SPEC
+        bpy.ops.vitrify.load_spec()
+        s.output_dir = os.path.join(os.path.dirname(OUT), "runs")
+        results["before_generate"] = counts()
+        results["generate_invoke"] = self.invoke()
+        return True
+
+    def wait_generate(self):
+        j = job()
+        self.seen.append((j.stage, j.fraction))
+        if not j.done or j.data is None and j.error is None:
+            return False
+        if any(c.name.startswith("Vitrify element") for c in bpy.data.collections):
+            results["generate_stages"] = sorted({s for s, _ in self.seen})
+            results["generate_fractions"] = len({round(f, 2) for _, f in self.seen})
+            results["after_generate"] = counts()
+            results["generate_error"] = repr(j.error) if j.error else None
+            results["collections"] = sorted(c.name for c in bpy.data.collections)
+            return True
+        return False
+
+    def start_cancel(self):
+        results["before_cancel"] = counts()
+        results["cancel_invoke"] = self.invoke()
+        return True
+
+    def wait_mesh(self):
+        j = job()
+        if j.stage == "mesh" and 0 < j.fraction:
+            win, area = view3d()
+            self.t_cancel = time.perf_counter()
+            with bpy.context.temp_override(window=win, area=area):
+                results["cancel_op"] = sorted(bpy.ops.vitrify.cancel())
+            return True
+        return j.done  # (finished before the mesh stage: the test fails on the missing keys)
+
+    def wait_cancelled(self):
+        j = job()
+        if not j.done:
+            return False
+        # One more event-loop turn for the modal handler to finish.
+        if not hasattr(self, "t_done"):
+            self.t_done = time.perf_counter()
+            return False
+        results["cancel_seconds"] = j.finished - self.t_cancel
+        results["cancel_error"] = type(j.error).__name__ if j.error else None
+        results["after_cancel"] = counts()
+        return True
+
+
+addon_utils.enable("vitrify", default_set=True, handle_error=None)
+bpy.app.timers.register(Scenario(), first_interval=1.0)
