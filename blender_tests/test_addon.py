@@ -136,15 +136,14 @@ def test_cut_produces_closed_caps(addon, small_dir):
     assert bpy.ops.vitrify.cut() == {"FINISHED"}
     cut = next(c for c in coll.children if "vitrify_cutaway" in c)
     plane = json.loads(cut["vitrify_cutaway"])["plane_um"]
-    for name, manifold in (("Grains (cut)", True), ("Bond (cut)", False)):
+    for name in ("Grains (cut)", "Bond (cut)"):
         obj = bpy.data.objects[name]
         bm = bmesh.new()
         bm.from_mesh(obj.data)
-        # Closed: every edge on an even number of faces (grains: exactly two).
-        links = [len(e.link_faces) for e in bm.edges]
-        assert all(n % 2 == 0 and n > 0 for n in links), name
-        if manifold:
-            assert all(n == 2 for n in links), name
+        if name == "Grains (cut)":  # closed: every edge on exactly two faces
+            assert all(len(e.link_faces) == 2 for e in bm.edges), name
+        # (The bond shows no faces against grains, so it is closed together with the
+        # grains; its own closed surface is tested in test_section.py.)
         caps = [f for f in bm.faces if f.material_index == 1]
         assert caps, name
         assert all(abs(v.co.z - plane) < 1e-3 for f in caps for v in f.verts), name

@@ -69,3 +69,29 @@ def test_errors_reach_the_caller(small_spec):
     job = jobs.Job(spec.validate(dict(bad, grains=dict(small_spec["grains"], volume_fraction=0.3)))).start()
     assert job.wait(600)
     assert job.error is not None and job.data is None
+
+
+def test_cancel_after_the_native_stages_still_cancels(small_spec, tmp_path, monkeypatch):
+    """A cancel while the files are written (no progress callback there) is honoured:
+    no scene data, a Cancelled error."""
+    from vitrify import outputs
+
+    job = jobs.Job(small_spec, str(tmp_path / "out"))
+    real = outputs.write_outputs
+
+    def write_then_cancel(result, out_dir):
+        paths = real(result, out_dir)
+        job.cancel()
+        return paths
+
+    monkeypatch.setattr(outputs, "write_outputs", write_then_cancel)
+    job.start()
+    assert job.wait(600)
+    assert isinstance(job.error, native.load().Cancelled) and job.data is None
+
+
+def test_report_has_the_total_time(small_spec, tmp_path):
+    job = jobs.Job(small_spec, str(tmp_path)).start()
+    assert job.wait(600) and job.error is None
+    t = job.data.report["timings_s"]
+    assert t["total"] >= t["mesh"] + t["bond"] and "write" in t

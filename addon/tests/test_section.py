@@ -4,7 +4,7 @@ oriented surfaces; enclosed volumes and cap areas of box-shaped regions."""
 import numpy as np
 import pytest
 
-from vitrify import section
+from vitrify import native, section
 
 
 def grid_mesh(n=6, size=6.0):
@@ -143,3 +143,22 @@ def test_open_surface_clip_keeps_the_right_side():
     a = 0.5 * np.linalg.norm(np.cross(cv[ct[:, 1]] - cv[ct[:, 0]], cv[ct[:, 2]] - cv[ct[:, 0]]), axis=1).sum()
     assert a == pytest.approx(3.0)
     assert np.all(cv[np.unique(ct)][:, 0] >= 0.5 - 1e-12)
+
+
+def test_region_boundary_matches_the_native_bond_surface(small_result):
+    r = small_result
+    m = r.mesh
+    region = section.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
+    b = section.boundary(m.points, m.tets, m.neighbours, region, np.asarray(r.bond.cell_bridge), section.REGION_BOND)
+    closed_and_oriented(b, manifold=False)
+    v, t, ids = native.load().bond_surface(m, r.bond.cell_bridge)
+    v, t = np.asarray(v), np.asarray(t)
+
+    def area(vv, tt):
+        return 0.5 * np.linalg.norm(np.cross(vv[tt[:, 1]] - vv[tt[:, 0]], vv[tt[:, 2]] - vv[tt[:, 0]]), axis=1).sum()
+
+    assert len(b.triangles) == len(t)
+    assert area(b.vertices, b.triangles) == pytest.approx(area(v, t), rel=1e-12)
+    assert enclosed_volume(b) == pytest.approx(
+        r.report()["bond_volume_fraction"] * np.prod(np.subtract(r.element.box[1], r.element.box[0])), rel=1e-9)
+    assert set(np.unique(b.other)) <= {-1, section.REGION_PORE, section.REGION_GRAIN}

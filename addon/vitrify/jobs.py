@@ -43,6 +43,11 @@ class Job:
         self._thread.join(timeout)
         return self.done
 
+    def _check(self) -> None:
+        """Between steps that take no progress callback: stop if cancelled."""
+        if self._cancel.is_set():
+            raise _cancelled()
+
     def _progress(self, stage: str, fraction: float) -> bool:
         self.stage, self.fraction = stage, fraction
         return not self._cancel.is_set()
@@ -54,15 +59,26 @@ class Job:
 
         try:
             result = run(self.spec, progress=self._progress, threads=self.threads)
-            if self._cancel.is_set():
-                raise _cancelled()
+            self._check()
             self.stage, self.fraction = "write", 0.0
+            report = None
             if self.out_dir:
-                write_outputs(result, self.out_dir)
+                import json
+                import os
+
+                paths = write_outputs(result, self.out_dir)
+                with open(paths["report.json"], encoding="utf-8") as fh:
+                    report = json.load(fh)  # with the write and total times
+            self._check()
             self.stage = "scene"
-            self.data = scene_data.from_result(result)
+            data = scene_data.from_result(result)
+            if report is not None:
+                data.report = report
+            self._check()
+            self.data = data
         except BaseException as exc:  # handed to the main thread, which reports it
             self.error = exc
+            self.data = None
         finally:
             self.finished = time.perf_counter()
             self.done = True

@@ -105,7 +105,7 @@ def write_outputs(result, out_dir: str) -> dict[str, str]:
                 fh.write(data)
         report = result.report()
         report["timings_s"]["write"] = time.perf_counter() - t0
-        report["timings_s"]["total"] = sum(v for k, v in report["timings_s"].items() if "." not in k)
+        report["timings_s"]["total"] = sum(v for k, v in report["timings_s"].items() if "." not in k and k != "total")
         with open(os.path.join(staging, REPORT), "w", encoding="utf-8") as fh:
             json.dump(report, fh, indent=2)
             fh.write("\n")

@@ -183,8 +183,15 @@ class Result:
                 "mean_end_circle_radius_um": (statistics.fmean([(b.ri + b.rj) / 2 for b in self.bond.bridges])
                                               if len(self.bond.bridges) else 0.0),
             },
-            "timings_s": dict(self.timings_s),
+            "timings_s": _with_total(self.timings_s),
         }
+
+
+def _with_total(timings: dict) -> dict:
+    """Stage times and their sum (sub-stage keys, with a dot, are parts of a stage)."""
+    out = dict(timings)
+    out["total"] = sum(v for k, v in timings.items() if "." not in k and k != "total")
+    return out
 
 
 def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:

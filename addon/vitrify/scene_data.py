@@ -95,7 +95,7 @@ def from_result(result) -> SceneData:
         grain_volume={g.id: g.volume for g in result.element.grains})
 
 
-FILES = ("report.json", "grains.ply", "bridges.ply", "bond.ply", "element.vtu")
+FILES = ("report.json", "grains.json", "grains.ply", "bridges.ply", "bond.ply", "element.vtu")
 
 
 def from_directory(path: str) -> SceneData:

@@ -28,21 +28,23 @@ class SectionError(ValueError):
 
 @dataclass
 class Surface:
-    """Triangles with per-face data: ``region``, ``label`` (grain or bridge id) and
-    ``cap`` (True on the section plane)."""
+    """Triangles with per-face data: ``region``, ``label`` (grain or bridge id),
+    ``cap`` (True on the section plane) and ``other``, the region on the other side
+    (-1 outside the box, -2 on a cap)."""
 
     vertices: np.ndarray   # (N, 3) float64
     triangles: np.ndarray  # (M, 3) int64
     region: np.ndarray     # (M,) int32
     label: np.ndarray      # (M,) int32
     cap: np.ndarray        # (M,) bool
+    other: np.ndarray      # (M,) int32
 
     def select(self, mask: np.ndarray) -> "Surface":
         """The faces where mask holds, with only the vertices they use."""
         tri = self.triangles[mask]
         used, inverse = np.unique(tri.ravel(), return_inverse=True)
         return Surface(self.vertices[used], inverse.reshape(-1, 3).astype(np.int64), self.region[mask],
-                       self.label[mask], self.cap[mask])
+                       self.label[mask], self.cap[mask], self.other[mask])
 
 
 @dataclass
@@ -127,21 +129,22 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         n = np.cross(points[b] - points[a], points[cc] - points[a])
         flip = np.einsum("ij,ij->i", n, points[opp] - points[a]) > 0
         b, cc = np.where(flip, cc, b), np.where(flip, b, cc)
-        faces.append((np.stack([a, b, cc], axis=1), tt))
+        faces.append((np.stack([a, b, cc], axis=1), tt, other[on_boundary]))
     tri = np.concatenate([f_[0] for f_ in faces]) if faces else np.zeros((0, 3), np.int64)
     tri_tet = np.concatenate([f_[1] for f_ in faces]) if faces else np.zeros(0, np.int64)
+    tri_other = np.concatenate([f_[2] for f_ in faces]) if faces else np.zeros(0, np.int64)
 
     # Clip the boundary triangles (Sutherland-Hodgman per case, orientation kept).
     tp = pos[tri]
     npos = tp.sum(axis=1)
-    out_polys: list[tuple[list[np.ndarray], np.ndarray, bool]] = []  # (vertex refs per corner, tet, cap)
+    out_polys: list = []  # (vertex refs per corner, tet, cap, region on the other side)
     whole = npos == 3
-    out_polys.append(([("p", tri[whole, i]) for i in range(3)], tri_tet[whole], False))
+    out_polys.append(([("p", tri[whole, i]) for i in range(3)], tri_tet[whole], False, tri_other[whole]))
     for case in (1, 2):
         sel = npos == case
         if not sel.any():
             continue
-        t3, tt = tri[sel], tri_tet[sel]
+        t3, tt, oth = tri[sel], tri_tet[sel], tri_other[sel]
         p3 = tp[sel]
         # Roll so that the lone vertex (positive for case 1, negative for case 2) is first.
         lone = np.argmax(p3 if case == 1 else ~p3, axis=1)
@@ -151,7 +154,7 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
             corners = [("p", u), ("e", u, v), ("e", w, u)]
         else:  # u negative: (E(u, v), v, w, E(w, u))
             corners = [("e", u, v), ("p", v), ("p", w), ("e", w, u)]
-        out_polys.append((corners, tt, False))
+        out_polys.append((corners, tt, False, oth))
 
     # Caps: each clipped tet meets the plane in a triangle or a quad, oriented out of
     # the kept side (normal toward the removed side).
@@ -169,7 +172,7 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         l_ = T[ar, lone]
         o = [T[ar, (lone + j) % 4] for j in (1, 2, 3)]
         corners = [("e", l_, o[0]), ("e", l_, o[1]), ("e", l_, o[2])]
-        out_polys.append((corners, tt, True))
+        out_polys.append((corners, tt, True, np.full(len(tt), -2)))
     sel = npc == 2
     if sel.any():
         tt = cut_t[sel]
@@ -180,10 +183,10 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         a, b = T[ar, order[:, 0]], T[ar, order[:, 1]]
         cneg, d = T[ar, order[:, 2]], T[ar, order[:, 3]]
         corners = [("e", a, cneg), ("e", a, d), ("e", b, d), ("e", b, cneg)]
-        out_polys.append((corners, tt, True))
+        out_polys.append((corners, tt, True, np.full(len(tt), -2)))
 
     # Resolve corners to output vertices: kept mesh points and shared edge points.
-    for corners, _, _ in out_polys:
+    for corners, _, _, _ in out_polys:
         for cr in corners:
             if cr[0] == "e":
                 edge_keys.append(key(cr[1], cr[2]))
@@ -199,8 +202,8 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
             return cr[1]
         return npts + np.searchsorted(ekeys, key(cr[1], cr[2]))
 
-    tris, ttet, tcap = [], [], []
-    for corners, tt, is_cap in out_polys:
+    tris, ttet, tcap, toth = [], [], [], []
+    for corners, tt, is_cap, oth in out_polys:
         if len(tt) == 0:
             continue
         refs = [ref(cr) for cr in corners]
@@ -208,10 +211,12 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
             tris.append(np.stack([refs[0], refs[j], refs[j + 1]], axis=1))
             ttet.append(tt)
             tcap.append(np.full(len(tt), is_cap))
+            toth.append(oth)
     allv = np.concatenate([points, epts])
     tri_all = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
     tet_all = np.concatenate(ttet) if ttet else np.zeros(0, np.int64)
     cap_all = np.concatenate(tcap) if tcap else np.zeros(0, bool)
+    other_all = (np.concatenate(toth) if toth else np.zeros(0, np.int64)).astype(np.int32)
     # Caps point to the removed side: -axis when keeping the positive side.
     if cap_all.any():
         ci = np.nonzero(cap_all)[0]
@@ -221,8 +226,39 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         flip = n * want < 0
         tri_all[ci[flip]] = tri_all[ci[flip]][:, [0, 2, 1]]
     used, inverse = np.unique(tri_all.ravel(), return_inverse=True)
-    surface = Surface(allv[used], inverse.reshape(-1, 3).astype(np.int64), region[tet_all], label[tet_all], cap_all)
+    surface = Surface(allv[used], inverse.reshape(-1, 3).astype(np.int64), region[tet_all], label[tet_all], cap_all,
+                      other_all)
     return Section(surface, axis, c, float(position), keep_positive)
+
+
+def boundary(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np.ndarray, label: np.ndarray,
+             of_region: int) -> Surface:
+    """The closed boundary of one region's tetrahedra (no plane), oriented out of it,
+    with the region on the other side of each face."""
+    points = np.asarray(points, dtype=np.float64)
+    tets = np.asarray(tets, dtype=np.int64)
+    neighbours = np.asarray(neighbours, dtype=np.int64)
+    region = np.asarray(region, dtype=np.int32)
+    label = np.asarray(label, dtype=np.int32)
+    t_idx = np.nonzero(region == of_region)[0]
+    tris, owner, others = [], [], []
+    for k in range(4):
+        nb = neighbours[t_idx, k]
+        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
+        sel = other != of_region
+        tt = t_idx[sel]
+        a, b, c = (tets[tt, (k + j) % 4] for j in (1, 2, 3))
+        n = np.cross(points[b] - points[a], points[c] - points[a])
+        flip = np.einsum("ij,ij->i", n, points[tets[tt, k]] - points[a]) > 0
+        b, c = np.where(flip, c, b), np.where(flip, b, c)
+        tris.append(np.stack([a, b, c], axis=1))
+        owner.append(tt)
+        others.append(other[sel])
+    tri = np.concatenate(tris)
+    tt = np.concatenate(owner)
+    used, inverse = np.unique(tri.ravel(), return_inverse=True)
+    return Surface(points[used], inverse.reshape(-1, 3).astype(np.int64), region[tt], label[tt],
+                   np.zeros(len(tt), bool), np.concatenate(others).astype(np.int32))
 
 
 def clip_open_surface(vertices: np.ndarray, triangles: np.ndarray, axis: int, position: float,

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from dataclasses import dataclass
 from typing import Any
 
@@ -253,6 +252,10 @@ def validate(given: dict) -> dict:
 
 
 def parse(text: str, source: str = "<string>") -> dict:
+    # Imported here, not at the top: tomllib is Python 3.11+, and loading the add-on
+    # in an older Blender Python must reach the panel's message, not fail on import.
+    import tomllib
+
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -48,7 +48,9 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
         for reg, name, attr, surface_mat, cap_mat in (
                 (section.REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
                 (section.REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
-            part = s.select(s.region == reg)
+            # The bond's faces against grains coincide with the grains' own: shown once.
+            shown = (s.region == reg) & ~((s.region == section.REGION_BOND) & (s.other == section.REGION_GRAIN))
+            part = s.select(shown)
             obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
                               material_index=part.cap.astype(np.int32))
             created.append(obj)

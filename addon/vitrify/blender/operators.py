@@ -19,9 +19,9 @@ from .. import native
 
 # The running job (at most one), read by the panel for stage and percent.
 _job = None
-# Scene data of elements built in this session, by collection name (the cutaway
-# needs the tetrahedra); after reopening a file they are read from the element's
-# output directory.
+# Scene data of elements built in this session, by the element's uid (the cutaway
+# needs the tetrahedra); cleared when another file is loaded. After reopening a file
+# the data are read from the element's output directory.
 _data: dict[str, object] = {}
 
 
@@ -29,14 +29,44 @@ def running_job():
     return _job
 
 
-def _output_dir(settings, name: str) -> str:
+def stop_job(wait: bool = True) -> None:
+    """Cancel the running job (add-on disabled, another file loaded) and wait for it."""
+    if _job is not None and not _job.done:
+        _job.cancel()
+        if wait:
+            _job.wait(10.0)
+
+
+def _output_dir(settings) -> str:
+    """A new directory for this run's files: under the Output setting (relative to the
+    saved .blend), or under ~/vitrify/runs while the file is unsaved, so that the
+    files outlive the session either way."""
     path = settings.output_dir
     if path.startswith("//") and not bpy.data.filepath:
-        base = os.path.join(tempfile.gettempdir(), "vitrify")
-        os.makedirs(base, exist_ok=True)
-        return tempfile.mkdtemp(prefix=f"{name}-", dir=base)
-    root = bpy.path.abspath(path)
-    return os.path.join(root, f"{name}-{time.strftime('%Y%m%d-%H%M%S')}")
+        root = os.path.join(os.path.expanduser("~"), "vitrify", "runs")
+    else:
+        root = bpy.path.abspath(path)
+    os.makedirs(root, exist_ok=True)
+    return tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
+
+
+def _stored_path(path: str) -> str:
+    """Relative to the .blend when it is saved (the project can move), else absolute."""
+    if bpy.data.filepath:
+        try:
+            return bpy.path.relpath(path)
+        except ValueError:  # another drive: keep it absolute
+            return path
+    return path
+
+
+def _discard(out_dir: str | None) -> None:
+    """Remove the directory a failed or cancelled run created (it holds no complete
+    output: report.json, written last, is what marks one)."""
+    import shutil
+
+    if out_dir and os.path.isdir(out_dir):
+        shutil.rmtree(out_dir)
 
 
 def _save_recovery_copy() -> str:
@@ -44,7 +74,8 @@ def _save_recovery_copy() -> str:
     Blender's: before a run, unsaved work is copied to a recovery file, so that even a
     crash cannot lose it (File > Open the copy). The open file is not changed."""
     name = os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "untitled"
-    path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}.blend")
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}-{stamp}-{os.getpid()}.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path, copy=True, check_existing=False)
     return path
 
@@ -54,9 +85,10 @@ def _finish(operator, context, job) -> set:
     from ..spec import SpecError
     from .scene import build_element
 
-    if job.error is not None:
+    if job.cancelled or job.error is not None:
+        _discard(job.out_dir)
         err = job.error
-        if isinstance(err, native.load().Cancelled):
+        if job.cancelled or isinstance(err, native.load().Cancelled):
             operator.report({"WARNING"}, "Vitrify: cancelled; the scene is unchanged")
         elif isinstance(err, SpecError):
             operator.report({"ERROR"}, f"Vitrify: invalid input: {err}")
@@ -69,8 +101,8 @@ def _finish(operator, context, job) -> set:
         operator.report({"ERROR"}, f"Vitrify: building the scene failed: {type(exc).__name__}: {exc}")
         return {"CANCELLED"}
     if job.out_dir:
-        coll["vitrify_output_dir"] = job.out_dir
-    _data[coll.name] = job.data
+        coll["vitrify_output_dir"] = _stored_path(job.out_dir)
+    remember(coll, job.data)
     r = job.data.report
     operator.report({"INFO"}, f"Vitrify: {r['grains_in_box']} grains, grain {r['grain_volume_fraction']:.4f}, "
                               f"bond {r['bond_volume_fraction']:.4f} in {len(r['bond_iterations'])} iterations, "
@@ -84,7 +116,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
 
     bl_idname = "vitrify.generate"
     bl_label = "Generate"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     _timer = None
 
@@ -103,9 +135,14 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         except (native.NativeModuleError, SpecError) as exc:
             self.report({"ERROR"}, f"Vitrify: invalid input: {exc}" if isinstance(exc, SpecError) else str(exc))
             return None
-        if not bpy.app.background and bpy.data.is_dirty:
-            _save_recovery_copy()
-        _job = Job(spec, _output_dir(context.scene.vitrify, "element"))
+        try:
+            if not bpy.app.background and bpy.data.is_dirty:
+                self.report({"INFO"}, f"Vitrify: unsaved work copied to {_save_recovery_copy()}")
+            out_dir = _output_dir(context.scene.vitrify)
+        except (OSError, RuntimeError) as exc:
+            self.report({"ERROR"}, f"Vitrify: cannot start: {exc} (check the Output directory, or save first)")
+            return None
+        _job = Job(spec, out_dir)
         return _job
 
     def execute(self, context):
@@ -143,10 +180,23 @@ class VITRIFY_OT_generate(bpy.types.Operator):
                 area.tag_redraw()
         if not job.done:
             return {"RUNNING_MODAL"}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
+        self._cleanup(context)
         return _finish(self, context, job)
+
+    def _cleanup(self, context):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def cancel(self, context):
+        """Blender ends the modal operator (another file loaded, Blender quitting):
+        stop the run and clear the timer, the progress and the status text."""
+        stop_job(wait=False)
+        self._cleanup(context)
 
 
 class VITRIFY_OT_cancel(bpy.types.Operator):
@@ -173,15 +223,30 @@ def _active_element(context):
     return els[-1] if els else None
 
 
+def remember(coll, data) -> None:
+    """Keep an element's scene data for this session, under a uid stored on it."""
+    import uuid
+
+    uid = coll.get("vitrify_uid") or uuid.uuid4().hex
+    coll["vitrify_uid"] = uid
+    _data[uid] = data
+
+
+def forget_all() -> None:
+    _data.clear()
+
+
 def element_data(coll):
     """The scene data of an element: from this session, or read from its directory."""
     from ..scene_data import from_directory
 
-    data = _data.get(coll.name)
+    data = _data.get(coll.get("vitrify_uid", ""))
     if data is None:
-        path = coll.get("vitrify_output_dir", "")
+        path = bpy.path.abspath(coll.get("vitrify_output_dir", ""))
+        if not path:
+            raise FileNotFoundError(f"{coll.name}: no output directory recorded; generate the element again")
         data = from_directory(path)  # raises FileNotFoundError naming what is missing
-        _data[coll.name] = data
+        remember(coll, data)
     return data
 
 
@@ -206,8 +271,8 @@ class VITRIFY_OT_cut(bpy.types.Operator):
             axis = "xyz".index(s.section_axis)
             lo, hi = data.box[0][axis], data.box[1][axis]
             make_cutaway(coll, data, s.section_axis, lo + s.section_position * (hi - lo), s.section_keep)
-        except (SectionError, FileNotFoundError) as exc:
-            self.report({"ERROR"}, f"Vitrify: {exc}")
+        except (SectionError, OSError, ValueError, KeyError) as exc:  # bad plane, missing or damaged files
+            self.report({"ERROR"}, f"Vitrify: cannot cut {coll.name}: {type(exc).__name__}: {exc}")
             return {"CANCELLED"}
         return {"FINISHED"}
 
@@ -236,17 +301,22 @@ class VITRIFY_OT_render(bpy.types.Operator):
     bl_label = "Render figures"
 
     def execute(self, context):
-        from .render import render_cutaway, render_section
+        from .render import preserved_render_settings, render_cutaway, render_section
 
         coll = _active_element(context)
         if coll is None or not any("vitrify_cutaway" in c for c in coll.children):
             self.report({"ERROR"}, "Vitrify: cut an element open first")
             return {"CANCELLED"}
         s = context.scene.vitrify
-        out = coll.get("vitrify_output_dir") or tempfile.mkdtemp(prefix="vitrify-render-")
+        out = bpy.path.abspath(coll.get("vitrify_output_dir", "")) or tempfile.mkdtemp(prefix="vitrify-render-")
         size = tuple(s.render_size)
-        t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples)
-        t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples)
+        try:
+            with preserved_render_settings(context.scene):
+                t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples)
+                t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples)
+        except (OSError, RuntimeError, ValueError) as exc:
+            self.report({"ERROR"}, f"Vitrify: rendering failed: {type(exc).__name__}: {exc}")
+            return {"CANCELLED"}
         self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t1:.1f} s) and section.png ({t2:.1f} s) to {out}")
         return {"FINISHED"}
 
@@ -264,10 +334,15 @@ class VITRIFY_OT_load_spec(bpy.types.Operator):
         s = context.scene.vitrify
         path = bpy.path.abspath(s.spec_path)
         try:
-            props_from_spec(s, load(path))
+            spec = load(path)
         except (SpecError, OSError) as exc:
             self.report({"ERROR"}, f"Vitrify: {exc}")
             return {"CANCELLED"}
+        if spec["seed"] > 2**31 - 1:
+            self.report({"ERROR"}, f"Vitrify: {path}: seed {spec['seed']} is above 2^31 - 1, the largest the panel "
+                                   "holds; run this spec with 'vitrify generate'")
+            return {"CANCELLED"}
+        props_from_spec(s, spec)
         s.preset = "custom"
         return {"FINISHED"}
 

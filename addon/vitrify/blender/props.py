@@ -50,7 +50,8 @@ def _property(key: str, f):
                                              **lo, **hi)
     if f.kind == "size":
         d = f.default if isinstance(f.default, list) else [f.default] * 3
-        return bpy.props.FloatVectorProperty(name=label, description=doc, size=3, default=tuple(d), min=0.0)
+        return bpy.props.FloatVectorProperty(name=label, description=doc, size=3, default=tuple(d), min=0.0,
+                                             **hi)
     if f.kind == "floats":
         return bpy.props.StringProperty(name=label, description=doc + " Comma-separated.",
                                         default=", ".join(f"{x:g}" for x in f.default))

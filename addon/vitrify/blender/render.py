@@ -8,6 +8,7 @@ import json
 import math
 import os
 import time
+from contextlib import contextmanager
 
 import bpy
 import numpy as np
@@ -18,6 +19,44 @@ from .cutaway import cutaway_of
 
 ENGINES = ("cycles", "workbench")
 RENDER_TAG = "vitrify_render"
+
+
+@contextmanager
+def preserved_render_settings(scene):
+    """Render figures from the panel without changing the user's render setup: the
+    settings a figure changes are put back afterwards."""
+    r, v, d = scene.render, scene.view_settings, scene.display.shading
+    saved = [(r, "engine"), (r, "resolution_x"), (r, "resolution_y"), (r, "resolution_percentage"),
+             (r, "filepath"), (r, "film_transparent"), (r.image_settings, "file_format"),
+             (r.image_settings, "color_mode"), (v, "view_transform"), (v, "look"), (scene, "camera"),
+             (scene, "world"), (d, "light"), (d, "color_type"), (scene.display, "render_aa"),
+             (scene.cycles, "samples"), (scene.cycles, "use_denoising"), (scene.cycles, "device"),
+             (scene.cycles, "use_adaptive_sampling")]
+    values = [(obj, name, getattr(obj, name)) for obj, name in saved]
+    try:
+        yield
+    finally:
+        for obj, name, value in values:
+            setattr(obj, name, value)
+
+
+@contextmanager
+def _only(scene, coll):
+    """Render one element: the other elements' collections are excluded meanwhile."""
+    def walk(lc):
+        yield lc
+        for child in lc.children:
+            yield from walk(child)
+
+    others = [lc for lc in walk(bpy.context.view_layer.layer_collection)
+              if lc.collection is not coll and lc.collection.get("vitrify_element") and not lc.exclude]
+    for lc in others:
+        lc.exclude = True
+    try:
+        yield
+    finally:
+        for lc in others:
+            lc.exclude = False
 
 
 def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], samples: int) -> None:
@@ -37,6 +76,7 @@ def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], 
     else:
         scene.render.engine = "BLENDER_WORKBENCH"
         scene.display.shading.color_type = "MATERIAL"
+        scene.display.shading.light = "STUDIO"  # the section sets FLAT
         scene.display.render_aa = "8"
 
 
@@ -81,7 +121,8 @@ def _replace(coll, name, data):
 
 
 def _world(scene, colour, strength):
-    world = scene.world or bpy.data.worlds.new("Vitrify world")
+    """The figures' own world (the user's world is not changed)."""
+    world = bpy.data.worlds.get("Vitrify render world") or bpy.data.worlds.new("Vitrify render world")
     scene.world = world
     world.color = colour[:3]
     world.use_nodes = True
@@ -115,10 +156,11 @@ def _section_info(coll):
     return sub, info, "xyz".index(info["axis"]), info["plane_um"], info["keep"]
 
 
-def _render(scene, path):
+def _render(scene, coll, path):
     tmp = path + ".partial.png"
     scene.render.filepath = tmp
-    bpy.ops.render.render(write_still=True)
+    with _only(scene, coll):
+        bpy.ops.render.render(write_still=True)
     if not os.path.exists(tmp):
         raise RuntimeError(f"Blender did not write {tmp}")
     os.replace(tmp, path)
@@ -163,8 +205,11 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     for o in sub.objects:
         if not o.name.startswith("Section"):
             o.hide_render = False
+    for o in rc.objects:
+        if o.name.startswith("Vitrify scale"):
+            o.hide_render = True
     t0 = time.perf_counter()
-    _render(scene, path)
+    _render(scene, coll, path)
     return time.perf_counter() - t0
 
 
@@ -186,12 +231,14 @@ def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, le
     mesh.from_pydata([tuple(x) for x in p], [], [(0, 1, 2, 3)])
     mesh.materials.append(mats.scale_bar)
     bar = _replace(rc, "Vitrify scale bar", mesh)
+    bar.hide_viewport = True  # a render prop, not part of the model
     curve = bpy.data.curves.new("Vitrify scale label", "FONT")
     curve.body = f"{length:g} µm"
     curve.size = text_size
     curve.align_y = "BOTTOM"
     curve.materials.append(mats.scale_bar)
     label = _replace(rc, "Vitrify scale label", curve)
+    label.hide_viewport = True
     label.location = origin + right * (length + 0.6 * text_size) - up * (0.1 * text_size)
     _look(label, -toward, up)
     label.location = origin + right * (length + 0.6 * text_size) - up * (0.1 * text_size)
@@ -237,21 +284,21 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
                             0.45 * bar_band)
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
     scene.camera = cam
+    section = [o for o in sub.objects if o.name.startswith("Section")]
     hidden = []
     for obj in scene.objects:
-        if obj in (bar, label) or obj.name.startswith("Section"):
+        if obj in (bar, label) or obj in section:
             obj.hide_render = False
         elif not obj.hide_render:
             obj.hide_render = True
             hidden.append(obj)
     t0 = time.perf_counter()
     try:
-        _render(scene, path)
+        _render(scene, coll, path)
     finally:
         for obj in hidden:
             obj.hide_render = False
         bar.hide_render = label.hide_render = True
-        for o in sub.objects:
-            if o.name.startswith("Section"):
-                o.hide_render = True
+        for o in section:
+            o.hide_render = True
     return time.perf_counter() - t0

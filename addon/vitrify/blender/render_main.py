@@ -39,6 +39,7 @@ def main(argv):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     t = time.perf_counter()
     coll = scene.build_element(data)
+    coll["vitrify_output_dir"] = os.path.abspath(a.dir)  # the cutaway reads the tetrahedra from there
     times["scene"] = time.perf_counter() - t
     axis = "xyz".index(a.axis)
     position = a.position if a.position is not None else 0.5 * (data.box[0][axis] + data.box[1][axis])

@@ -29,28 +29,41 @@ def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
     v = np.ascontiguousarray(vertices, dtype=np.float32)
     t = np.ascontiguousarray(triangles, dtype=np.int32)
     mesh = bpy.data.meshes.new(name)
-    mesh.vertices.add(len(v))
-    mesh.vertices.foreach_set("co", v.ravel())
-    mesh.loops.add(3 * len(t))
-    mesh.loops.foreach_set("vertex_index", t.ravel())
-    mesh.polygons.add(len(t))
-    mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(t), 3, dtype=np.int32))
-    mesh.polygons.foreach_set("loop_total", np.full(len(t), 3, dtype=np.int32))
-    for attr_name, values in (face_attributes or {}).items():
-        attr = mesh.attributes.new(attr_name, "INT", "FACE")
-        if len(t):
-            attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.int32))
-    for attr_name, values in (float_attributes or {}).items():
-        attr = mesh.attributes.new(attr_name, "FLOAT", "FACE")
-        if len(t):
-            attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.float32))
-    if material_index is not None and len(t):
-        mesh.polygons.foreach_set("material_index", np.ascontiguousarray(material_index, dtype=np.int32))
-    mesh.update()
-    if mesh.validate(verbose=False):
+    try:
+        mesh.vertices.add(len(v))
+        mesh.vertices.foreach_set("co", v.ravel())
+        mesh.loops.add(3 * len(t))
+        mesh.loops.foreach_set("vertex_index", t.ravel())
+        mesh.polygons.add(len(t))
+        mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(t), 3, dtype=np.int32))
+        if not bpy.types.MeshPolygon.bl_rna.properties["loop_total"].is_readonly:  # derived in newer Blender
+            mesh.polygons.foreach_set("loop_total", np.full(len(t), 3, dtype=np.int32))
+        for attr_name, values in (face_attributes or {}).items():
+            attr = mesh.attributes.new(attr_name, "INT", "FACE")
+            if len(t):
+                attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.int32))
+        for attr_name, values in (float_attributes or {}).items():
+            attr = mesh.attributes.new(attr_name, "FLOAT", "FACE")
+            if len(t):
+                attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.float32))
+        if material_index is not None and len(t):
+            mesh.polygons.foreach_set("material_index", np.ascontiguousarray(material_index, dtype=np.int32))
+        mesh.update()
+        if mesh.validate(verbose=False):
+            raise RuntimeError(f"Blender had to correct the mesh {name!r}: invalid geometry from the pipeline")
+    except Exception:
         bpy.data.meshes.remove(mesh)
-        raise RuntimeError(f"Blender had to correct the mesh {name!r}: invalid geometry from the pipeline")
+        raise
     return bpy.data.objects.new(name, mesh)
+
+
+def visible_bond(data):
+    """The bond cells' boundary minus the faces against grain cells."""
+    from .. import section
+
+    t = data.tets
+    b = section.boundary(t.points, t.tets, t.neighbours, t.region, t.bridge_id, section.REGION_BOND)
+    return b.select(b.other != section.REGION_GRAIN)
 
 
 def box_object(box, name: str = "Box") -> bpy.types.Object:
@@ -91,8 +104,12 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
         bridges = mesh_object("Bond bridges", data.bridges.vertices, data.bridges.triangles,
                               {"bridge_id": data.bridges.ids}, float_attributes={"bond_volume_um3": bvol[data.bridges.ids]})
         created.append(bridges)
-        bond = mesh_object("Bond", data.bond.vertices, data.bond.triangles, {"bridge_id": data.bond.ids},
-                           float_attributes={"bond_volume_um3": bvol[data.bond.ids]})
+        # The bond as shown: its boundary without the faces it shares with the grains,
+        # which lie on the grain surfaces and would flicker against them (bond.ply
+        # keeps the whole closed boundary).
+        shown = visible_bond(data)
+        bond = mesh_object("Bond", shown.vertices, shown.triangles, {"bridge_id": shown.label},
+                           float_attributes={"bond_volume_um3": bvol[shown.label]})
         created.append(bond)
         box = box_object(data.box)
         created.append(box)
