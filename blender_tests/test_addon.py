@@ -230,3 +230,25 @@ def test_recovery_copy_keeps_unsaved_work(addon, tmp_path, monkeypatch):
     bpy.ops.mesh.primitive_cube_add()
     path = operators._save_recovery_copy()
     assert os.path.exists(path) and bpy.data.filepath == ""
+
+
+def test_native_mismatch_gives_a_message_not_a_traceback(monkeypatch):
+    """A native module built for another Python: the add-on still loads, the panel's
+    status says what to do, and Generate reports it instead of raising inside."""
+    import addon_utils
+
+    from vitrify import native
+
+    def broken():
+        raise native.NativeModuleError("The Vitrify native module was built for another Python "
+                                       "(_native.cpython-310-x86_64-linux-gnu.so): rebuild with ./setup")
+
+    monkeypatch.setattr(native, "load", broken)
+    assert addon_utils.enable("vitrify", default_set=True, handle_error=None) is not None
+    import vitrify.blender as vb
+
+    assert "rebuild with ./setup" in vb.native_status
+    before = counts()
+    with pytest.raises(RuntimeError, match="rebuild with ./setup"):
+        bpy.ops.vitrify.generate()
+    assert counts() == before
