@@ -13,6 +13,7 @@ add_library(vitrify_core STATIC
   src/trimesh.cpp
   src/shape_measures.cpp
   src/mesh_validity.cpp
+  src/mesh_repair.cpp
   src/predicates.cpp
   src/distance.cpp
   src/hull.cpp
@@ -63,6 +64,7 @@ if(VITRIFY_BUILD_TESTS)
     tests/test_vec.cpp
     tests/test_trimesh.cpp
     tests/test_mesh_validity.cpp
+    tests/test_mesh_repair.cpp
     tests/test_predicates.cpp
     tests/test_distance.cpp
     tests/test_hull.cpp

@@ -99,6 +99,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="which side of the plane to keep (default: below)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
+    c = sub.add_parser(
+        "check-mesh", parents=[common], help="check grain mesh files (STL, OBJ, PLY)",
+        description="Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
+                    "and duplicate triangles, orientation, holes of up to 8 edges) and check that it is "
+                    "one closed, 2-manifold piece without self-intersections. Prints one line per file; "
+                    "exit status 2 if any file is not a valid grain.")
+    c.add_argument("paths", nargs="+", metavar="PATH", help="mesh files, or folders searched for *.stl, *.obj, *.ply")
+
     s = sub.add_parser("spec", parents=[common], help="print a specification with all defaults filled in",
                        description="Print SPEC (or the built-in default) as applied, with every key "
                                    "and a comment on each; a starting point for your own spec.")
@@ -194,6 +202,32 @@ def _render(args) -> int:
     return EXIT_OK
 
 
+def _check_mesh(args) -> int:
+    import glob
+
+    from .grain_files import SUFFIXES, GrainFileError, load_grain_mesh
+
+    files = []
+    for p in args.paths:
+        if os.path.isdir(p):
+            files += sorted(f for f in glob.glob(os.path.join(p, "**", "*"), recursive=True)
+                            if f.lower().endswith(SUFFIXES))
+        else:
+            files.append(p)
+    if not files:
+        raise _Invalid(f"no mesh files ({', '.join(SUFFIXES)}) in {' '.join(args.paths)}")
+    bad = 0
+    for f in files:
+        try:
+            g = load_grain_mesh(f)
+            print(f"{f}: ok, {len(g.triangles)} triangles" + (f" ({'; '.join(g.repairs)})" if g.repairs else ""))
+        except GrainFileError as exc:
+            bad += 1
+            print(f"{f}: not a grain: {'; '.join(exc.reasons)}")
+    print(f"{len(files) - bad} of {len(files)} files are valid grains", file=sys.stderr)
+    return EXIT_INVALID if bad else EXIT_OK
+
+
 class _Invalid(Exception):
     pass
 
@@ -211,6 +245,8 @@ def main(argv: list[str] | None = None) -> int:
             return _generate(args)
         if args.command == "render":
             return _render(args)
+        if args.command == "check-mesh":
+            return _check_mesh(args)
         if args.command == "spec":
             from .spec import to_toml
 

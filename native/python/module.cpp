@@ -14,6 +14,7 @@
 #include "vitrify/distance.h"
 #include "vitrify/element.h"
 #include "vitrify/grains.h"
+#include "vitrify/mesh_repair.h"
 #include "vitrify/hull.h"
 #include "vitrify/packing.h"
 #include "vitrify/tetmesh.h"
@@ -178,6 +179,36 @@ PYBIND11_MODULE(_native, m) {
     d["problems"] = mv.problems;
     return d;
   }, py::arg("vertices"), py::arg("triangles"));
+  m.def("repair_grain_mesh", [](py::array_t<double, py::array::c_style | py::array::forcecast> v,
+                                py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> t,
+                                double weld_tolerance, int max_hole_edges, std::size_t max_triangles) {
+    RepairOptions o;
+    o.weld_tolerance = weld_tolerance;
+    o.max_hole_edges = max_hole_edges;
+    o.max_triangles = max_triangles;
+    const TriMesh in = to_mesh(v, t);
+    RepairedMesh rm;
+    {
+      py::gil_scoped_release release;
+      rm = repair_grain_mesh(in, o);
+    }
+    const RepairReport& r = rm.report;
+    py::dict d;
+    d["ok"] = r.ok();
+    d["welded_vertices"] = r.welded_vertices;
+    d["degenerate_removed"] = r.degenerate_removed;
+    d["duplicates_removed"] = r.duplicates_removed;
+    d["flipped"] = r.flipped;
+    d["inverted"] = r.inverted;
+    d["holes_filled"] = r.holes_filled;
+    d["components"] = r.components;
+    d["actions"] = r.actions;
+    d["errors"] = r.errors;
+    return py::make_tuple(vertices_array(rm.mesh.vertices), triangles_array(rm.mesh.triangles), d);
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("weld_tolerance") = 1e-9, py::arg("max_hole_edges") = 8,
+     py::arg("max_triangles") = 200000,
+     "Repair simple defects of an imported grain mesh and check it (mesh_repair.h): returns vertices, "
+     "triangles and a report whose 'errors' is empty for a valid grain.");
   m.def("mesh_surface_distance", [](py::array_t<double, py::array::c_style | py::array::forcecast> va,
                                     py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> ta,
                                     py::array_t<double, py::array::c_style | py::array::forcecast> vb,
