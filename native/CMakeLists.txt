@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 find_library(TETGEN_LIBRARY tet REQUIRED)
 find_package(embree 3.13 CONFIG REQUIRED)
+find_package(OpenMesh CONFIG REQUIRED)
 
 # The core library: one source per topic; stages (grains, packing, element) sit on
 # the geometry layer (trimesh, hull, clip, bounding_sphere, collision, distance).
@@ -14,6 +15,7 @@ add_library(vitrify_core STATIC
   src/shape_measures.cpp
   src/mesh_validity.cpp
   src/mesh_repair.cpp
+  src/decimate.cpp
   src/predicates.cpp
   src/distance.cpp
   src/hull.cpp
@@ -31,7 +33,10 @@ add_library(vitrify_core STATIC
   src/bond.cpp
 )
 target_include_directories(vitrify_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r embree PUBLIC Threads::Threads)
+# OpenMesh's templates, instantiated in decimate.cpp, trip GCC 12's
+# maybe-uninitialized inside std::allocator (a false positive in third-party code).
+set_source_files_properties(src/decimate.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r embree OpenMeshTools OpenMeshCore PUBLIC Threads::Threads)
 target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSION}")
 
 # The TetGen worker process (tetmesh.h explains why meshing runs out of process).

@@ -14,6 +14,7 @@
 #include "vitrify/distance.h"
 #include "vitrify/element.h"
 #include "vitrify/grains.h"
+#include "vitrify/decimate.h"
 #include "vitrify/mesh_repair.h"
 #include "vitrify/hull.h"
 #include "vitrify/packing.h"
@@ -179,6 +180,25 @@ PYBIND11_MODULE(_native, m) {
     d["problems"] = mv.problems;
     return d;
   }, py::arg("vertices"), py::arg("triangles"));
+  m.def("bounding_sphere", [](const py::array_t<double, py::array::c_style | py::array::forcecast>& points) {
+    const Sphere s = min_enclosing_sphere(to_points(points, "points"));
+    return py::make_tuple(vec3(s.center), s.radius);
+  }, py::arg("points"), "Smallest enclosing sphere (Welzl/Gaertner): (centre, radius).");
+  m.def("decimate", [](py::array_t<double, py::array::c_style | py::array::forcecast> v,
+                       py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> t, std::size_t target_faces,
+                       double max_normal_deviation_deg) {
+    DecimateOptions o;
+    o.target_faces = target_faces;
+    o.max_normal_deviation_deg = max_normal_deviation_deg;
+    const TriMesh in = to_mesh(v, t);
+    TriMesh out;
+    {
+      py::gil_scoped_release release;
+      out = decimate(in, o);
+    }
+    return py::make_tuple(vertices_array(out.vertices), triangles_array(out.triangles));
+  }, py::arg("vertices"), py::arg("triangles"), py::arg("target_faces"), py::arg("max_normal_deviation_deg") = 60.0,
+     "Quadric-error decimation (OpenMesh) of a closed 2-manifold mesh to about target_faces triangles.");
   m.def("repair_grain_mesh", [](py::array_t<double, py::array::c_style | py::array::forcecast> v,
                                 py::array_t<std::int64_t, py::array::c_style | py::array::forcecast> t,
                                 double weld_tolerance, int max_hole_edges, std::size_t max_triangles) {

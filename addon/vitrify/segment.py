@@ -1,0 +1,131 @@
+"""Grains from a CT volume (paper, section 2): threshold, specimen mask, connected
+components, splitting of touching grains, and removal of grains cut by the volume
+border or the specimen edge, with the count after every step.
+
+Touching grains are split by the watershed of the distance transform, seeded at its
+h-maxima: a neck between two grains is a saddle of the distance to the background,
+and h (in voxels) sets how deep a saddle must be to separate two grains, so the
+small bumps of an angular grain do not split it (docs/ct.md). SciPy and
+scikit-image (Debian's python3-scipy, python3-skimage) do the image work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class SegmentOptions:
+    threshold: float | None = None   # grey value above which a voxel is grain; None: Otsu in the specimen
+    specimen_mask: str = "auto"      # "auto" (Otsu against the air around the specimen) or "none"
+    edge_margin_voxels: int = 2      # a grain within this distance of the specimen edge is cut by it
+    split: bool = True
+    h_voxels: float = 1.5            # depth of the distance-transform saddle that separates two grains
+    min_voxels: int = 64             # smaller grains are dropped (noise, fragments)
+    max_voxels: int | None = None
+
+
+@dataclass
+class Segmentation:
+    labels: np.ndarray               # (z, y, x) int32, 0 background, 1..n grains
+    threshold: float
+    counts: dict = field(default_factory=dict)  # step -> grains after it
+
+    @property
+    def n(self) -> int:
+        return int(self.labels.max())
+
+
+def otsu(values: np.ndarray) -> float:
+    """Otsu's threshold of integer or float grey values (256 bins over their range)."""
+    v = np.asarray(values).ravel()
+    lo, hi = float(v.min()), float(v.max())
+    if lo == hi:
+        return lo
+    hist, edges = np.histogram(v, bins=256, range=(lo, hi))
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(hist * centres)
+    mu0 = m0 / np.maximum(w0, 1)
+    mu1 = (m0[-1] - m0) / np.maximum(w1, 1)
+    between = w0 * w1 * (mu0 - mu1) ** 2
+    k = int(np.argmax(between[:-1]))
+    return float(edges[k + 1])
+
+
+def _largest_component(mask: np.ndarray) -> np.ndarray:
+    from scipy import ndimage
+
+    lab, n = ndimage.label(mask)
+    if n == 0:
+        return mask
+    sizes = np.bincount(lab.ravel())
+    sizes[0] = 0
+    return lab == int(np.argmax(sizes))
+
+
+def specimen(volume: np.ndarray) -> np.ndarray:
+    """The specimen: voxels brighter than the air (Otsu), its largest component, holes
+    filled slice by slice (pores inside a specimen are part of it)."""
+    from scipy import ndimage
+
+    sample = volume[:: max(1, volume.shape[0] // 16)]
+    t = otsu(sample)
+    mask = _largest_component(np.asarray(volume) > t)
+    for z in range(mask.shape[0]):
+        mask[z] = ndimage.binary_fill_holes(mask[z])
+    return mask
+
+
+def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmentation:
+    from scipy import ndimage
+
+    o = options or SegmentOptions()
+    vol = np.asarray(volume)
+    counts: dict[str, int] = {}
+    if o.specimen_mask == "auto":
+        inside = specimen(vol)
+    elif o.specimen_mask == "none":
+        inside = np.ones(vol.shape, dtype=bool)
+    else:
+        raise ValueError(f"specimen_mask: must be 'auto' or 'none', got {o.specimen_mask!r}")
+    t = float(o.threshold) if o.threshold is not None else otsu(vol[inside])
+    grain = (vol > t) & inside
+    labels, n = ndimage.label(grain)
+    counts["components"] = int(n)
+    if o.split and n:
+        from skimage.morphology import h_maxima
+        from skimage.segmentation import watershed
+
+        dist = ndimage.distance_transform_edt(grain)
+        markers, m = ndimage.label(h_maxima(dist, o.h_voxels))
+        labels = watershed(-dist, markers, mask=grain).astype(np.int32)
+        counts["after_split"] = int(m)
+    # Cut by the volume border or the specimen edge: touching the outer faces, or
+    # within edge_margin_voxels of the outside of the specimen.
+    cut = np.zeros(int(labels.max()) + 1, dtype=bool)
+    for face in (labels[0], labels[-1], labels[:, 0], labels[:, -1], labels[:, :, 0], labels[:, :, -1]):
+        cut[np.unique(face)] = True
+    if o.specimen_mask == "auto":
+        near_edge = ~ndimage.binary_erosion(inside, iterations=max(1, o.edge_margin_voxels))
+        cut[np.unique(labels[near_edge & (labels > 0)])] = True
+    cut[0] = False
+    sizes = np.bincount(labels.ravel(), minlength=len(cut))
+    present = sizes > 0
+    present[0] = False
+    counts["cut_by_border_or_edge"] = int((cut & present).sum())
+    keep = present & ~cut
+    counts["inside"] = int(keep.sum())
+    small = keep & (sizes < o.min_voxels)
+    large = keep & (sizes > o.max_voxels) if o.max_voxels else np.zeros_like(keep)
+    keep &= ~small & ~large
+    counts["too_small"] = int(small.sum())
+    counts["too_large"] = int(large.sum())
+    remap = np.zeros(len(keep), dtype=np.int32)
+    remap[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+    out = remap[labels]
+    counts["grains"] = int(keep.sum())
+    return Segmentation(out, t, counts)

@@ -1,0 +1,131 @@
+"""CT volumes from files: a folder of PNG/TIFF slices, a multi-page TIFF, raw data
+with a NRRD header (``.nhdr`` + raw file, or an attached ``.nrrd``), or ``.npy``.
+The result is a (z, y, x) array and the voxel size in um (which the user gives:
+slice images do not carry it).
+
+Large volumes are not copied: ``.npy`` and raw NRRD data are memory-mapped, and a
+slice folder is read slice by slice into one preallocated array.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class VolumeError(ValueError):
+    """A volume that cannot be read; the message names the path and the reason."""
+
+
+@dataclass
+class Volume:
+    data: np.ndarray      # (z, y, x), integer or float grey values
+    voxel_size_um: float
+    source: str
+
+
+_SLICE_SUFFIXES = (".png", ".tif", ".tiff")
+
+
+def _natural(s: str):
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", s)]
+
+
+def read_volume(path: str, voxel_size_um: float) -> Volume:
+    if not (voxel_size_um > 0) or not np.isfinite(voxel_size_um):
+        raise VolumeError(f"voxel_size_um: must be > 0, got {voxel_size_um!r}")
+    if os.path.isdir(path):
+        data = _read_slices(path)
+    elif not os.path.exists(path):
+        raise VolumeError(f"{path}: no such file or folder")
+    else:
+        ext = os.path.splitext(path)[1].lower()
+        if ext == ".npy":
+            data = np.load(path, mmap_mode="r")
+        elif ext in (".tif", ".tiff"):
+            import tifffile
+
+            data = tifffile.memmap(path) if _tiff_mappable(path) else tifffile.imread(path)
+        elif ext in (".nrrd", ".nhdr"):
+            data = _read_nrrd(path)
+        else:
+            raise VolumeError(f"{path}: unknown volume type {ext!r} (a slice folder, .tif, .nrrd/.nhdr or .npy)")
+    if data.ndim != 3:
+        raise VolumeError(f"{path}: a volume needs three dimensions, got shape {data.shape}")
+    if min(data.shape) < 2:
+        raise VolumeError(f"{path}: volume of shape {data.shape} is too thin")
+    return Volume(data, float(voxel_size_um), path)
+
+
+def _tiff_mappable(path: str) -> bool:
+    import tifffile
+
+    try:
+        with tifffile.TiffFile(path) as tf:
+            return tf.series[0].dataoffset is not None and len(tf.pages) > 1
+    except (ValueError, TypeError, AttributeError):
+        return False
+
+
+def _read_slices(folder: str) -> np.ndarray:
+    from PIL import Image
+
+    files = sorted((f for f in glob.glob(os.path.join(folder, "*")) if f.lower().endswith(_SLICE_SUFFIXES)),
+                   key=lambda f: _natural(os.path.basename(f)))
+    if not files:
+        raise VolumeError(f"{folder}: no slice images ({', '.join(_SLICE_SUFFIXES)})")
+    with Image.open(files[0]) as im:
+        first = np.asarray(im.convert("L") if im.mode not in ("L", "I;16", "I", "F") else im)
+    out = np.empty((len(files),) + first.shape, dtype=first.dtype)
+    for k, f in enumerate(files):
+        with Image.open(f) as im:
+            a = np.asarray(im.convert("L") if im.mode not in ("L", "I;16", "I", "F") else im)
+        if a.shape != first.shape:
+            raise VolumeError(f"{f}: slice of shape {a.shape}, the first is {first.shape}")
+        out[k] = a
+    return out
+
+
+_NRRD_TYPES = {"uchar": "u1", "unsigned char": "u1", "uint8": "u1", "char": "i1", "int8": "i1",
+               "short": "i2", "int16": "i2", "ushort": "u2", "unsigned short": "u2", "uint16": "u2",
+               "int": "i4", "int32": "i4", "uint": "u4", "unsigned int": "u4", "uint32": "u4",
+               "float": "f4", "double": "f8"}
+
+
+def _read_nrrd(path: str) -> np.ndarray:
+    with open(path, "rb") as fh:
+        raw = fh.read(65536)
+    if not raw.startswith(b"NRRD"):
+        raise VolumeError(f"{path}: not a NRRD header")
+    head_end = raw.find(b"\n\n")
+    head = raw[:head_end if head_end >= 0 else len(raw)].decode("ascii", errors="replace")
+    fields = {}
+    for line in head.splitlines()[1:]:
+        if ":" in line and not line.startswith("#"):
+            k, v = line.split(":", 1)
+            fields[k.strip().lower()] = v.strip().lstrip("=").strip()
+    try:
+        dtype = np.dtype(_NRRD_TYPES[fields["type"].lower()])
+        sizes = [int(s) for s in fields["sizes"].split()]
+    except KeyError as exc:
+        raise VolumeError(f"{path}: NRRD header without a supported {exc} field") from None
+    if fields.get("encoding", "raw") != "raw":
+        raise VolumeError(f"{path}: NRRD encoding {fields['encoding']!r} is not supported (raw only)")
+    if len(sizes) != 3:
+        raise VolumeError(f"{path}: NRRD of dimension {len(sizes)}, 3 expected")
+    if dtype.itemsize > 1:
+        dtype = dtype.newbyteorder("<" if fields.get("endian", "little") == "little" else ">")
+    if "data file" in fields or "datafile" in fields:
+        data_path = os.path.join(os.path.dirname(path), fields.get("data file", fields.get("datafile")))
+        offset = 0
+    else:
+        data_path, offset = path, head_end + 2
+    shape = tuple(reversed(sizes))  # NRRD lists the fastest axis first: x y z
+    need = offset + int(np.prod(shape)) * dtype.itemsize
+    if not os.path.exists(data_path) or os.path.getsize(data_path) < need:
+        raise VolumeError(f"{data_path}: raw data shorter than the header's {shape} x {dtype}")
+    return np.memmap(data_path, dtype=dtype, mode="r", offset=offset, shape=shape)
