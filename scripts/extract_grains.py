@@ -38,7 +38,8 @@ def main():
     s = segment.segment(v.data, segment.SegmentOptions(h_voxels=a.h, min_voxels=a.min_voxels))
     t_seg = time.perf_counter() - t
     t = time.perf_counter()
-    grains = grain_library.build_library(s.labels, a.voxel_size, a.faces)
+    rejected = []
+    grains = grain_library.build_library(s.labels, a.voxel_size, a.faces, rejected=rejected)
     t_surf = time.perf_counter() - t
     grain_library.write_library(grains, a.out, os.path.abspath(a.volume), a.voxel_size)
     total = time.perf_counter() - t0
@@ -49,6 +50,8 @@ def main():
           f"{len(grains) / total:.2f} grains/s")
     print(f"faces per grain: before decimation {np.mean([g.faces_before for g in grains]):.0f} "
           f"(max {max(g.faces_before for g in grains)}), after {np.mean([len(g.triangles) for g in grains]):.0f}")
+    print(f"surfaces: {len(grains)} valid, {len(rejected)} rejected"
+          + (f" (e.g. grain {rejected[0][0]}: {rejected[0][1]})" if rejected else ""))
     print(f"volume vs voxels: max |rel| {np.abs(rel).max():.4f}, mean {rel.mean():+.4f}")
     sizes = [g.voxels for g in grains]
     eq = (6 / np.pi * np.array(sizes)) ** (1 / 3) * a.voxel_size

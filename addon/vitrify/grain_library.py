@@ -89,7 +89,24 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
     raise SurfaceError("decimation kept producing an invalid mesh: " + "; ".join(check["problems"][:3]))
 
 
-def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 1000, progress=None) -> list[LibraryGrain]:
+def solid_mask(mask: np.ndarray) -> np.ndarray:
+    """The grain as one solid: its largest 6-connected part (a watershed region can
+    have stray voxels), with internal cavities filled (a grain is one closed surface)."""
+    from scipy import ndimage
+
+    lab, n = ndimage.label(mask)
+    if n > 1:
+        sizes = np.bincount(lab.ravel())
+        sizes[0] = 0
+        mask = lab == int(np.argmax(sizes))
+    return ndimage.binary_fill_holes(mask)
+
+
+def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 1000, progress=None,
+                  rejected: list | None = None) -> list[LibraryGrain]:
+    """Surfaces of every labelled grain. A grain whose surface is not a valid grain
+    mesh (e.g. a thin neck that the smoothing cuts into two pieces) is left out and
+    listed in ``rejected`` as (label, reason); without that list it is an error."""
     from scipy import ndimage
 
     from .native import load
@@ -101,9 +118,15 @@ def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 
     for k, sl in enumerate(boxes, start=1):
         if sl is None:
             continue
-        mask = labels[sl] == k
+        mask = solid_mask(labels[sl] == k)
         voxels = int(mask.sum())
-        v, t, before = grain_surface(mask, voxel_size_um, target_faces)
+        try:
+            v, t, before = grain_surface(mask, voxel_size_um, target_faces)
+        except SurfaceError as exc:
+            if rejected is None:
+                raise SurfaceError(f"grain {k}: {exc}") from None
+            rejected.append((k, str(exc)))
+            continue
         offset = np.array([sl[2].start, sl[1].start, sl[0].start], float) * voxel_size_um
         mp = nat.mass_properties(v, t)
         c = np.asarray(mp["centroid"])
