@@ -7,7 +7,7 @@ count and source.
 The mask is padded by empty voxels, so marching cubes closes every surface. A
 Gaussian of 0.6 voxels before it removes the voxel staircase, but it also shrinks
 convex parts (up to 40 % of a grain of 200 voxels at the 0.5 level), so the iso level
-is chosen per grain by bisection such that the enclosed volume equals the voxel
+is chosen per grain (regula falsi) such that the enclosed volume equals the voxel
 count (to 0.5 %); decimation then changes it little (within 3 %, tested). A
 decimated grain that self-intersects is decimated again with a larger budget.
 """
@@ -59,10 +59,12 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
         vol = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum() / 6
         return (v, t, vol) if vol > 0 else (v, t[:, ::-1].copy(), -vol)
 
-    # The level whose surface encloses the voxel volume (a lower level encloses more).
+    # The level whose surface encloses the voxel volume (a lower level encloses
+    # more): regula falsi on the bracket [0.05, 0.95], safeguarded by bisection.
     lo, hi = 0.05, 0.95
     level = 0.5
     v, t, vol = surface(level)
+    prev = None
     for _ in range(30):
         if abs(vol / target - 1) < 0.005:
             break
@@ -70,7 +72,13 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
             hi = level
         else:
             lo = level
-        level = 0.5 * (lo + hi)
+        guess = 0.5 * (lo + hi)
+        if prev is not None and prev[1] != vol:  # secant through the last two levels
+            s = level - (level - prev[0]) * (vol - target) / (vol - prev[1])
+            if lo < s < hi:
+                guess = s
+        prev = (level, vol)
+        level = guess
         v, t, vol = surface(level)
     faces_before = len(t)
     # Marching cubes may leave duplicate vertices or slivers; the import repair
