@@ -11,8 +11,13 @@ import pytest
 from vitrify import native
 from vitrify.grain_files import GrainFileError, load_grain_mesh
 
-DEFECTS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))),
-                       "shared", "data", "defect-meshes")
+# The shared real data lives beside the project (../shared/data, its README); a
+# checkout without it cannot run the sweep, and says so rather than passing.
+DEFECTS = os.environ.get("VITRIFY_SHARED_DATA", os.path.join(
+    os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))), "shared", "data"))
+DEFECTS = os.path.join(DEFECTS, "defect-meshes")
+needs_data = pytest.mark.skipif(not os.path.isdir(DEFECTS), reason=f"shared data not found at {DEFECTS} "
+                                "(set VITRIFY_SHARED_DATA)")
 
 CUBE_V = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], float)
 CUBE_T = np.array([[0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],
@@ -137,6 +142,7 @@ def test_obj_and_ply_readers(tmp_path):
         assert volume(g.vertices, g.triangles) == pytest.approx(1.0, rel=1e-12), p.name
 
 
+@needs_data
 def test_defect_mesh_sweep_gives_a_grain_or_a_clear_error():
     """All 160 files: a valid grain (independently checked) or a GrainFileError that
     names the file and its reasons. Never a crash or a hang (each file is a few ms)."""
@@ -163,8 +169,12 @@ def test_check_mesh_command(tmp_path):
 
     good = tmp_path / "cube.stl"
     write_binary_stl(good, CUBE_V, CUBE_T)
+    two = tmp_path / "two.stl"
+    write_binary_stl(two, np.concatenate([CUBE_V, CUBE_V + 3.0]), np.concatenate([CUBE_T, CUBE_T + 8]))
     proc = run_cli("check-mesh", str(good))
     assert proc.returncode == 0 and "ok, 12 triangles" in proc.stdout, proc.stderr
-    proc = run_cli("check-mesh", os.path.join(DEFECTS, "multiple_components"))
+    proc = run_cli("check-mesh", str(tmp_path))
     assert proc.returncode == 2 and "separate pieces" in proc.stdout
-    assert "of 20 files are valid grains" in proc.stderr
+    assert "1 of 2 files are valid grains" in proc.stderr
+    proc = run_cli("check-mesh", str(tmp_path / "nothing"))
+    assert proc.returncode == 2 and "no such file" in proc.stdout

@@ -194,11 +194,11 @@ def load_grain_mesh(path: str, max_hole_edges: int = 8) -> GrainMesh:
     """Read, repair and check one grain file; GrainFileError if it is not a grain."""
     from .native import load
 
+    if not os.path.isfile(path):
+        _fail(path, "no such file")
     ext = os.path.splitext(path)[1].lower()
     if ext not in READERS:
         _fail(path, f"unknown file type {ext!r} (one of {', '.join(SUFFIXES)})")
-    if not os.path.isfile(path):
-        _fail(path, "no such file")
     try:
         v, t = READERS[ext](path)
     except GrainFileError:
