@@ -113,3 +113,53 @@ def test_volume_readers_round_trip(tmp_path, phantom):
         volume.read_volume(str(tmp_path / "v.npy"), 0)
     with pytest.raises(volume.VolumeError, match="no such file"):
         volume.read_volume(str(tmp_path / "missing.npy"), 1.0)
+
+
+def test_sixteen_bit_slices_and_bad_slices(tmp_path):
+    import tifffile
+
+    d = tmp_path / "s16"
+    d.mkdir()
+    data = (np.arange(3 * 16 * 16).reshape(3, 16, 16) * 40).astype(">u2")
+    for k in range(3):
+        tifffile.imwrite(d / f"z{k}.tif", data[k])
+    v = volume.read_volume(str(d), 1.0)
+    assert np.array_equal(np.asarray(v.data).astype(np.int64), data.astype(np.int64))  # not cut to 8 bits
+    (d / "z3.tif").write_bytes(b"not an image")
+    with pytest.raises(volume.VolumeError, match="z3.tif: cannot read the slice"):
+        volume.read_volume(str(d), 1.0)
+
+
+def test_nrrd_crlf_and_byte_skip(tmp_path, phantom):
+    grey, _ = phantom
+    z, y, x = grey.shape
+    head = f"NRRD0004\r\ntype: uint8\r\ndimension: 3\r\nsizes: {x} {y} {z}\r\nencoding: raw\r\n\r\n".encode()
+    (tmp_path / "a.nrrd").write_bytes(head + grey.tobytes())
+    assert np.array_equal(np.asarray(volume.read_volume(str(tmp_path / "a.nrrd"), 1.0).data), grey)
+    (tmp_path / "b.raw").write_bytes(b"\0" * 16 + grey.tobytes())
+    (tmp_path / "b.nhdr").write_text(f"NRRD0004\ntype: uint8\ndimension: 3\nsizes: {x} {y} {z}\nencoding: raw\n"
+                                     "byte skip: 16\ndata file: b.raw\n\n")
+    assert np.array_equal(np.asarray(volume.read_volume(str(tmp_path / "b.nhdr"), 1.0).data), grey)
+
+
+def test_thin_grains_survive_the_split_and_crops_need_no_air():
+    vol = np.full((30, 40, 40), 60, np.uint8)
+    vol[10:12, 5:35, 5:35] = 200   # a plate two voxels thick: no h-maximum at h = 2
+    vol[18:24, 15:21, 15:21] = 200  # a cube
+    s = segment.segment(vol, segment.SegmentOptions(specimen_mask="none", h_voxels=2.0))
+    assert s.n == 2, s.counts
+    # Two grey levels look like a specimen in air to "auto"; it says what to do
+    # instead of finding nothing.
+    with pytest.raises(ValueError, match="specimen_mask = 'none'"):
+        segment.segment(vol, segment.SegmentOptions(specimen_mask="auto", h_voxels=2.0))
+    with pytest.raises(ValueError, match="no specimen"):
+        segment.segment(np.zeros((8, 8, 8), np.uint8), segment.SegmentOptions())
+
+
+def test_library_refuses_to_replace_other_files(tmp_path):
+    d = tmp_path / "results"
+    d.mkdir()
+    (d / "notes.txt").write_text("keep me")
+    with pytest.raises(FileExistsError, match="not a grain library"):
+        grain_library.write_library([], str(d), "x", 1.0)
+    assert (d / "notes.txt").exists()

@@ -178,3 +178,23 @@ def test_check_mesh_command(tmp_path):
     assert "1 of 2 files are valid grains" in proc.stderr
     proc = run_cli("check-mesh", str(tmp_path / "nothing"))
     assert proc.returncode == 2 and "no such file" in proc.stdout
+
+
+def test_huge_indices_and_unreadable_files_are_clear_errors(tmp_path):
+    p = tmp_path / "big.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n")
+    with pytest.raises(GrainFileError, match="cannot read it|refers to vertex"):
+        load_grain_mesh(str(p))
+    d = tmp_path / "dir.stl"
+    d.mkdir()
+    with pytest.raises(GrainFileError, match="no such file"):
+        load_grain_mesh(str(d))
+
+
+def test_binary_stl_with_trailing_padding(tmp_path):
+    p = tmp_path / "padded.stl"
+    write_binary_stl(p, CUBE_V, CUBE_T)
+    with open(p, "ab") as fh:
+        fh.write(b"\0" * 7)
+    g = load_grain_mesh(str(p))
+    assert volume(g.vertices, g.triangles) == pytest.approx(1.0, rel=1e-12)

@@ -22,7 +22,7 @@ def test_directory_and_memory_agree(small_dir, small_result):
     a = scene_data.from_directory(str(small_dir))
     b = scene_data.from_result(small_result)
     assert np.allclose(np.array(a.box), np.array(b.box), rtol=0, atol=1e-12)
-    for name in ("grains", "bridges", "bond"):
+    for name in ("grains", "bridges"):
         sa, sb = getattr(a, name), getattr(b, name)
         assert np.array_equal(sa.vertices, sb.vertices), name  # 17 digits: exact
         assert np.array_equal(sa.triangles, sb.triangles) and np.array_equal(sa.ids, sb.ids), name

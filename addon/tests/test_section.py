@@ -136,15 +136,6 @@ def test_real_element_cut_is_closed_and_adds_up(small_result):
     assert total == pytest.approx(area * (sec.position - lo[1]), rel=1e-9)
 
 
-def test_open_surface_clip_keeps_the_right_side():
-    v = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [2, 2, 0]], float)
-    t = np.array([[0, 1, 3], [0, 3, 2]])
-    cv, ct, src = section.clip_open_surface(v, t, 0, 0.5, keep_positive=True)
-    a = 0.5 * np.linalg.norm(np.cross(cv[ct[:, 1]] - cv[ct[:, 0]], cv[ct[:, 2]] - cv[ct[:, 0]]), axis=1).sum()
-    assert a == pytest.approx(3.0)
-    assert np.all(cv[np.unique(ct)][:, 0] >= 0.5 - 1e-12)
-
-
 def test_region_boundary_matches_the_native_bond_surface(small_result):
     r = small_result
     m = r.mesh

@@ -189,7 +189,10 @@ def _render(args) -> int:
         cmd += ["--position", repr(args.position)]
     if not args.quiet:
         print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError("Blender did not finish rendering within 4 hours (killed)") from None
     result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]
     if proc.returncode != 0 or not result:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
@@ -224,6 +227,9 @@ def _check_mesh(args) -> int:
         except GrainFileError as exc:
             bad += 1
             print(f"{f}: not a grain: {'; '.join(exc.reasons)}")
+        except Exception as exc:  # an internal failure on this file: reported as its result, the others still run
+            bad += 1
+            print(f"{f}: failed: {type(exc).__name__}: {exc}")
     print(f"{len(files) - bad} of {len(files)} files are valid grains", file=sys.stderr)
     return EXIT_INVALID if bad else EXIT_OK
 

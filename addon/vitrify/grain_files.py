@@ -42,9 +42,12 @@ def _fail(path, *reasons):
 def read_stl(path: str) -> tuple[np.ndarray, np.ndarray]:
     with open(path, "rb") as fh:
         data = fh.read()
+    ascii_like = data[:5].lower() == b"solid" and b"facet" in data[:1024]
     if len(data) >= 84:
         (n,) = struct.unpack_from("<I", data, 80)
-        if len(data) == 84 + 50 * n:  # binary: the size says so, whatever the header text
+        # Binary when the size says so (some writers pad the end), whatever the header
+        # text, unless the file reads as ASCII STL.
+        if n > 0 and (len(data) == 84 + 50 * n or (len(data) > 84 + 50 * n and not ascii_like)):
             rec = np.frombuffer(data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
                                 count=n, offset=84)
             v = rec["v"].reshape(-1, 3).astype(np.float64)
@@ -203,8 +206,10 @@ def load_grain_mesh(path: str, max_hole_edges: int = 8) -> GrainMesh:
         v, t = READERS[ext](path)
     except GrainFileError:
         raise
-    except (ValueError, KeyError, IndexError, struct.error) as exc:  # malformed content
+    except (ValueError, KeyError, IndexError, OverflowError, struct.error) as exc:  # malformed content
         _fail(path, f"cannot read it: {type(exc).__name__}: {exc}")
+    except OSError as exc:  # permissions, a directory, I/O errors
+        _fail(path, f"cannot read it: {exc.strerror or exc}")
     if len(t) and (t.min() < 0 or t.max() >= len(v)):
         _fail(path, f"a face refers to vertex {int(t.max() if t.max() >= len(v) else t.min())} of {len(v)}")
     vv, tt, report = load().repair_grain_mesh(v, t, max_hole_edges=max_hole_edges)

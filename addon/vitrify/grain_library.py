@@ -53,7 +53,10 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
     target = float(mask.sum()) * voxel_size_um ** 3
 
     def surface(level):
-        verts, faces, _, _ = marching_cubes(field, level=level, allow_degenerate=False)
+        try:
+            verts, faces, _, _ = marching_cubes(field, level=level, allow_degenerate=False)
+        except (ValueError, RuntimeError) as exc:  # e.g. a needle whose smoothed field stays below the level
+            raise SurfaceError(f"marching cubes at level {level:.3f}: {exc}") from None
         v = (verts[:, ::-1] - 2.0) * voxel_size_um  # (z, y, x) -> (x, y, z), undo the padding
         t = faces.astype(np.int64)
         vol = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum() / 6
@@ -61,7 +64,7 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
 
     # The level whose surface encloses the voxel volume (a lower level encloses
     # more): regula falsi on the bracket [0.05, 0.95], safeguarded by bisection.
-    lo, hi = 0.05, 0.95
+    lo, hi = 0.05, min(0.95, 0.999 * float(field.max()))
     level = 0.5
     v, t, vol = surface(level)
     prev = None
@@ -83,12 +86,15 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
     faces_before = len(t)
     # Marching cubes may leave duplicate vertices or slivers; the import repair
     # merges and removes them and checks the result.
-    v, t, rep = nat.repair_grain_mesh(v, t, max_hole_edges=0)
+    v, t, rep = nat.repair_grain_mesh(v, t, max_hole_edges=0, max_triangles=len(t) + 1)
     if rep["errors"]:
         raise SurfaceError("marching cubes: " + "; ".join(rep["errors"]))
     budget = target_faces
     for _ in range(4):
-        dv, dt = nat.decimate(v, t, budget)
+        try:
+            dv, dt = nat.decimate(v, t, budget)
+        except (ValueError, RuntimeError) as exc:
+            raise SurfaceError(f"decimation: {exc}") from None
         dv, dt = np.asarray(dv), np.asarray(dt, dtype=np.int64)
         check = nat.check_mesh(dv, dt)
         if check["ok"]:
@@ -155,6 +161,13 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
     from .plyio import ply_bytes
 
     nat = load()
+    if os.path.exists(folder):
+        # Only a previous library (or an empty folder) is replaced, never other files.
+        entries = os.listdir(folder) if os.path.isdir(folder) else None
+        library = entries is not None and all(f == "index.json" or (f.startswith("grain_") and f.endswith(".ply"))
+                                              for f in entries) and (not entries or "index.json" in entries)
+        if not library:
+            raise FileExistsError(f"{folder}: exists and is not a grain library; choose a new folder")
     parent = os.path.dirname(os.path.abspath(folder))
     os.makedirs(parent, exist_ok=True)
     staging = tempfile.mkdtemp(prefix=".grain-library-", dir=parent)
@@ -176,9 +189,13 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
                           "centroid_in_volume_um": g.centroid_um.tolist()})
         with open(os.path.join(staging, "index.json"), "w", encoding="utf-8") as fh:
             json.dump({"source": source, "voxel_size_um": voxel_size_um, "grains": index}, fh, indent=1)
+        old = None
         if os.path.exists(folder):
-            shutil.rmtree(folder)
+            old = tempfile.mkdtemp(prefix=".grain-library-old-", dir=parent)
+            os.replace(folder, os.path.join(old, "library"))
         os.replace(staging, folder)
+        if old is not None:
+            shutil.rmtree(old)
     except BaseException:
         if os.path.isdir(staging):
             shutil.rmtree(staging)

@@ -39,8 +39,7 @@ class SceneData:
     box: tuple[tuple[float, float, float], tuple[float, float, float]]
     grains: TriSurface
     bridges: TriSurface
-    bond: TriSurface
-    tets: TetData
+    tets: TetData  # the bond's surface is derived from it (blender.scene.visible_bond)
     spec: dict
     report: dict = field(default_factory=dict)
     grain_volume: dict = field(default_factory=dict)  # grain id -> volume in the box, um^3
@@ -81,14 +80,12 @@ def from_result(result) -> SceneData:
     nat = load()
     a = element_arrays(result.element)
     bv, bt, bids = nat.bridge_surfaces(result.bond.bridges, 30)
-    sv, st, sids = nat.bond_surface(result.mesh, result.bond.cell_bridge)
     m = result.mesh
     lo, hi = result.element.box
     return SceneData(
         box=(tuple(lo), tuple(hi)),
         grains=TriSurface(a.vertices, a.triangles.astype(np.int64), a.grain_id),
         bridges=TriSurface(np.asarray(bv), np.asarray(bt, dtype=np.int64), np.asarray(bids, dtype=np.int32)),
-        bond=TriSurface(np.asarray(sv), np.asarray(st, dtype=np.int64), np.asarray(sids, dtype=np.int32)),
         tets=TetData(np.asarray(m.points), np.asarray(m.tets, dtype=np.int64), np.asarray(m.neighbours, dtype=np.int64),
                      np.asarray(m.grain, dtype=np.int32), np.asarray(result.bond.cell_bridge, dtype=np.int32)),
         spec=result.spec, report=result.report(),
@@ -113,7 +110,6 @@ def from_directory(path: str) -> SceneData:
         report = json.load(fh)
     gv, gt, ga = read_ply(os.path.join(path, "grains.ply"))
     bv, bt, ba = read_ply(os.path.join(path, "bridges.ply"))
-    sv, st, sa = read_ply(os.path.join(path, "bond.ply"))
     points, tets, cells = read_vtu(os.path.join(path, "element.vtu"))
     with open(os.path.join(path, "grains.json"), encoding="utf-8") as fh:
         volumes = {g["id"]: g["volume_in_box_um3"] for g in json.load(fh)["grains"] if g["in_box"]}
@@ -123,6 +119,5 @@ def from_directory(path: str) -> SceneData:
         box=(lo, hi),
         grains=TriSurface(gv, gt.astype(np.int64), ga["grain_id"].astype(np.int32)),
         bridges=TriSurface(bv, bt.astype(np.int64), ba["bridge_id"].astype(np.int32)),
-        bond=TriSurface(sv, st.astype(np.int64), sa["bridge_id"].astype(np.int32)),
         tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
         spec=report["spec"], report=report, grain_volume=volumes)

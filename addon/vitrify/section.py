@@ -78,6 +78,24 @@ def _plane(points: np.ndarray, axis: int, position: float) -> float:
     raise SectionError("section.position: no plane free of mesh points found near it; move it slightly")
 
 
+def _boundary_faces(points, tets, neighbours, region, t_idx):
+    """The faces of tets t_idx whose other side is another region (or outside the
+    box), oriented out of their tet: (triangles, owning tet, region across)."""
+    faces = []
+    for k in range(4):
+        nb = neighbours[t_idx, k]
+        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
+        on_boundary = other != region[t_idx]
+        tt = t_idx[on_boundary]
+        a, b, c = (tets[tt, (k + j) % 4] for j in (1, 2, 3))
+        n = np.cross(points[b] - points[a], points[c] - points[a])
+        flip = np.einsum("ij,ij->i", n, points[tets[tt, k]] - points[a]) > 0
+        b, c = np.where(flip, c, b), np.where(flip, b, c)
+        faces.append((np.stack([a, b, c], axis=1), tt, other[on_boundary]))
+    return (np.concatenate([f[0] for f in faces]), np.concatenate([f[1] for f in faces]),
+            np.concatenate([f[2] for f in faces]))
+
+
 def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np.ndarray, label: np.ndarray,
         axis: int | str, position: float, keep_positive: bool = False,
         regions: tuple[int, ...] = (REGION_GRAIN, REGION_BOND)) -> Section:
@@ -113,26 +131,7 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         return lo * len(points) + hi
 
-    # Boundary faces of each region: faces whose other side is another region (or
-    # outside the box), oriented out of the tet.
-    t_idx = np.nonzero(live)[0]
-    faces = []
-    for k in range(4):
-        nb = neighbours[t_idx, k]
-        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
-        on_boundary = other != region[t_idx]
-        tt = t_idx[on_boundary]
-        a = tets[tt, (k + 1) % 4]
-        b = tets[tt, (k + 2) % 4]
-        cc = tets[tt, (k + 3) % 4]
-        opp = tets[tt, k]
-        n = np.cross(points[b] - points[a], points[cc] - points[a])
-        flip = np.einsum("ij,ij->i", n, points[opp] - points[a]) > 0
-        b, cc = np.where(flip, cc, b), np.where(flip, b, cc)
-        faces.append((np.stack([a, b, cc], axis=1), tt, other[on_boundary]))
-    tri = np.concatenate([f_[0] for f_ in faces]) if faces else np.zeros((0, 3), np.int64)
-    tri_tet = np.concatenate([f_[1] for f_ in faces]) if faces else np.zeros(0, np.int64)
-    tri_other = np.concatenate([f_[2] for f_ in faces]) if faces else np.zeros(0, np.int64)
+    tri, tri_tet, tri_other = _boundary_faces(points, tets, neighbours, region, np.nonzero(live)[0])
 
     # Clip the boundary triangles (Sutherland-Hodgman per case, orientation kept).
     tp = pos[tri]
@@ -240,69 +239,7 @@ def boundary(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, regio
     neighbours = np.asarray(neighbours, dtype=np.int64)
     region = np.asarray(region, dtype=np.int32)
     label = np.asarray(label, dtype=np.int32)
-    t_idx = np.nonzero(region == of_region)[0]
-    tris, owner, others = [], [], []
-    for k in range(4):
-        nb = neighbours[t_idx, k]
-        other = np.where(nb >= 0, region[np.clip(nb, 0, None)], -1)
-        sel = other != of_region
-        tt = t_idx[sel]
-        a, b, c = (tets[tt, (k + j) % 4] for j in (1, 2, 3))
-        n = np.cross(points[b] - points[a], points[c] - points[a])
-        flip = np.einsum("ij,ij->i", n, points[tets[tt, k]] - points[a]) > 0
-        b, c = np.where(flip, c, b), np.where(flip, b, c)
-        tris.append(np.stack([a, b, c], axis=1))
-        owner.append(tt)
-        others.append(other[sel])
-    tri = np.concatenate(tris)
-    tt = np.concatenate(owner)
+    tri, tt, other = _boundary_faces(points, tets, neighbours, region, np.nonzero(region == of_region)[0])
     used, inverse = np.unique(tri.ravel(), return_inverse=True)
     return Surface(points[used], inverse.reshape(-1, 3).astype(np.int64), region[tt], label[tt],
-                   np.zeros(len(tt), bool), np.concatenate(others).astype(np.int32))
-
-
-def clip_open_surface(vertices: np.ndarray, triangles: np.ndarray, axis: int, position: float,
-                      keep_positive: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Clip an open or closed triangle surface by the same plane, without caps (the
-    bridges' surfaces of revolution). Returns vertices, triangles and the index of the
-    input triangle each output triangle comes from."""
-    vertices = np.asarray(vertices, dtype=np.float64)
-    triangles = np.asarray(triangles, dtype=np.int64)
-    f = vertices[:, axis] - position
-    if not keep_positive:
-        f = -f
-    pos = f > 0
-    npos = pos[triangles].sum(axis=1)
-    out_v = [vertices]
-    out_t, src = [], []
-    whole = np.nonzero(npos == 3)[0]
-    out_t.append(triangles[whole])
-    src.append(whole)
-    base = len(vertices)
-    for case in (1, 2):
-        idx = np.nonzero(npos == case)[0]
-        if not len(idx):
-            continue
-        t3 = triangles[idx]
-        p3 = pos[t3]
-        lone = np.argmax(p3 if case == 1 else ~p3, axis=1)
-        r = np.stack([t3[np.arange(len(t3)), (lone + j) % 3] for j in range(3)], axis=1)
-        u, v, w = r[:, 0], r[:, 1], r[:, 2]
-
-        def edge_point(a, b):
-            s = f[a] / (f[a] - f[b])
-            return vertices[a] + s[:, None] * (vertices[b] - vertices[a])
-
-        e1, e2 = edge_point(u, v), edge_point(w, u)
-        n = len(idx)
-        i1 = base + np.arange(n)
-        i2 = base + n + np.arange(n)
-        out_v += [e1, e2]
-        base += 2 * n
-        if case == 1:
-            out_t.append(np.stack([u, i1, i2], axis=1))
-            src.append(idx)
-        else:
-            out_t += [np.stack([i1, v, w], axis=1), np.stack([i1, w, i2], axis=1)]
-            src += [idx, idx]
-    return np.concatenate(out_v), np.concatenate(out_t), np.concatenate(src)
+                   np.zeros(len(tt), bool), other.astype(np.int32))

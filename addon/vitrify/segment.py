@@ -74,7 +74,15 @@ def specimen(volume: np.ndarray) -> np.ndarray:
 
     sample = volume[:: max(1, volume.shape[0] // 16)]
     t = otsu(sample)
-    mask = _largest_component(np.asarray(volume) > t)
+    vol = np.asarray(volume)
+    air = vol <= t
+    # Air surrounds a specimen: without dark voxels on the volume's sides (a crop
+    # inside the specimen) the dark class is pores or bond, and the whole volume is
+    # specimen.
+    sides = np.concatenate([air[:, 0].ravel(), air[:, -1].ravel(), air[:, :, 0].ravel(), air[:, :, -1].ravel()])
+    if sides.mean() < 0.5:
+        return np.ones(vol.shape, dtype=bool)
+    mask = _largest_component(~air)
     for z in range(mask.shape[0]):
         mask[z] = ndimage.binary_fill_holes(mask[z])
     return mask
@@ -92,6 +100,12 @@ def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmen
         inside = np.ones(vol.shape, dtype=bool)
     else:
         raise ValueError(f"specimen_mask: must be 'auto' or 'none', got {o.specimen_mask!r}")
+    if not inside.any():
+        raise ValueError("segmentation: no specimen found (a volume of one grey value?)")
+    if o.threshold is None and vol[inside].min() == vol[inside].max():
+        # "auto" took the brightest phase for the specimen: a crop without air.
+        raise ValueError("segmentation: the specimen mask holds one grey value only; for a volume cropped "
+                         "inside the specimen (no air around it) use specimen_mask = 'none'")
     t = float(o.threshold) if o.threshold is not None else otsu(vol[inside])
     grain = (vol > t) & inside
     labels, n = ndimage.label(grain)
@@ -102,6 +116,15 @@ def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmen
 
         dist = ndimage.distance_transform_edt(grain)
         markers, m = ndimage.label(h_maxima(dist, o.h_voxels))
+        # A component thinner than h has no h-maximum; it is one grain, seeded at its
+        # deepest voxel (otherwise the watershed would drop it).
+        seeded = np.zeros(n + 1, dtype=bool)
+        seeded[np.unique(labels[markers > 0])] = True
+        missing = np.nonzero(~seeded[1:])[0] + 1
+        if len(missing):
+            for k, pos in enumerate(ndimage.maximum_position(dist, labels, missing), start=m + 1):
+                markers[pos] = k
+            m += len(missing)
         labels = watershed(-dist, markers, mask=grain).astype(np.int32)
         counts["after_split"] = int(m)
     # Cut by the volume border or the specimen edge: touching the outer faces, or
@@ -109,8 +132,8 @@ def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmen
     cut = np.zeros(int(labels.max()) + 1, dtype=bool)
     for face in (labels[0], labels[-1], labels[:, 0], labels[:, -1], labels[:, :, 0], labels[:, :, -1]):
         cut[np.unique(face)] = True
-    if o.specimen_mask == "auto":
-        near_edge = ~ndimage.binary_erosion(inside, iterations=max(1, o.edge_margin_voxels))
+    if o.specimen_mask == "auto" and o.edge_margin_voxels > 0 and not inside.all():
+        near_edge = ~ndimage.binary_erosion(inside, iterations=o.edge_margin_voxels)
         cut[np.unique(labels[near_edge & (labels > 0)])] = True
     cut[0] = False
     sizes = np.bincount(labels.ravel(), minlength=len(cut))

@@ -78,14 +78,21 @@ def _read_slices(folder: str) -> np.ndarray:
                    key=lambda f: _natural(os.path.basename(f)))
     if not files:
         raise VolumeError(f"{folder}: no slice images ({', '.join(_SLICE_SUFFIXES)})")
-    with Image.open(files[0]) as im:
-        first = np.asarray(im.convert("L") if im.mode not in ("L", "I;16", "I", "F") else im)
+    def grey(f):
+        try:
+            with Image.open(f) as im:
+                # Grey images keep their depth (8, 16 bit of either byte order, 32 bit,
+                # float); only colour is converted to 8-bit grey.
+                return np.asarray(im if im.mode in ("L", "F") or im.mode.startswith("I") else im.convert("L"))
+        except (OSError, ValueError) as exc:  # not an image, or a damaged one
+            raise VolumeError(f"{f}: cannot read the slice ({exc})") from None
+
+    first = grey(files[0])
     out = np.empty((len(files),) + first.shape, dtype=first.dtype)
     for k, f in enumerate(files):
-        with Image.open(f) as im:
-            a = np.asarray(im.convert("L") if im.mode not in ("L", "I;16", "I", "F") else im)
-        if a.shape != first.shape:
-            raise VolumeError(f"{f}: slice of shape {a.shape}, the first is {first.shape}")
+        a = grey(f)
+        if a.shape != first.shape or a.dtype != first.dtype:
+            raise VolumeError(f"{f}: slice of shape {a.shape} and type {a.dtype}, the first is {first.shape} {first.dtype}")
         out[k] = a
     return out
 
@@ -101,7 +108,8 @@ def _read_nrrd(path: str) -> np.ndarray:
         raw = fh.read(65536)
     if not raw.startswith(b"NRRD"):
         raise VolumeError(f"{path}: not a NRRD header")
-    head_end = raw.find(b"\n\n")
+    ends = [(i, n) for i, n in ((raw.find(b"\n\n"), 2), (raw.find(b"\r\n\r\n"), 4)) if i >= 0]
+    head_end, sep = min(ends) if ends else (-1, 0)
     head = raw[:head_end if head_end >= 0 else len(raw)].decode("ascii", errors="replace")
     fields = {}
     for line in head.splitlines()[1:]:
@@ -113,6 +121,11 @@ def _read_nrrd(path: str) -> np.ndarray:
         sizes = [int(s) for s in fields["sizes"].split()]
     except KeyError as exc:
         raise VolumeError(f"{path}: NRRD header without a supported {exc} field") from None
+    if "line skip" in fields or "lineskip" in fields:
+        raise VolumeError(f"{path}: NRRD 'line skip' is not supported")
+    skip = int(fields.get("byte skip", fields.get("byteskip", "0")))
+    if skip < 0:
+        raise VolumeError(f"{path}: NRRD 'byte skip: -1' is not supported")
     if fields.get("encoding", "raw") != "raw":
         raise VolumeError(f"{path}: NRRD encoding {fields['encoding']!r} is not supported (raw only)")
     if len(sizes) != 3:
@@ -121,9 +134,11 @@ def _read_nrrd(path: str) -> np.ndarray:
         dtype = dtype.newbyteorder("<" if fields.get("endian", "little") == "little" else ">")
     if "data file" in fields or "datafile" in fields:
         data_path = os.path.join(os.path.dirname(path), fields.get("data file", fields.get("datafile")))
-        offset = 0
+        offset = skip
     else:
-        data_path, offset = path, head_end + 2
+        if head_end < 0:
+            raise VolumeError(f"{path}: NRRD header without its end (an empty line) in the first 64 KiB")
+        data_path, offset = path, head_end + sep + skip
     shape = tuple(reversed(sizes))  # NRRD lists the fastest axis first: x y z
     need = offset + int(np.prod(shape)) * dtype.itemsize
     if not os.path.exists(data_path) or os.path.getsize(data_path) < need:

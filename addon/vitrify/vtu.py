@@ -78,7 +78,7 @@ def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     with open(path, "rb") as fh:
         data = fh.read()
     start = data.find(b'<AppendedData encoding="raw">')
-    if start < 0 or b'header_type="UInt64"' not in data[:start]:
+    if start < 0 or b'header_type="UInt64"' not in data[:start] or b"compressor=" in data[:start]:
         raise ValueError(f"{path}: not a Vitrify element.vtu (raw appended data with UInt64 headers expected)")
     xml = data[:start].decode("ascii", errors="replace")
     payload = data.index(b"_", start) + 1
@@ -90,8 +90,11 @@ def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         if dtype is None:
             raise ValueError(f"{path}: unsupported data type {vtype} of {name}")
         at = payload + off
-        size = int(np.frombuffer(data, "<u8", 1, at)[0])
-        arrays[name] = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
+        try:
+            size = int(np.frombuffer(data, "<u8", 1, at)[0])
+            arrays[name] = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
+        except ValueError:
+            raise ValueError(f"{path}: array {name} runs past the end of the file (truncated?)") from None
     try:
         points = arrays.pop("Points").reshape(-1, 3)
         tets = arrays.pop("connectivity").reshape(-1, 4)
@@ -101,4 +104,9 @@ def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         raise ValueError(f"{path}: missing array {exc}") from None
     if not np.all(types == _VTK_TETRA):
         raise ValueError(f"{path}: only tetrahedra are supported")
+    if len(tets) and (tets.min() < 0 or tets.max() >= len(points)):
+        raise ValueError(f"{path}: a tetrahedron refers to a point beyond the {len(points)} points")
+    for name, values in arrays.items():
+        if len(values) != len(tets):
+            raise ValueError(f"{path}: cell data {name} has {len(values)} values for {len(tets)} cells")
     return points, tets, arrays

@@ -83,7 +83,12 @@ RepairedMesh repair_grain_mesh(const TriMesh& input, const RepairOptions& option
     return out;
   }
   TriMesh m = weld_vertices(input, options.weld_tolerance * diag);
-  r.welded_vertices = static_cast<int>(input.vertices.size()) - static_cast<int>(m.vertices.size());
+  // weld_vertices also drops unreferenced vertices: count only the merged ones.
+  std::vector<char> referenced(input.vertices.size(), 0);
+  for (const Triangle& t : input.triangles)
+    for (std::int32_t v : t) referenced[idx(v)] = 1;
+  const int n_referenced = static_cast<int>(std::count(referenced.begin(), referenced.end(), 1));
+  r.welded_vertices = std::max(0, n_referenced - static_cast<int>(m.vertices.size()));
   r.degenerate_removed = static_cast<int>(input.triangles.size() - m.triangles.size());
 
   // 2. Zero-area and duplicate triangles.
