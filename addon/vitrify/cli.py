@@ -149,6 +149,9 @@ def _generate(args) -> int:
         r = result.report()
         print(f"grains: {r['grains_in_box']} of {r['grains_created']} in the element, "
               f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
+        print(f"bond: {r['bridges']} bridges, bond volume fraction {r['bond_volume_fraction']:.4f} in "
+              f"{len(r['bond_iterations'])} iterations, pores {r['pore_volume_fraction']:.4f}; "
+              f"{r['tetrahedra']} tetrahedra", file=sys.stderr)
         print(f"wrote {', '.join(paths.values())}", file=sys.stderr)
     return EXIT_OK
 
