@@ -16,6 +16,9 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <vector>
 
 #include "vitrify/predicates.h"
 
@@ -340,6 +343,60 @@ double winding_number(const TriMesh& mesh, const Vec3& p) {
     total += 2.0 * std::atan2(num, den);
   }
   return total / (4.0 * kPi);
+}
+
+Vec3 interior_point(const TriMesh& mesh) {
+  if (mesh.triangles.empty()) throw std::invalid_argument("interior_point: empty mesh");
+  const MassProperties mp = mass_properties(mesh);
+  if (winding_number(mesh, mp.centroid) > 0.5) return mp.centroid;
+  // Chords inward from the largest triangles: the first crossing of the ray along
+  // the inward normal is where it leaves the solid again.
+  std::vector<std::size_t> order(mesh.triangles.size());
+  std::iota(order.begin(), order.end(), 0);
+  auto area2 = [&](std::size_t t) {
+    const Triangle& f = mesh.triangles[t];
+    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    return norm2(cross(mesh.vertices[static_cast<std::size_t>(f[1])] - a, mesh.vertices[static_cast<std::size_t>(f[2])] - a));
+  };
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return area2(x) > area2(y); });
+  double best_len = 0;
+  Vec3 best{};
+  for (std::size_t k = 0; k < std::min<std::size_t>(order.size(), 32); ++k) {
+    const Triangle& f = mesh.triangles[order[k]];
+    const Vec3& a = mesh.vertices[static_cast<std::size_t>(f[0])];
+    const Vec3& b = mesh.vertices[static_cast<std::size_t>(f[1])];
+    const Vec3& c = mesh.vertices[static_cast<std::size_t>(f[2])];
+    const Vec3 o = (a + b + c) * (1.0 / 3.0);
+    const Vec3 d = -normalized(cross(b - a, c - a));
+    double t_hit = 1e300;
+    for (std::size_t u = 0; u < mesh.triangles.size(); ++u) {
+      if (u == order[k]) continue;
+      // Moeller-Trumbore.
+      const Triangle& g = mesh.triangles[u];
+      const Vec3& p0 = mesh.vertices[static_cast<std::size_t>(g[0])];
+      const Vec3 e1 = mesh.vertices[static_cast<std::size_t>(g[1])] - p0, e2 = mesh.vertices[static_cast<std::size_t>(g[2])] - p0;
+      const Vec3 h = cross(d, e2);
+      const double det = dot(e1, h);
+      if (std::abs(det) < 1e-300) continue;
+      const Vec3 s = o - p0;
+      const double uu = dot(s, h) / det;
+      if (uu < 0 || uu > 1) continue;
+      const Vec3 q = cross(s, e1);
+      const double vv = dot(d, q) / det;
+      if (vv < 0 || uu + vv > 1) continue;
+      const double t = dot(e2, q) / det;
+      if (t > 0 && t < t_hit) t_hit = t;
+    }
+    if (t_hit < 1e300 && t_hit > best_len) {
+      const Vec3 mid = o + d * (0.5 * t_hit);
+      if (winding_number(mesh, mid) > 0.5) {
+        best_len = t_hit;
+        best = mid;
+      }
+    }
+  }
+  if (!(best_len > 0)) throw std::runtime_error("interior_point: no point inside the mesh found (is it closed and outward?)");
+  return best;
 }
 
 }  // namespace vitrify

@@ -540,3 +540,45 @@ TEST(TrianglesIntersect, SliversAndNearlyCoplanarPairsMatchExactOracle) {
 
 }  // namespace
 }  // namespace vitrify
+
+namespace vitrify {
+namespace {
+
+// A U-shaped prism (non-convex): its centroid lies in the gap between the arms.
+TriMesh u_prism() {
+  const double xy[8][2] = {{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}};
+  TriMesh m;
+  for (int z = 0; z < 2; ++z)
+    for (const auto& p : xy) m.vertices.push_back({p[0], p[1], static_cast<double>(z)});
+  const int cap[6][3] = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {0, 4, 5}, {0, 5, 7}, {5, 6, 7}};
+  for (const auto& t : cap) {
+    m.triangles.push_back({t[0], t[2], t[1]});          // bottom, facing -z
+    m.triangles.push_back({t[0] + 8, t[1] + 8, t[2] + 8});  // top, facing +z
+  }
+  for (int i = 0; i < 8; ++i) {
+    const int j = (i + 1) % 8;
+    m.triangles.push_back({i, j, j + 8});
+    m.triangles.push_back({i, j + 8, i + 8});
+  }
+  return m;
+}
+
+TEST(InteriorPoint, BentGrainWhoseCentroidIsOutside) {
+  const TriMesh u = u_prism();
+  EXPECT_VALID_MESH(u);
+  EXPECT_LT(winding_number(u, mass_properties(u).centroid), 0.5);  // the centroid is in the gap
+  const Vec3 p = interior_point(u);
+  EXPECT_GT(winding_number(u, p), 0.5);
+  EXPECT_GT(std::min({p.z, 1.0 - p.z}), 0.1);  // well inside, not on a face
+}
+
+TEST(InteriorPoint, ConvexGrainGivesItsCentroid) {
+  const TriMesh cube = testing::make_cube(2.0);
+  const Vec3 p = interior_point(cube);
+  EXPECT_NEAR(p.x, 1.0, 1e-12);
+  EXPECT_NEAR(p.y, 1.0, 1e-12);
+  EXPECT_NEAR(p.z, 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace vitrify

@@ -33,4 +33,10 @@ double mesh_surface_distance(const TriMesh& a, const TriMesh& b);
 // outward mesh), by the solid-angle sum of van Oosterom & Strackee.
 double winding_number(const TriMesh& mesh, const Vec3& p);
 
+// A point well inside a closed, outward-oriented mesh, convex or not: the centroid
+// when it is inside (winding number), else the middle of the longest inward chord
+// from the centre of one of the largest triangles. TetGen's region seeds need one
+// (the centroid of a bent grain can lie outside it). Throws if none is found.
+Vec3 interior_point(const TriMesh& mesh);
+
 }  // namespace vitrify
