@@ -96,6 +96,12 @@ def test_presets_and_toml_round_trip(addon, tmp_path):
     s.preset = "paper_left"
     assert bpy.ops.vitrify.load_spec() == {"FINISHED"}
     assert spec_from_props(s) == presets.preset("quick")
+    # A seed the panel cannot hold is refused with the reason; the fields stay.
+    (tmp_path / "big.toml").write_text("seed = 1099511627776\n")
+    s.spec_path = str(tmp_path / "big.toml")
+    with pytest.raises(RuntimeError, match="seed: 1099511627776 is above 2147483647"):
+        bpy.ops.vitrify.load_spec()
+    assert spec_from_props(s) == presets.preset("quick")
 
 
 def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path):

@@ -334,15 +334,10 @@ class VITRIFY_OT_load_spec(bpy.types.Operator):
         s = context.scene.vitrify
         path = bpy.path.abspath(s.spec_path)
         try:
-            spec = load(path)
+            props_from_spec(s, load(path))
         except (SpecError, OSError) as exc:
-            self.report({"ERROR"}, f"Vitrify: {exc}")
+            self.report({"ERROR"}, f"Vitrify: {path}: {exc}")
             return {"CANCELLED"}
-        if spec["seed"] > 2**31 - 1:
-            self.report({"ERROR"}, f"Vitrify: {path}: seed {spec['seed']} is above 2^31 - 1, the largest the panel "
-                                   "holds; run this spec with 'vitrify generate'")
-            return {"CANCELLED"}
-        props_from_spec(s, spec)
         s.preset = "custom"
         return {"FINISHED"}
 

@@ -4,8 +4,6 @@ the cutaway and the figures."""
 
 from __future__ import annotations
 
-import json
-
 import bpy
 
 from .. import __version__
@@ -87,13 +85,14 @@ class VITRIFY_PT_report(bpy.types.Panel):
 
     def draw(self, context):
         from .operators import _active_element
+        from .scene import element_report
 
         coll = _active_element(context)
         col = self.layout.column(align=True)
         if coll is None:
             col.label(text="No element yet")
             return
-        r = json.loads(coll["vitrify_report"])
+        r = element_report(coll)
         col.label(text=coll.name)
         col.label(text=f"Grains in box: {r['grains_in_box']} of {r['grains_created']}")
         col.label(text=f"Grain fraction: {r['grain_volume_fraction']:.4f}")

@@ -101,8 +101,14 @@ def spec_from_props(p) -> dict:
     return validate(out)
 
 
+SEED_MAX = 2**31 - 1  # an IntProperty is 32-bit
+
+
 def props_from_spec(p, spec: dict) -> None:
     spec = validate(spec)
+    if spec["seed"] > SEED_MAX:
+        raise SpecError("seed", f"{spec['seed']} is above {SEED_MAX}, the largest the panel holds; run this spec "
+                                "with 'vitrify generate'")
     for key, f in fields():
         v = _get(spec, key)
         if f.kind == "size":

@@ -155,20 +155,9 @@ def remove_data(items) -> None:
             bpy.data.collections.remove(item)
 
 
-def remove_element(coll: bpy.types.Collection) -> None:
-    """Remove an element's collection with everything in it (its cutaway too)."""
-    for child in list(coll.children):
-        remove_element(child)
-    remove_data(list(coll.objects) + [coll])
-
-
 def elements(scene: bpy.types.Scene | None = None) -> list[bpy.types.Collection]:
     scene = scene or bpy.context.scene
     return [c for c in scene.collection.children if ELEMENT_TAG in c]
-
-
-def element_spec(coll: bpy.types.Collection) -> dict:
-    return json.loads(coll["vitrify_spec"])
 
 
 def element_report(coll: bpy.types.Collection) -> dict:
