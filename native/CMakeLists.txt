@@ -22,6 +22,7 @@ add_library(vitrify_core STATIC
   src/clip.cpp
   src/bounding_sphere.cpp
   src/collision.cpp
+  src/mesh_collision.cpp
   src/grains.cpp
   src/lattice.cpp
   src/arrangement.cpp
@@ -82,6 +83,7 @@ if(VITRIFY_BUILD_TESTS)
     tests/test_tetmesh.cpp
     tests/test_grain_scene.cpp
     tests/test_bond.cpp
+    tests/test_nonconvex.cpp
   )
   target_link_libraries(vitrify_tests PRIVATE vitrify_core vitrify_warnings GTest::gtest_main)
   target_compile_definitions(vitrify_tests PRIVATE VITRIFY_TETGEN_WORKER="$<TARGET_FILE:vitrify_tetgen_worker>")

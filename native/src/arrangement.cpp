@@ -20,6 +20,10 @@ Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& 
   world_.resize(n);
   centre_.resize(n);
   inside_.assign(n, 0.0);
+  if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; })) {
+    trees_.reserve(n);
+    for (const Grain& g : grains) trees_.emplace_back(g.mesh);
+  }
 }
 
 double Arrangement::max_radius(const std::vector<Grain>& grains) {
@@ -59,8 +63,17 @@ bool Arrangement::separated(std::size_t i, const Candidate& c) const {
     if (j == i) return true;
     const double rr = ri + grains_[j].bounding_sphere.radius + gap;
     if (norm2(c.centre - centre_[j]) >= rr * rr) return true;  // bounding spheres apart
-    return separated_by(c.world.data(), c.world.size(), world_[j].data(), world_[j].size(), gap);
+    return pair_separated(i, c, j);
   });
+}
+
+bool Arrangement::pair_separated(std::size_t i, const Candidate& c, std::size_t j) const {
+  const double gap = params_.min_gap;
+  const bool hulls = separated_by(c.world.data(), c.world.size(), world_[j].data(), world_[j].size(), gap);
+  if (hulls || (grains_[i].convex && grains_[j].convex)) return hulls;
+  const PosedMesh a{&trees_[i], &grains_[i].mesh.triangles, c.world.data(), c.pose};
+  const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, world_[j].data(), poses_[j]};
+  return surfaces_separated_by(a, b, gap);
 }
 
 bool Arrangement::clear_of_faces(std::size_t i, const Candidate& c) const {

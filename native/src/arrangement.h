@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "spatial_grid.h"
+#include "vitrify/mesh_collision.h"
 #include "vitrify/grains.h"
 #include "vitrify/packing.h"
 
@@ -27,7 +28,9 @@ class Arrangement {
   void place(std::size_t i, const Pose& pose);  // initial placement
   void commit(std::size_t i, Candidate& c, double volume_inside);
 
-  // At least min_gap from every other grain (exact for convex grains: GJK).
+  // At least min_gap from every other grain. GJK on the vertices decides for convex
+  // pairs; it also proves separation of any pair whose hulls keep the gap. The other
+  // pairs with a non-convex grain are decided triangle by triangle (mesh_collision.h).
   bool separated(std::size_t i, const Candidate& c) const;
   // Along each axis the grain's extent ends at least min_gap away from both box
   // face planes, on either side: it is clear of a face or crosses it by at least the
@@ -52,7 +55,9 @@ class Arrangement {
  private:
   const std::vector<Grain>& grains_;
   const PackingParams& params_;
+  bool pair_separated(std::size_t i, const Candidate& c, std::size_t j) const;
   SpatialGrid grid_;
+  std::vector<SphereTree> trees_;  // per grain, only when some grain is non-convex
   std::vector<Pose> poses_;
   std::vector<std::vector<Vec3>> world_;
   std::vector<Vec3> centre_;

@@ -120,6 +120,46 @@ struct ProfileCells {
   std::vector<double> depth;  // (d(t) - d_t) / d(t): how far inside the profile
 };
 
+// The paper's Fig. 12: seeding from the cylinder and growing by neighbours keeps
+// bond out of grain dents only as long as the cylinder's pore cells are one piece.
+// A deep dent the cylinder passes through (the axis leaves a non-convex grain into
+// the dent and re-enters it before its last exit) would be an isle of seeds. Keep
+// only the face-connected piece of the seeds at the gap between the grains, the one
+// with the seed nearest the middle of [x_i, x_j]; the flood fill then reaches
+// only what is connected to the bridge. For convex grains the seeds are one piece
+// (or pieces the flood fill joins again).
+void keep_gap_component(const TetMesh& m, const BondTopology& T, const Bridge& b, std::vector<std::int32_t>& seeds,
+                        std::unordered_map<std::int32_t, double>& seen) {
+  if (seeds.size() < 2) return;
+  const Vec3 middle = (b.xi + b.xj) * 0.5;
+  std::size_t start = 0;
+  double best = 1e300;
+  for (std::size_t k = 0; k < seeds.size(); ++k) {
+    const double d2 = norm2(T.centroid[static_cast<std::size_t>(seeds[k])] - middle);
+    if (d2 < best) { best = d2; start = k; }  // seeds are sorted: ties go to the lowest cell
+  }
+  std::unordered_map<std::int32_t, bool> reached;  // seed -> reached from start
+  for (std::int32_t c : seeds) reached.emplace(c, false);
+  std::vector<std::int32_t> stack{seeds[start]};
+  reached[seeds[start]] = true;
+  while (!stack.empty()) {
+    const std::int32_t c = stack.back();
+    stack.pop_back();
+    for (std::int32_t nb : m.neighbours[static_cast<std::size_t>(c)]) {
+      auto it = reached.find(nb);
+      if (it == reached.end() || it->second) continue;
+      it->second = true;
+      stack.push_back(nb);
+    }
+  }
+  std::vector<std::int32_t> kept;
+  for (std::int32_t c : seeds) {
+    if (reached.at(c)) kept.push_back(c);
+    else seen.erase(c);
+  }
+  seeds = std::move(kept);
+}
+
 // Section 3.6: cells of bridge b. Seeds are pore cells inside the cylinder of radius
 // r_cyl = min d(t) with t in [0, 1]; from them a flood fill over face neighbours
 // adds pore cells whose centre lies inside the profile (eq. 19).
@@ -141,6 +181,7 @@ ProfileCells profile_cells(const TetMesh& m, const BondTopology& T, const Bridge
     frontier.push_back(cell);
   });
   std::sort(frontier.begin(), frontier.end());  // deterministic order
+  keep_gap_component(m, T, b, frontier, seen);
   // Flood fill: each round, the neighbours of the current outer cells.
   while (!frontier.empty()) {
     std::vector<std::int32_t> next;
@@ -372,7 +413,8 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   for (const ElementGrain& eg : element.grains) {
     const std::size_t i = index_of_id.at(eg.id);
     ids.push_back(eg.id);
-    centres.push_back(poses[i].translation);  // the grain's centroid (its local origin)
+    // c_i of eq. 1: the centroid, or a point inside a bent grain (Grain::centre).
+    centres.push_back(poses[i].apply(grains[i].centre));
     world.push_back(grains[i].mesh.transformed(poses[i]));
     radius.push_back(grains[i].bounding_sphere.radius);
   }

@@ -114,14 +114,61 @@ std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<
 
 namespace {
 
+// Whether the point at parameter s of the axis lies inside the grain whose crossings
+// (along the same axis, from its own centre, which is inside it) are given: inside
+// until the first leaving crossing, then per the last crossing before s. Robust to
+// crossings listed twice at an edge, unlike a parity count.
+bool inside_at(const std::vector<AxisCrossing>& crossings, double s) {
+  bool inside = true;
+  for (const AxisCrossing& c : crossings) {
+    if (c.s > s) break;
+    inside = !c.leaving;
+  }
+  return inside;
+}
+
+// Eqs. 3-4 for grains that may be non-convex: along the axis from c_i to c_j, the
+// point x_i where it leaves grain i for the last time before it enters grain j at
+// x_j, i.e. the first leaving crossing of i directly followed by an entering one
+// of j. For convex grains that is the only exit of each grain; for a grain the axis
+// leaves into a dent and re-enters, it skips the dent (paper, Fig. 12). `cross_i`
+// and `cross_j` are both along c_i -> c_j. False if there is no such pair.
+bool axis_gap(const std::vector<AxisCrossing>& cross_i, const std::vector<AxisCrossing>& cross_j, AxisCrossing& xi,
+              AxisCrossing& xj) {
+  std::size_t a = 0, b = 0;
+  const AxisCrossing* last_i_leaving = nullptr;  // the latest event so far, if it is an exit of grain i
+  while (a < cross_i.size() || b < cross_j.size()) {
+    const bool take_i = b == cross_j.size() || (a < cross_i.size() && cross_i[a].s <= cross_j[b].s);
+    if (take_i) {
+      const AxisCrossing& c = cross_i[a++];
+      last_i_leaving = c.leaving ? &c : nullptr;
+    } else {
+      const AxisCrossing& c = cross_j[b++];
+      if (!c.leaving && last_i_leaving) {
+        xi = *last_i_leaving;
+        xj = c;
+        return true;
+      }
+      last_i_leaving = nullptr;
+    }
+  }
+  return false;
+}
+
 // Eq. 5 and the radius search: circle centres c_c = c + (c / n_c)(x - c) for
 // c = 0 .. n_c - 1 between the grain centre and the axis exit; the position whose
-// largest admissible circle (eqs. 6-12) is largest gives the end circle.
-void end_circle(const GrainScene& scene, std::size_t k, const Vec3& centre, const Vec3& exit, const Vec3& normal,
-                double r_max, int positions, bool plain, Vec3& circle, double& radius) {
+// largest admissible circle (eqs. 6-12) is largest gives the end circle. Positions
+// in a dent of a non-convex grain, outside it, are skipped: a circle there would
+// measure the pore. `s_exit` is the exit's parameter along the grain's own
+// crossings (from its centre).
+void end_circle(const GrainScene& scene, std::size_t k, const Vec3& centre, const Vec3& exit, double s_exit,
+                const std::vector<AxisCrossing>& own, const Vec3& normal, double r_max, int positions, bool plain,
+                Vec3& circle, double& radius) {
   radius = -1.0;
   for (int c = 0; c < positions; ++c) {
-    const Vec3 p = centre + (exit - centre) * (static_cast<double>(c) / positions);
+    const double frac = static_cast<double>(c) / positions;
+    if (!inside_at(own, frac * s_exit)) continue;
+    const Vec3 p = centre + (exit - centre) * frac;
     const double r = plain ? circle_clearance_plain(scene.grain(k), p, normal, r_max)
                                : scene.circle_clearance(k, p, normal, r_max);
     if (r > radius) {
@@ -150,20 +197,32 @@ double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, c
     const std::size_t ki = index_of.at(static_cast<std::size_t>(b.grain_i));
     const std::size_t kj = index_of.at(static_cast<std::size_t>(b.grain_j));
     const auto q0 = std::chrono::steady_clock::now();
-    // Eq. 2: the axis from c_i to c_j; eqs. 3-4: where it leaves each grain.
-    const AxisHit hi = plain_for(ki) ? axis_exit_plain(scene.grain(ki), b.ci, b.cj) : scene.axis_exit(ki, b.ci, b.cj);
-    const AxisHit hj = plain_for(kj) ? axis_exit_plain(scene.grain(kj), b.cj, b.ci) : scene.axis_exit(kj, b.cj, b.ci);
-    if (!hi.hit || !hj.hit)
+    // Eq. 2: the axis from c_i to c_j; eqs. 3-4: where it leaves each grain, the
+    // crossings of both grains along the axis (axis_gap).
+    auto crossings = [&](std::size_t k, const Vec3& p, const Vec3& q) {
+      return plain_for(k) ? axis_crossings_plain(scene.grain(k), p, q) : scene.axis_crossings(k, p, q);
+    };
+    const std::vector<AxisCrossing> from_i = crossings(ki, b.ci, b.cj), from_j = crossings(kj, b.cj, b.ci);
+    std::vector<AxisCrossing> j_along_i = from_j;  // grain j's crossings seen from c_i
+    for (AxisCrossing& c : j_along_i) {
+      c.s = 1.0 - c.s;
+      c.leaving = !c.leaving;  // leaving j toward c_i is entering it from c_i
+    }
+    std::reverse(j_along_i.begin(), j_along_i.end());
+    AxisCrossing hi, hj;
+    if (!axis_gap(from_i, j_along_i, hi, hj))
       throw std::runtime_error("bond: the axis between grains " + std::to_string(b.grain_i) + " and " +
-                               std::to_string(b.grain_j) + " does not leave a grain (centre outside it?)");
+                               std::to_string(b.grain_j) + " does not pass from one grain into the other");
     b.xi = hi.point;
     b.xj = hj.point;
     const Vec3 axis = normalized(b.cj - b.ci);  // the circles' plane normal (eq. 6)
     Vec3 u, w;
     orthonormal_basis(axis, u, w);
     b.normal = u;
-    end_circle(scene, ki, b.ci, b.xi, axis, bounding_radius[ki], params.circle_positions, plain_for(ki), b.circle_i, b.ri);
-    end_circle(scene, kj, b.cj, b.xj, axis, bounding_radius[kj], params.circle_positions, plain_for(kj), b.circle_j, b.rj);
+    end_circle(scene, ki, b.ci, b.xi, hi.s, from_i, axis, bounding_radius[ki], params.circle_positions, plain_for(ki),
+               b.circle_i, b.ri);
+    end_circle(scene, kj, b.cj, b.xj, 1.0 - hj.s, from_j, axis, bounding_radius[kj], params.circle_positions,
+               plain_for(kj), b.circle_j, b.rj);
     query_time[n] = std::chrono::duration<double>(std::chrono::steady_clock::now() - q0).count();
     if (params.skip_occluded) {
       // The axis and eight lines on the neck cylinder (radius r_m of eq. 13) from

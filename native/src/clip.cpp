@@ -52,7 +52,9 @@ void triangulate_polygon(const std::vector<Vec2>& pts, const std::vector<std::in
       for (std::size_t k = 0; k < n && !contains; ++k) {
         if (k == i || k == (i + n - 1) % n || k == (i + 1) % n) continue;
         const Vec2& p = pts[r[k]];
-        if ((p.x == a.x && p.y == a.y) || (p.x == c.x && p.y == c.y)) continue;
+        // Copies of the ear's own corners (a hole's bridge walks two vertices twice)
+        // do not block it.
+        if ((p.x == a.x && p.y == a.y) || (p.x == b.x && p.y == b.y) || (p.x == c.x && p.y == c.y)) continue;
         contains = point_in_triangle2(p, a, b, c, area_eps);
       }
       if (contains) continue;
@@ -84,6 +86,68 @@ bool star_shaped_ccw(const std::vector<Vec2>& p) {
     if (!(c > 1e-13 * std::hypot(a.x, a.y) * std::hypot(b.x, b.y))) return false;
   }
   return true;
+}
+
+// Twice the signed area (positive for counter-clockwise).
+double polygon_area2(const std::vector<Vec2>& p) {
+  double a = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const Vec2& x = p[k];
+    const Vec2& y = p[(k + 1) % p.size()];
+    a += (x.x - p[0].x) * (y.y - p[0].y) - (y.x - p[0].x) * (x.y - p[0].y);
+  }
+  return a;
+}
+
+// Proper crossing of segments ab and cd (touching at an end point does not count).
+bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+  const double d1 = cross2(a, b, c), d2 = cross2(a, b, d), d3 = cross2(c, d, a), d4 = cross2(c, d, b);
+  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+// Joins hole loop h (clockwise) into the loop o around it: from the hole's rightmost
+// vertex M to the nearest vertex P of o that it sees (the segment MP crosses no
+// edge of any loop and runs inside o), the polygon becomes ... P, M, (around the
+// hole), M, P, ... .
+void bridge_hole(std::vector<std::int32_t>& o_ids, std::vector<Vec2>& o_pts, const std::vector<std::int32_t>& h_ids,
+                 const std::vector<Vec2>& h_pts, const std::vector<std::vector<Vec2>>& others) {
+  std::size_t m = 0;
+  for (std::size_t k = 1; k < h_pts.size(); ++k)
+    if (h_pts[k].x > h_pts[m].x || (h_pts[k].x == h_pts[m].x && h_pts[k].y < h_pts[m].y)) m = k;
+  const Vec2 M = h_pts[m];
+  std::vector<std::size_t> order(o_pts.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  auto d2 = [&](std::size_t k) { return (o_pts[k].x - M.x) * (o_pts[k].x - M.x) + (o_pts[k].y - M.y) * (o_pts[k].y - M.y); };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d2(a) < d2(b); });
+  auto visible = [&](const Vec2& P) {
+    auto crosses = [&](const std::vector<Vec2>& loop) {
+      for (std::size_t k = 0; k < loop.size(); ++k)
+        if (segments_cross(M, P, loop[k], loop[(k + 1) % loop.size()])) return true;
+      return false;
+    };
+    if (crosses(o_pts) || crosses(h_pts)) return false;
+    for (const auto& loop : others)
+      if (crosses(loop)) return false;
+    // The bridge's middle must lie inside o and outside the hole.
+    const Vec2 mid{0.5 * (M.x + P.x), 0.5 * (M.y + P.y)};
+    return point_in_polygon2(mid, o_pts) && !point_in_polygon2(mid, h_pts);
+  };
+  for (std::size_t k : order) {
+    if (!visible(o_pts[k])) continue;
+    std::vector<std::int32_t> ids(o_ids.begin(), o_ids.begin() + static_cast<std::ptrdiff_t>(k) + 1);
+    std::vector<Vec2> pts(o_pts.begin(), o_pts.begin() + static_cast<std::ptrdiff_t>(k) + 1);
+    for (std::size_t j = 0; j <= h_pts.size(); ++j) {
+      const std::size_t idx = (m + j) % h_pts.size();
+      ids.push_back(h_ids[idx]);
+      pts.push_back(h_pts[idx]);
+    }
+    ids.insert(ids.end(), o_ids.begin() + static_cast<std::ptrdiff_t>(k), o_ids.end());
+    pts.insert(pts.end(), o_pts.begin() + static_cast<std::ptrdiff_t>(k), o_pts.end());
+    o_ids = std::move(ids);
+    o_pts = std::move(pts);
+    return;
+  }
+  throw std::runtime_error("clip: no bridge from a hole of a cap to the loop around it");
 }
 
 constexpr double kMinRelativeSnap = 1e-6;
@@ -251,11 +315,42 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap, const
     for (auto id : loop) p.push_back(project(id));
     loops2d.push_back(std::move(p));
   }
-  for (std::size_t i = 0; i < loops.size(); ++i)
-    for (std::size_t j = 0; j < loops.size(); ++j)
-      if (i != j && point_in_polygon2(loops2d[i][0], loops2d[j]))
-        throw std::runtime_error("clip: cap with a hole (nested cut loops) is not supported yet");
+  // A non-convex mesh can leave a cap with holes: loops winding clockwise (negative
+  // area) inside a counter-clockwise one. Each hole is joined to the loop around it
+  // by a bridge edge (to a vertex both can see), which makes one simple polygon
+  // with the bridge walked twice; ear clipping then triangulates it.
+  std::vector<double> area(loops2d.size());
+  for (std::size_t i = 0; i < loops2d.size(); ++i) area[i] = polygon_area2(loops2d[i]);
+  std::vector<std::vector<std::size_t>> holes_of(loops.size());
+  for (std::size_t h = 0; h < loops.size(); ++h) {
+    if (area[h] >= 0) continue;
+    std::size_t parent = loops.size();
+    for (std::size_t o = 0; o < loops.size(); ++o)
+      if (area[o] > 0 && point_in_polygon2(loops2d[h][0], loops2d[o]) &&
+          (parent == loops.size() || area[o] < area[parent]))
+        parent = o;
+    if (parent == loops.size()) throw std::runtime_error("clip: cap loop winds the wrong way and lies in no other loop");
+    holes_of[parent].push_back(h);
+  }
+  for (std::size_t o = 0; o < loops.size(); ++o) {
+    if (holes_of[o].empty()) continue;
+    // Holes with the rightmost vertex first (the order of the classic bridging
+    // algorithm, so that later bridges never cross earlier ones).
+    auto right = [&](std::size_t h) {
+      double x = -1e300;
+      for (const Vec2& q : loops2d[h]) x = std::max(x, q.x);
+      return x;
+    };
+    std::sort(holes_of[o].begin(), holes_of[o].end(), [&](std::size_t a, std::size_t b) { return right(a) > right(b); });
+    for (std::size_t h : holes_of[o]) {
+      std::vector<std::vector<Vec2>> others;  // every edge a bridge must not cross
+      for (std::size_t k = 0; k < loops.size(); ++k)
+        if (k != h) others.push_back(loops2d[k]);
+      bridge_hole(loops[o], loops2d[o], loops[h], loops2d[h], others);
+    }
+  }
   for (std::size_t i = 0; i < loops.size(); ++i) {
+    if (area[i] < 0) continue;  // a hole, now part of the loop around it
     // Work relative to the loop's area centroid: smaller coordinates for the
     // orientation tests, and a fan centre that stays well inside a convex cap even
     // when cut points cluster at one corner (a vertex average would be pulled there).

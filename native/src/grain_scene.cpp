@@ -78,6 +78,53 @@ AxisHit axis_exit_plain(const TriMesh& grain, const Vec3& ci, const Vec3& cj) {
   return best;
 }
 
+namespace {
+
+// A crossing of the segment p -> p + dir with triangle (p1, p2, p3), by eq. 3's
+// scalars for either orientation: all nonpositive (leaving, as in axis_crosses) or
+// all nonnegative (entering).
+bool segment_crossing(const Vec3& p, const Vec3& dir, const Vec3& p1, const Vec3& p2, const Vec3& p3, AxisCrossing& c) {
+  const double u = dot(dir, cross(p3 - p, p2 - p));
+  const double v = dot(dir, cross(p1 - p, p3 - p));
+  const double w = dot(dir, cross(p2 - p, p1 - p));
+  const double sum = u + v + w;
+  const bool leaving = u <= 0 && v <= 0 && w <= 0 && sum < 0;
+  const bool entering = u >= 0 && v >= 0 && w >= 0 && sum > 0;
+  if (!leaving && !entering) return false;
+  const Vec3 x = (p1 * u + p2 * v + p3 * w) / sum;
+  const double s = dot(x - p, dir) / norm2(dir);
+  if (s < 0 || s > 1) return false;
+  c.s = s;
+  c.leaving = leaving;
+  c.point = x;
+  return true;
+}
+
+void sort_crossings(std::vector<AxisCrossing>& v) {
+  std::sort(v.begin(), v.end(), [](const AxisCrossing& a, const AxisCrossing& b) {
+    return a.s != b.s ? a.s < b.s : a.triangle < b.triangle;
+  });
+}
+
+}  // namespace
+
+std::vector<AxisCrossing> axis_crossings_plain(const TriMesh& grain, const Vec3& p, const Vec3& q) {
+  std::vector<AxisCrossing> out;
+  const Vec3 dir = q - p;
+  if (!(norm2(dir) > 0)) return out;
+  for (std::size_t f = 0; f < grain.triangles.size(); ++f) {
+    const Triangle& t = grain.triangles[f];
+    AxisCrossing c;
+    if (!segment_crossing(p, dir, grain.vertices[static_cast<std::size_t>(t[0])],
+                          grain.vertices[static_cast<std::size_t>(t[1])], grain.vertices[static_cast<std::size_t>(t[2])], c))
+      continue;
+    c.triangle = static_cast<std::int32_t>(f);
+    out.push_back(c);
+  }
+  sort_crossings(out);
+  return out;
+}
+
 double circle_clearance_plain(const TriMesh& grain, const Vec3& c, const Vec3& n, double r_max) {
   double r = r_max;
   for (const Triangle& t : grain.triangles)
@@ -110,6 +157,23 @@ void only_this_grain(const RTCFilterFunctionNArguments* args) {
   for (unsigned int i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
     if (RTCHitN_geomID(args->hit, args->N, i) != ctx->geometry) args->valid[i] = 0;
+  }
+}
+
+// Ray context that records every hit on one geometry and rejects it, so that the
+// traversal goes on to the next.
+struct AllHitsContext {
+  RTCIntersectContext base;
+  unsigned int geometry;
+  std::vector<unsigned>* prims;
+};
+
+void record_hits(const RTCFilterFunctionNArguments* args) {
+  const auto* ctx = reinterpret_cast<const AllHitsContext*>(args->context);
+  for (unsigned int i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    if (RTCHitN_geomID(args->hit, args->N, i) == ctx->geometry) ctx->prims->push_back(RTCHitN_primID(args->hit, args->N, i));
+    args->valid[i] = 0;
   }
 }
 
@@ -230,6 +294,51 @@ AxisHit GrainScene::axis_exit(std::size_t k, const Vec3& ci, const Vec3& cj) con
   out.hit = true;
   out.point = x;
   out.triangle = static_cast<std::int32_t>(rh.hit.primID);
+  return out;
+}
+
+std::vector<AxisCrossing> GrainScene::axis_crossings(std::size_t k, const Vec3& p, const Vec3& q) const {
+  std::vector<AxisCrossing> out;
+  const Vec3 dir = q - p;
+  const double len = norm(dir);
+  if (!(len > 0)) return out;
+  std::vector<unsigned> prims;
+  AllHitsContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  ctx.base.filter = record_hits;
+  ctx.geometry = static_cast<unsigned>(k);
+  ctx.prims = &prims;
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(p.x);
+  rh.ray.org_y = static_cast<float>(p.y);
+  rh.ray.org_z = static_cast<float>(p.z);
+  rh.ray.dir_x = static_cast<float>(dir.x / len);
+  rh.ray.dir_y = static_cast<float>(dir.y / len);
+  rh.ray.dir_z = static_cast<float>(dir.z / len);
+  // A little beyond both ends (float rounding); the double test below trims to [0, 1].
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = static_cast<float>(len * (1 + 1e-5));
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0.0f;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx.base, &rh);
+  std::sort(prims.begin(), prims.end());
+  prims.erase(std::unique(prims.begin(), prims.end()), prims.end());
+  // Each triangle Embree hit (in float, watertight) is decided again in double by
+  // eq. 3, as the plain loop does; near an edge the neighbour's test takes it.
+  const TriMesh& m = grains_[k];
+  for (unsigned f : prims) {
+    const Triangle& t = m.triangles[f];
+    AxisCrossing c;
+    if (!segment_crossing(p, dir, m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                          m.vertices[static_cast<std::size_t>(t[2])], c))
+      continue;
+    c.triangle = static_cast<std::int32_t>(f);
+    out.push_back(c);
+  }
+  sort_crossings(out);
   return out;
 }
 

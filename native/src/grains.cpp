@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "vitrify/clip.h"
+#include "vitrify/distance.h"
 #include "vitrify/hull.h"
 #include "vitrify/parallel.h"
 #include "vitrify/random.h"
@@ -38,6 +39,8 @@ std::vector<Vec3> platonic_vertices(GrainShape shape) {
         }
       break;
     }
+    case GrainShape::Mesh:
+      throw std::invalid_argument("a mesh grain has no platonic solid");
   }
   for (Vec3& p : v) p = normalized(p);
   return v;
@@ -101,6 +104,7 @@ const char* shape_name(GrainShape shape) {
     case GrainShape::Octahedron: return "octahedron";
     case GrainShape::Hexahedron: return "hexahedron";
     case GrainShape::Icosahedron: return "icosahedron";
+    case GrainShape::Mesh: return "mesh";
   }
   return "?";
 }
@@ -225,6 +229,7 @@ TriMesh hull_without_small_features(std::vector<Vec3> points, double min_feature
 Grain make_grain(GrainShape shape, double size, const GrainRandomization& rz, std::uint64_t seed, int id) {
   validate(rz);
   if (!(size > 0)) throw std::invalid_argument("grain size must be > 0");
+  if (shape == GrainShape::Mesh) throw std::invalid_argument("make_grain: 'mesh' grains come from grain_from_mesh");
   Rng rng(seed, Stream::Grains, static_cast<std::uint64_t>(id), 2);
   const SolidData& solid = solid_data(shape);
   const std::vector<Vec3>& base = solid.vertices;
@@ -306,6 +311,80 @@ std::vector<Grain> make_grains(const GrainParams& params, std::uint64_t seed, in
     if (std::this_thread::get_id() == caller)
       report.report(static_cast<double>(finished) / static_cast<double>(grains.size()));
   });
+  report.report(1.0);
+  return grains;
+}
+
+Grain grain_from_mesh(const TriMesh& mesh, double scale, int id) {
+  if (!(scale > 0)) throw std::invalid_argument("grain_from_mesh: scale must be > 0");
+  const MassProperties mp = mass_properties(mesh);
+  if (!(mp.volume > 0))
+    throw std::invalid_argument("grain_from_mesh: grain " + std::to_string(id) + " has no positive volume");
+  TriMesh m = mesh;
+  m.translate(-mp.centroid);
+  m.scale(scale);
+  Grain g;
+  g.id = id;
+  g.shape = GrainShape::Mesh;
+  g.volume = mp.volume * scale * scale * scale;
+  const TriMesh hull = convex_hull(m.vertices);
+  g.size = sieve_size(hull);  // of the hull: a sieve sees only that
+  g.convex = signed_volume(hull) - g.volume <= 1e-9 * g.volume;
+  // The mean width (a convex measure) of the hull: what a caliper sees.
+  g.mean_width = mean_width(hull);
+  g.bounding_sphere = min_enclosing_sphere(m.vertices);
+  g.centre = g.convex ? Vec3{} : interior_point(m);
+  g.mesh = std::move(m);
+  return g;
+}
+
+std::vector<int> draw_from_library(int library_size, int count, std::uint64_t seed) {
+  if (library_size < 1) throw std::invalid_argument("grain library is empty");
+  if (count < 1) throw std::invalid_argument("grain count must be >= 1");
+  std::vector<int> out;
+  out.reserve(static_cast<std::size_t>(count));
+  std::vector<int> perm(static_cast<std::size_t>(library_size));
+  for (std::uint64_t round = 0; static_cast<int>(out.size()) < count; ++round) {
+    // Fisher-Yates, one stream per round, so the first library_size draws do not
+    // depend on how many are asked for.
+    for (int k = 0; k < library_size; ++k) perm[static_cast<std::size_t>(k)] = k;
+    Rng rng(seed, Stream::Library, round);
+    for (int k = library_size - 1; k > 0; --k)
+      std::swap(perm[static_cast<std::size_t>(k)], perm[rng.below(static_cast<std::uint64_t>(k) + 1)]);
+    for (int k = 0; k < library_size && static_cast<int>(out.size()) < count; ++k) out.push_back(perm[static_cast<std::size_t>(k)]);
+  }
+  return out;
+}
+
+std::vector<Grain> grains_from_meshes(const std::vector<TriMesh>& meshes, double nominal_size, int threads,
+                                      const ProgressCallback& progress) {
+  if (meshes.empty()) throw std::invalid_argument("no grain meshes");
+  if (!(nominal_size > 0)) throw std::invalid_argument("grain size must be > 0");
+  Progress report(progress, "grains");
+  const std::thread::id caller = std::this_thread::get_id();
+  // Pass 1: sizes at scale 1; pass 2: the common factor. The sieve size scales
+  // linearly, so the second pass only rescales.
+  std::vector<Grain> grains(meshes.size());
+  std::atomic<std::size_t> done{0};
+  parallel_for(meshes.size(), threads, [&](std::size_t i) {
+    grains[i] = grain_from_mesh(meshes[i], 1.0, static_cast<int>(i));
+    const std::size_t finished = ++done;
+    if (std::this_thread::get_id() == caller)
+      report.report(static_cast<double>(finished) / static_cast<double>(meshes.size()));
+  });
+  double mean = 0;
+  for (const Grain& g : grains) mean += g.size;
+  mean /= static_cast<double>(grains.size());
+  const double s = kMeanSieveOfNominalSize * nominal_size / mean;
+  for (Grain& g : grains) {
+    g.mesh.scale(s);
+    g.volume *= s * s * s;
+    g.size *= s;
+    g.mean_width *= s;
+    g.bounding_sphere.center = g.bounding_sphere.center * s;
+    g.bounding_sphere.radius *= s;
+    g.centre = g.centre * s;
+  }
   report.report(1.0);
   return grains;
 }

@@ -138,9 +138,11 @@ Plc element_plc(const Element& e) {
         caps[static_cast<std::size_t>(tag)].push_back(std::move(ring));
       }
     }
-    // Region seed: a point inside the grain piece (its centroid when that is inside;
-    // a bent, non-convex piece needs another).
-    plc.regions.push_back({interior_point(g.mesh), static_cast<double>(g.id) + 1.0});
+    // Region seeds: a point inside each piece of the grain (a non-convex grain cut by
+    // the box can leave several; a region without a seed would not get the grain's
+    // attribute). Its centroid when that is inside; a bent piece needs another.
+    for (const TriMesh& piece : connected_pieces(g.mesh))
+      plc.regions.push_back({interior_point(piece), static_cast<double>(g.id) + 1.0});
   }
   for (int c = 0; c < 8; ++c)
     boundary_point({c & 1 ? box.hi.x : box.lo.x, c & 2 ? box.hi.y : box.lo.y, c & 4 ? box.hi.z : box.lo.z});

@@ -122,4 +122,50 @@ MassProperties mass_properties(const TriMesh& mesh) {
   return mp;
 }
 
+std::vector<TriMesh> connected_pieces(const TriMesh& mesh) {
+  // Union-find over vertices joined by triangles.
+  std::vector<std::int32_t> parent(mesh.vertices.size());
+  for (std::size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<std::int32_t>(v);
+  auto root = [&](std::int32_t v) {
+    while (parent[static_cast<std::size_t>(v)] != v) {
+      parent[static_cast<std::size_t>(v)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+      v = parent[static_cast<std::size_t>(v)];
+    }
+    return v;
+  };
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 1; k < 3; ++k) {
+      const std::int32_t a = root(t[0]), b = root(t[static_cast<std::size_t>(k)]);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  // Pieces in order of their lowest vertex; vertices renumbered in input order.
+  std::map<std::int32_t, std::size_t> piece_of_root;
+  std::vector<TriMesh> pieces;
+  std::vector<std::int32_t> local(mesh.vertices.size(), -1);
+  for (const Triangle& t : mesh.triangles) {
+    const std::int32_t r = root(t[0]);
+    auto it = piece_of_root.find(r);
+    if (it == piece_of_root.end()) {
+      it = piece_of_root.emplace(r, pieces.size()).first;
+      pieces.emplace_back();
+    }
+    TriMesh& p = pieces[it->second];
+    Triangle out{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      auto& l = local[static_cast<std::size_t>(t[k])];
+      if (l < 0) {
+        l = static_cast<std::int32_t>(p.vertices.size());
+        p.vertices.push_back(mesh.vertices[static_cast<std::size_t>(t[k])]);
+      }
+      out[k] = l;
+    }
+    p.triangles.push_back(out);
+  }
+  std::sort(pieces.begin(), pieces.end(), [](const TriMesh& a, const TriMesh& b) {
+    const Vec3 &x = a.vertices.front(), &y = b.vertices.front();
+    return x.x != y.x ? x.x < y.x : (x.y != y.y ? x.y < y.y : x.z < y.z);
+  });
+  return pieces;
+}
+
 }  // namespace vitrify

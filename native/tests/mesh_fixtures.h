@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -63,6 +64,39 @@ inline TriMesh make_uv_sphere(double r, int rings, int segments, const Vec3& c =
     }
   for (int j = 0; j < segments; ++j)
     m.triangles.push_back({south, ring(rings - 1, j + 1), ring(rings - 1, j)});
+  return m;
+}
+
+// A lumpy, non-convex sphere: the UV sphere with its radius modulated by
+// 1 + amplitude * sin(3 theta) cos(2 phi + phase), like a rounded sand grain with dents.
+inline TriMesh make_lumpy_sphere(double r, double amplitude, double phase = 0.0, int rings = 12, int segments = 16) {
+  TriMesh m = make_uv_sphere(1.0, rings, segments);
+  for (Vec3& v : m.vertices) {
+    const double th = std::acos(std::max(-1.0, std::min(1.0, v.z)));
+    const double ph = std::atan2(v.y, v.x);
+    v = v * (r * (1.0 + amplitude * std::sin(3 * th) * std::cos(2 * ph + phase)));
+  }
+  return m;
+}
+
+// A U-shaped prism of height `unit` (non-convex): arms x in [0, u] and [2u, 3u] for
+// y in [u, 3u] on a base y in [0, u]; the slot between the arms is a dent, and the
+// centroid lies in it.
+inline TriMesh make_u_prism(double unit = 1.0) {
+  const double xy[8][2] = {{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}};
+  TriMesh m;
+  for (int z = 0; z < 2; ++z)
+    for (const auto& p : xy) m.vertices.push_back(Vec3{p[0], p[1], static_cast<double>(z)} * unit);
+  const int cap[6][3] = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {0, 4, 5}, {0, 5, 7}, {5, 6, 7}};
+  for (const auto& t : cap) {
+    m.triangles.push_back({t[0], t[2], t[1]});              // bottom, facing -z
+    m.triangles.push_back({t[0] + 8, t[1] + 8, t[2] + 8});  // top, facing +z
+  }
+  for (int i = 0; i < 8; ++i) {
+    const int j = (i + 1) % 8;
+    m.triangles.push_back({i, j, j + 8});
+    m.triangles.push_back({i, j + 8, i + 8});
+  }
   return m;
 }
 

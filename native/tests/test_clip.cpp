@@ -42,6 +42,51 @@ TEST(ClipMesh, ComplementaryHalvesSumToTotal) {
   }
 }
 
+// A torus about z (genus 1): a plane z = c with |c| < r cuts it in an annulus, a cap
+// with a hole.
+TriMesh torus(double R, double r, int nu, int nv) {
+  TriMesh m;
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const double u = 2 * kPi * i / nu, v = 2 * kPi * (j + 0.5) / nv;
+      m.vertices.push_back({(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+    }
+  auto id = [&](int i, int j) { return ((i + nu) % nu) * nv + (j + nv) % nv; };
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+TEST(ClipMesh, CapWithAHoleIsBridged) {
+  const TriMesh t = torus(3.0, 1.0, 32, 16);
+  ASSERT_VALID_MESH(t);
+  const double total = signed_volume(t);
+  // The vertex rings sit at v = (j + 1/2) 2 pi / 16, symmetric about z = 0: the
+  // plane through the middle halves the polyhedron exactly.
+  const ClipResult half = clip_mesh(t, {{0, 0, 1}, 0.0});
+  ASSERT_VALID_MESH(half.mesh);
+  EXPECT_NEAR(signed_volume(half.mesh), total / 2, 1e-12 * total);
+  for (double c : {-0.7, -0.2, 0.35, 0.8}) {
+    const ClipResult a = clip_mesh(t, {{0, 0, 1}, c}), b = clip_mesh(t, {{0, 0, -1}, -c});
+    ASSERT_VALID_MESH(a.mesh);
+    ASSERT_VALID_MESH(b.mesh);
+    EXPECT_NEAR(signed_volume(a.mesh) + signed_volume(b.mesh), total, 1e-12 * total) << c;
+  }
+  // Tilted planes through the hole, and through the tube only (two separate loops).
+  Rng rng(8);
+  for (int k = 0; k < 50; ++k) {
+    const Vec3 n = rng.unit_vector_within({0, 0, 1}, 0.25);
+    const double off = rng.uniform(-0.5, 0.5);
+    const ClipResult a = clip_mesh(t, {n, off}), b = clip_mesh(t, {-n, -off});
+    ASSERT_VALID_MESH(a.mesh);
+    ASSERT_VALID_MESH(b.mesh);
+    EXPECT_NEAR(signed_volume(a.mesh) + signed_volume(b.mesh), total, 1e-12 * total) << k;
+  }
+}
+
 TEST(ClipMesh, SphericalCapVolume) {
   // Cap of height h of a fine sphere: V = pi h^2 (3r - h) / 3.
   const TriMesh sphere = make_uv_sphere(1.0, 200, 400);

@@ -544,24 +544,7 @@ TEST(TrianglesIntersect, SliversAndNearlyCoplanarPairsMatchExactOracle) {
 namespace vitrify {
 namespace {
 
-// A U-shaped prism (non-convex): its centroid lies in the gap between the arms.
-TriMesh u_prism() {
-  const double xy[8][2] = {{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}};
-  TriMesh m;
-  for (int z = 0; z < 2; ++z)
-    for (const auto& p : xy) m.vertices.push_back({p[0], p[1], static_cast<double>(z)});
-  const int cap[6][3] = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {0, 4, 5}, {0, 5, 7}, {5, 6, 7}};
-  for (const auto& t : cap) {
-    m.triangles.push_back({t[0], t[2], t[1]});          // bottom, facing -z
-    m.triangles.push_back({t[0] + 8, t[1] + 8, t[2] + 8});  // top, facing +z
-  }
-  for (int i = 0; i < 8; ++i) {
-    const int j = (i + 1) % 8;
-    m.triangles.push_back({i, j, j + 8});
-    m.triangles.push_back({i, j + 8, i + 8});
-  }
-  return m;
-}
+TriMesh u_prism() { return testing::make_u_prism(); }
 
 TEST(InteriorPoint, BentGrainWhoseCentroidIsOutside) {
   const TriMesh u = u_prism();

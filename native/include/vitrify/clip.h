@@ -34,8 +34,8 @@ enum BoxFace : std::int32_t { kXMin = 0, kXMax = 1, kYMin = 2, kYMax = 3, kZMin 
 // the mesh's bounding-box diagonal) of the plane are moved onto it, so that no
 // sliver thinner than `snap` is created. The cap is the
 // triangulation of the closed boundary loops left by the cut; loops nested inside
-// others (a cap with holes, possible only for non-convex meshes) raise
-// std::runtime_error.
+// others (a cap with holes, possible only for non-convex meshes) are joined to the
+// loop around them by a bridge edge first.
 ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0,
                      const std::vector<std::int32_t>* tags = nullptr, std::int32_t cap_tag = 0);
 

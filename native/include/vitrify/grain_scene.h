@@ -28,6 +28,22 @@ struct AxisHit {
 // way. Returns the crossing nearest c_i.
 AxisHit axis_exit_plain(const TriMesh& grain, const Vec3& ci, const Vec3& cj);
 
+// One crossing of a segment p -> q with a grain's surface: s in [0, 1] along the
+// segment, leaving when the segment goes from inside to outside there (the face
+// normal and p -> q point the same way). A non-convex grain can be left and
+// re-entered several times; eqs. 3-4 then need the right one (bridges.cpp).
+struct AxisCrossing {
+  double s = 0.0;
+  bool leaving = false;
+  Vec3 point{};
+  std::int32_t triangle = -1;
+};
+
+// Every crossing of the segment with the grain (eq. 3's test for both orientations),
+// sorted by s, then by triangle. A segment through an edge or a vertex may list the
+// crossing once per triangle there; consumers must not rely on parity.
+std::vector<AxisCrossing> axis_crossings_plain(const TriMesh& grain, const Vec3& p, const Vec3& q);
+
 // Eqs. 6-12: the largest radius of a circle centred at c in the plane with unit
 // normal n that crosses no edge (eqs. 7-8) and no face (eqs. 9-12) of the grain;
 // at most r_max.
@@ -45,6 +61,8 @@ class GrainScene {
   // k's triangles; the hit point is then computed in double by eq. 4 on the hit
   // triangle.
   AxisHit axis_exit(std::size_t k, const Vec3& ci, const Vec3& cj) const;
+  // As axis_crossings_plain, from one Embree ray that records every hit on grain k.
+  std::vector<AxisCrossing> axis_crossings(std::size_t k, const Vec3& p, const Vec3& q) const;
   // As circle_clearance_plain: an Embree point query around c that visits only the
   // triangles of grain k near c, shrinking its radius with each crossing found.
   double circle_clearance(std::size_t k, const Vec3& c, const Vec3& n, double r_max) const;

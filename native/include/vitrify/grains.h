@@ -13,11 +13,13 @@
 
 namespace vitrify {
 
-enum class GrainShape { Tetrahedron = 0, Octahedron = 1, Hexahedron = 2, Icosahedron = 3 };
+// Mesh: a grain from a mesh (a CT scan or a file), not from a platonic solid.
+enum class GrainShape { Tetrahedron = 0, Octahedron = 1, Hexahedron = 2, Icosahedron = 3, Mesh = 4 };
 
 const char* shape_name(GrainShape shape);
 // Parses "tetrahedron" | "octahedron" | "hexahedron" | "icosahedron"; throws
-// std::invalid_argument naming the allowed values otherwise.
+// std::invalid_argument naming the allowed values otherwise ("mesh" is not a shape
+// one can ask make_grains for).
 GrainShape parse_shape(const std::string& name);
 
 // The regular solid with circumradius 1, centred at the origin.
@@ -62,6 +64,12 @@ struct Grain {
   double size = 0.0;       // sieve size: side of the smallest square opening it passes
   double mean_width = 0.0; // mean caliper diameter, for reference
   Sphere bounding_sphere;  // smallest enclosing sphere, local frame
+  // False for a grain whose mesh is not its own convex hull: the packer then tests
+  // gaps triangle by triangle (mesh_collision.h) instead of by GJK alone.
+  bool convex = true;
+  // The centre point c_i of eqs. 1-2, local frame: the centroid (the origin), or for
+  // a bent grain whose centroid lies outside it, interior_point() of its mesh.
+  Vec3 centre{};
 };
 
 // One randomized grain of the given sieve size.
@@ -78,5 +86,22 @@ double draw_grain_size(double mean, double spread, std::uint64_t seed, int id);
 // result is the same for any thread count.
 std::vector<Grain> make_grains(const GrainParams& params, std::uint64_t seed, int threads = 0,
                                const ProgressCallback& progress = {});
+
+// A grain from a closed, outward, valid mesh in any frame (a CT grain or an imported
+// file): moved so that its centroid is the origin and scaled by `scale`; convexity
+// is decided by comparing its volume with its hull's (1e-9 relative).
+Grain grain_from_mesh(const TriMesh& mesh, double scale, int id);
+
+// Which library grains an element uses: `count` indices into a library of
+// `library_size` grains, from the seed. Without replacement while the library lasts
+// (a random permutation; with count > library_size, further permutations follow).
+std::vector<int> draw_from_library(int library_size, int count, std::uint64_t seed);
+
+// Grains from meshes (the drawn library grains, in order; grain i gets id i), all
+// scaled by one factor so that their mean sieve size is
+// kMeanSieveOfNominalSize * nominal_size: the library's own spread of sizes and shapes
+// is kept. Deterministic for any thread count.
+std::vector<Grain> grains_from_meshes(const std::vector<TriMesh>& meshes, double nominal_size, int threads = 0,
+                                      const ProgressCallback& progress = {});
 
 }  // namespace vitrify

@@ -41,6 +41,7 @@ enum class Stream : std::uint64_t {
   Compaction = 3,
   Relaxation = 4,
   Bond = 5,
+  Library = 6,  // which library grains an element draws
 };
 
 // xoshiro256** (Blackman & Vigna), seeded through SplitMix64.

@@ -78,6 +78,10 @@ struct MeshValidity {
 // Full check. `area_tolerance` is relative to the squared bounding-box diagonal.
 MeshValidity check_mesh(const TriMesh& mesh, double area_tolerance = 1e-14);
 
+// The pieces of a mesh not joined by shared vertices (a non-convex grain cut by the
+// box can leave several), each with its own vertices, in a deterministic order.
+std::vector<TriMesh> connected_pieces(const TriMesh& mesh);
+
 // Merge vertices closer than `tolerance` and drop triangles that become degenerate.
 TriMesh weld_vertices(const TriMesh& mesh, double tolerance);
 
