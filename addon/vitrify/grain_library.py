@@ -151,9 +151,11 @@ def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 
     return out
 
 
-def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_size_um: float) -> str:
+def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_size_um: float,
+                  extra: dict | None = None) -> str:
     """A folder of PLY files plus index.json; written to a staging folder and moved,
-    so a half-written library never looks complete."""
+    so a half-written library never looks complete. ``extra`` adds top-level keys to
+    index.json (the extraction options a cache is keyed by, the counts per step)."""
     import shutil
     import tempfile
 
@@ -188,7 +190,8 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
                           "principal_axes": axes.T.tolist(), "principal_moments": w.tolist(),
                           "centroid_in_volume_um": g.centroid_um.tolist()})
         with open(os.path.join(staging, "index.json"), "w", encoding="utf-8") as fh:
-            json.dump({"source": source, "voxel_size_um": voxel_size_um, "grains": index}, fh, indent=1)
+            json.dump({"source": source, "voxel_size_um": voxel_size_um, **(extra or {}), "grains": index}, fh,
+                      indent=1)
         old = None
         if os.path.exists(folder):
             old = tempfile.mkdtemp(prefix=".grain-library-old-", dir=parent)

@@ -104,6 +104,7 @@ class Result:
     mesh: Any            # native TetMesh of the element
     bond: Any            # native BondResult
     timings_s: dict = field(default_factory=dict)
+    grain_source: dict = field(default_factory=lambda: {"source": "convex"})  # library, files drawn
 
     def region_volumes(self) -> dict:
         """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""
@@ -156,6 +157,8 @@ class Result:
                 "size_definition": "nominal size = upper sieve aperture of the FEPA / ISO 6106 grit "
                                    "class; a grain's sieve size is the side of the smallest square "
                                    "opening it passes through",
+                "non_convex": sum(1 for g in self.grains if not g.convex),
+                **self.grain_source,
             },
             "packing": {
                 "initial_fraction": st["initial_fraction"],
@@ -209,7 +212,13 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     timings: dict[str, float] = {}
 
     t = time.perf_counter()
-    grains = native.make_grains(grain_params(spec, native), seed, threads, cb)
+    if spec["grains"]["source"] == "convex":
+        grains = native.make_grains(grain_params(spec, native), seed, threads, cb)
+        source = {"source": "convex"}
+    else:
+        from .grain_sources import library_grains
+
+        grains, source = library_grains(spec, native, threads, cb)
     timings["grains"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -248,4 +257,4 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     timings["bond.init"] = bond.init_seconds
     timings["bond.cells"] = bond.cells_seconds
     timings["bond.queries"] = bond.query_seconds
-    return Result(spec, grains, packing, element, mesh, bond, timings)
+    return Result(spec, grains, packing, element, mesh, bond, timings, source)

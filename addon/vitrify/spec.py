@@ -11,6 +11,7 @@ cube.
 from __future__ import annotations
 
 import copy
+import os
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -27,7 +28,7 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class Field:
-    kind: str  # bool | int | float | str | range | floats | size
+    kind: str  # bool | int | float | str | range | floats | size | path | paths | auto_float
     default: Any
     doc: str
     unit: str = ""
@@ -50,6 +51,12 @@ SCHEMA: dict[str, Any] = {
                          0.0, 1e5, True),
     },
     "grains": {
+        "source": Field("str", "convex", "Where grain shapes come from: randomized platonic solids "
+                        "('convex'), grain mesh files ('meshes'), or a CT volume ('ct', extracted once "
+                        "into a grain library).", choices=("convex", "meshes", "ct")),
+        "meshes": Field("paths", "", "source = 'meshes': a grain library folder (index.json), a folder "
+                        "of STL/OBJ/PLY grains, or a list of such files. Relative paths are relative "
+                        "to the spec file."),
         "shape": Field("str", "tetrahedron", "Platonic solid the grains are randomized from; "
                        "'mixed' draws one of the four per grain.",
                        choices=("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")),
@@ -61,6 +68,25 @@ SCHEMA: dict[str, Any] = {
                           "", 0.0, 1.0),
         "volume_fraction": _f(0.40, "Grain volume fraction in the element after the cut.", "",
                               0.0, 1.0, True, True),
+        "ct": {
+            "volume": Field("path", "", "source = 'ct': the CT volume, a folder of PNG/TIFF slices, a "
+                            "multi-page TIFF, a NRRD header or a .npy file."),
+            "voxel_size_um": _f(0.0, "Edge of a voxel of the CT volume (required for source = 'ct').",
+                                "um", 0.0, 1e4),
+            "threshold": Field("auto_float", "otsu", "Grey value above which a voxel is grain, or 'otsu' "
+                               "(Otsu's threshold inside the specimen)."),
+            "specimen_mask": Field("str", "auto", "Mask of the specimen (grains cut by its edge are "
+                                   "dropped): 'auto' (Otsu against the air around it) or 'none'.",
+                                   choices=("auto", "none")),
+            "split_h_voxels": _f(2.0, "Depth of the distance-transform saddle that separates two "
+                                 "touching grains (watershed), in voxels.", "voxels", 0.0, 100.0),
+            "min_voxels": Field("int", 500, "Smaller grains are dropped (noise, fragments).", minimum=1,
+                                maximum=10**9),
+            "faces": Field("int", 1000, "Triangles per grain after quadric decimation.", minimum=20,
+                           maximum=100000),
+            "library": Field("path", "", "Folder of the extracted grain library; '' for a cache folder "
+                             "under ~/.cache/vitrify/grains keyed by the volume and these options."),
+        },
         "randomization": {
             "stretch": _f(0.15, "Random stretch along random axes, relative (changed edge lengths).",
                           "", 0.0, 0.5),
@@ -196,6 +222,22 @@ def _check(key: str, f: Field, v: Any) -> Any:
         if not isinstance(v, list):
             raise SpecError(key, f"expected a list of numbers, got {_type_name(v)} {v!r}")
         return [_number(f"{key}[{i}]", f, x) for i, x in enumerate(v)]
+    if f.kind == "path":
+        if not isinstance(v, str):
+            raise SpecError(key, f"expected a path (string), got {_type_name(v)} {v!r}")
+        return v
+    if f.kind == "paths":
+        if isinstance(v, str):
+            return v
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v) or not v:
+            raise SpecError(key, f"expected a path or a non-empty list of paths, got {v!r}")
+        return list(v)
+    if f.kind == "auto_float":
+        if v == "otsu":
+            return v
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
+            raise SpecError(key, f"expected 'otsu' or a number >= 0, got {v!r}")
+        return float(v)
     if f.kind == "size":
         if isinstance(v, list):
             if len(v) != 3:
@@ -236,6 +278,14 @@ def _cross_checks(spec: dict) -> None:
         raise SpecError("bond.volume_fraction",
                         f"must be below the pore fraction 1 - grains.volume_fraction = {pore:g}, "
                         f"got {spec['bond']['volume_fraction']:g}")
+    if g["source"] == "meshes" and not g["meshes"]:
+        raise SpecError("grains.meshes", "source = 'meshes' needs grains.meshes (a folder or a list of files)")
+    if g["source"] == "ct":
+        if not g["ct"]["volume"]:
+            raise SpecError("grains.ct.volume", "source = 'ct' needs the CT volume (a slice folder, TIFF, "
+                            "NRRD or .npy)")
+        if not g["ct"]["voxel_size_um"] > 0:
+            raise SpecError("grains.ct.voxel_size_um", "source = 'ct' needs the voxel size (> 0 um)")
     if p["min_gap_um"] < 1e-3 * g["size_um"]:
         raise SpecError("packing.min_gap_um",
                         f"must be at least a thousandth of grains.size_um ({1e-3 * g['size_um']:g} um), "
@@ -277,11 +327,32 @@ def load(path: str) -> dict:
     except UnicodeDecodeError:
         raise SpecError("", f"{path}: not UTF-8 text") from None
     try:
-        return parse(text, path)
+        spec = parse(text, path)
     except SpecError as exc:
         if exc.key:
             raise SpecError(exc.key, f"{exc.message} (in {path})") from None
         raise
+    return resolve_paths(spec, os.path.dirname(os.path.abspath(path)))
+
+
+def resolve_paths(spec: dict, base: str) -> dict:
+    """Paths in the spec made absolute against ``base`` (a spec file's folder), so that
+    a spec means the same wherever the command runs."""
+    import os.path
+
+    def fix(p: str) -> str:
+        return os.path.normpath(os.path.join(base, os.path.expanduser(p))) if p else p
+
+    for key, f in fields():
+        if f.kind not in ("path", "paths"):
+            continue
+        *tables, name = key.split(".")
+        d = spec
+        for t in tables:
+            d = d[t]
+        v = d[name]
+        d[name] = [fix(x) for x in v] if isinstance(v, list) else fix(v)
+    return spec
 
 
 def _toml_value(v: Any) -> str:

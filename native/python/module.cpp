@@ -280,13 +280,27 @@ PYBIND11_MODULE(_native, m) {
       .def_property_readonly("triangles", [](const Grain& g) { return triangles_array(g.mesh.triangles); })
       .def_property_readonly("bounding_sphere", [](const Grain& g) {
         return py::make_tuple(vec3(g.bounding_sphere.center), g.bounding_sphere.radius);
-      });
+      })
+      .def_readonly("convex", &Grain::convex)
+      .def_property_readonly("centre", [](const Grain& g) { return vec3(g.centre); });
   py::bind_vector<std::vector<Grain>>(m, "GrainList");
 
   m.def("platonic_solid", [](const std::string& shape) {
     const TriMesh s = platonic_solid(parse_shape(shape));
     return py::make_tuple(vertices_array(s.vertices), triangles_array(s.triangles));
   }, py::arg("shape"), "Regular solid with circumradius 1: (vertices, triangles).");
+  m.def("grains_from_meshes", [](const std::vector<std::pair<py::array_t<double, py::array::c_style | py::array::forcecast>,
+                                                            py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>>>& meshes,
+                                  double nominal_size, int threads, const ProgressCallback& progress) {
+    std::vector<TriMesh> in;
+    for (const auto& vt : meshes) in.push_back(to_mesh(vt.first, vt.second));
+    py::gil_scoped_release release;
+    return grains_from_meshes(in, nominal_size, threads, progress);
+  }, py::arg("meshes"), py::arg("nominal_size"), py::arg("threads") = 0, py::arg("progress") = ProgressCallback{},
+     "Grains from (vertices, triangles) meshes (grain i gets id i), scaled by one factor to the mean "
+     "sieve size 0.92 x nominal_size.");
+  m.def("draw_from_library", &draw_from_library, py::arg("library_size"), py::arg("count"), py::arg("seed"),
+        "Indices of `count` library grains from the seed: without replacement while the library lasts.");
   m.def("make_grains", &make_grains, py::arg("params"), py::arg("seed"), py::arg("threads") = 0,
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>());
 

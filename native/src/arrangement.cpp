@@ -11,6 +11,8 @@ namespace vitrify {
 namespace {
 // Grain faces must cross a box face plane at 10 degrees or more (clear_of_faces).
 const double kCosMinCrossingAngle = std::cos(10.0 * kPi / 180.0);
+// Non-convex grains: no vertex closer to a face plane than this fraction of min_gap.
+constexpr double kMinVertexFaceDistanceOfGap = 0.05;
 }  // namespace
 
 Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& params)
@@ -23,6 +25,20 @@ Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& 
   if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; })) {
     trees_.reserve(n);
     for (const Grain& g : grains) trees_.emplace_back(g.mesh);
+  }
+  ring_start_.resize(n);
+  ring_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (grains[i].convex) continue;
+    const TriMesh& m = grains[i].mesh;
+    std::vector<std::vector<std::int32_t>> adj(m.vertices.size());
+    for (const Triangle& t : m.triangles)
+      for (std::size_t k = 0; k < 3; ++k) adj[static_cast<std::size_t>(t[k])].push_back(t[(k + 1) % 3]);
+    ring_start_[i].push_back(0);
+    for (const auto& a : adj) {
+      ring_[i].insert(ring_[i].end(), a.begin(), a.end());
+      ring_start_[i].push_back(static_cast<std::int32_t>(ring_[i].size()));
+    }
   }
 }
 
@@ -101,6 +117,25 @@ bool Arrangement::clear_of_faces(std::size_t i, const Candidate& c) const {
         if (std::abs(n[k]) > kCosMinCrossingAngle * norm(n)) return false;
       }
     }
+  if (grains_[i].convex) return true;
+  const auto& start = ring_start_[i];
+  const auto& ring = ring_[i];
+  for (std::size_t v = 0; v < c.world.size(); ++v)
+    for (std::size_t k = 0; k < 3; ++k)
+      for (const double face : {box.lo[k], box.hi[k]}) {
+        const double x = c.world[v][k];
+        if (std::abs(x - face) >= gap) continue;
+        // So close that the cut leaves cap edges of a few nanometres, which TetGen's
+        // triangulation of the box face cannot take (docs/ct.md).
+        if (std::abs(x - face) < kMinVertexFaceDistanceOfGap * gap) return false;
+        bool all_above = true, all_below = true;  // along axis k, of the neighbours
+        for (std::int32_t r = start[v]; r < start[v + 1]; ++r) {
+          const double y = c.world[static_cast<std::size_t>(ring[static_cast<std::size_t>(r)])][k];
+          all_above = all_above && y >= x;
+          all_below = all_below && y <= x;
+        }
+        if (all_above || all_below) return false;
+      }
   return true;
 }
 

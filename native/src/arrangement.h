@@ -37,6 +37,12 @@ class Arrangement {
   // gap; and every grain triangle a face plane cuts meets it at 10 degrees or more.
   // No grain then ends in a sliver gap against a box face, no piece of a grain cut
   // by a face is thinner than the gap, and no grazing cut leaves a needle wedge.
+  // A non-convex grain can also touch a face plane with a local bump or dent away
+  // from its extent: no vertex within min_gap of a face plane may be a local
+  // extreme of its coordinate across the plane (TetGen would refine without end in
+  // the sliver, or fail on a vertex snapped onto the face), and no vertex may lie
+  // within min_gap / 20 of a face plane (cap edges of nanometres, on which TetGen's
+  // triangulation of the box face fails).
   bool clear_of_faces(std::size_t i, const Candidate& c) const;
   // The straight motion from the current pose to `c` (translation and rotation
   // interpolated) stays collision-free: intermediate poses are checked so that no
@@ -58,6 +64,8 @@ class Arrangement {
   bool pair_separated(std::size_t i, const Candidate& c, std::size_t j) const;
   SpatialGrid grid_;
   std::vector<SphereTree> trees_;  // per grain, only when some grain is non-convex
+  // Per non-convex grain: vertex neighbours (CSR), for clear_of_faces' bump test.
+  std::vector<std::vector<std::int32_t>> ring_start_, ring_;
   std::vector<Pose> poses_;
   std::vector<std::vector<Vec3>> world_;
   std::vector<Vec3> centre_;

@@ -1,7 +1,11 @@
 // vitrify-tetgen: runs TetGen on one PLC file and writes the mesh file, in its own
 // process (see tetmesh.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
 // Exit status: tetgen_io::kExit*; a one-line reason on stderr.
+#include <sys/resource.h>
 #include <tetgen.h>
+#include <unistd.h>
+
+#include <new>
 
 #include <cstdio>
 #include <cstring>
@@ -83,6 +87,23 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: vitrify-tetgen IN.plc OUT.mesh\n");
     return kExitUsage;
   }
+  // A memory ceiling of three quarters of the machine: a mesh that would need more
+  // (TetGen refining without bound around a tiny input feature) ends with "out of
+  // memory" from this process, instead of the kernel's OOM killer choosing a victim,
+  // which may be Blender.
+  {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    if (pages > 0 && page > 0) {
+      const auto limit = static_cast<rlim_t>(static_cast<double>(pages) * static_cast<double>(page) * 0.75);
+      const rlimit rl{limit, limit};
+      setrlimit(RLIMIT_AS, &rl);
+    }
+  }
+  std::set_new_handler([] {
+    std::fputs("TetGen ran out of memory (more than 3/4 of the machine's RAM): the mesh is too fine for this "
+               "element, or the element has a tiny feature TetGen refines without end\n", stderr);
+    std::_Exit(kExitTetgen);
+  });
   PlcFile input;
   try {
     input = read_plc(argv[1]);

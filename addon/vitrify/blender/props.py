@@ -55,7 +55,19 @@ def _property(key: str, f):
     if f.kind == "floats":
         return bpy.props.StringProperty(name=label, description=doc + " Comma-separated.",
                                         default=", ".join(f"{x:g}" for x in f.default))
+    if f.kind in ("path", "paths"):
+        more = " Several files: separate them with ';'." if f.kind == "paths" else ""
+        return bpy.props.StringProperty(name=label, description=doc + more, default=f.default, subtype="FILE_PATH")
+    if f.kind == "auto_float":
+        return bpy.props.StringProperty(name=label, description=doc + " Type 'otsu' or a number.",
+                                        default=str(f.default))
     raise AssertionError(f.kind)
+
+
+def _path(text: str) -> str:
+    """A path field's value: Blender's '//' (relative to the .blend) made absolute."""
+    text = text.strip()
+    return bpy.path.abspath(text) if text.startswith("//") else text
 
 
 def _get(d: dict, key: str):
@@ -97,6 +109,20 @@ def spec_from_props(p) -> dict:
                 raise SpecError(key, f"expected comma-separated numbers, got {text!r}") from None
         elif f.kind == "float":
             v = _decimal(v)
+        elif f.kind == "path":
+            v = _path(v)
+        elif f.kind == "paths":
+            parts = [_path(x) for x in v.split(";") if x.strip()]
+            v = parts if len(parts) > 1 else (parts[0] if parts else "")
+        elif f.kind == "auto_float":
+            text = v.strip()
+            if text != "otsu":
+                try:
+                    v = float(text)
+                except ValueError:
+                    raise SpecError(key, f"expected 'otsu' or a number, got {text!r}") from None
+            else:
+                v = text
         _put(out, key, v)
     return validate(out)
 
@@ -115,6 +141,10 @@ def props_from_spec(p, spec: dict) -> None:
             v = v if isinstance(v, list) else [v] * 3
         elif f.kind == "floats":
             v = ", ".join(f"{x:g}" for x in v)
+        elif f.kind == "paths":
+            v = "; ".join(v) if isinstance(v, list) else v
+        elif f.kind == "auto_float":
+            v = v if v == "otsu" else f"{v:g}"
         setattr(p, prop_name(key), v)
 
 
