@@ -150,13 +150,165 @@ void bridge_hole(std::vector<std::int32_t>& o_ids, std::vector<Vec2>& o_pts, con
   throw std::runtime_error("clip: no bridge from a hole of a cap to the loop around it");
 }
 
+// Closes the cap of `out` in the plane with unit normal n: chains the cap edges in
+// `next` (b -> a for each boundary edge a -> b of the kept surface) into loops,
+// joins holes to the loops around them and triangulates them (fan when star-shaped,
+// else ear clipping), appending to out.triangles (and vertices for fan centres).
+// With fan_only the loops are closed by a fan from their first vertex without any
+// checks: not a valid triangulation of a non-convex loop, but the exact flux, so the
+// volume of the closed mesh is exact (what volume_inside_box needs, and all it needs).
+void close_cap(TriMesh& out, std::multimap<std::int32_t, std::int32_t>& next, const Vec3& n, std::size_t max_steps,
+               bool fan_only = false) {
+  // Plane basis with u x v = n, so that loops counter-clockwise about n are CCW in 2D.
+  Vec3 u, v;
+  orthonormal_basis(n, u, v);
+  auto project = [&](std::int32_t id) {
+    const Vec3& p = out.vertices[static_cast<std::size_t>(id)];
+    return Vec2{dot(p, u), dot(p, v)};
+  };
+
+  std::vector<std::vector<std::int32_t>> loops;
+  while (!next.empty()) {
+    std::vector<std::int32_t> loop;
+    auto it = next.begin();
+    const std::int32_t start = it->first;
+    std::int32_t cur = start;
+    std::int32_t prev = -1;
+    for (std::size_t guard = 0; guard <= max_steps; ++guard) {
+      loop.push_back(cur);
+      auto range = next.equal_range(cur);
+      if (range.first == range.second) throw std::runtime_error("clip: open cut loop (input mesh not closed?)");
+      auto pick = range.first;
+      if (std::next(range.first) != range.second && prev >= 0) {
+        // Several loops touch at this vertex: take the sharpest left turn, which keeps
+        // each loop simple.
+        const Vec2 p0 = project(prev), p1 = project(cur);
+        double best = -10.0;
+        for (auto c = range.first; c != range.second; ++c) {
+          const Vec2 p2 = project(c->second);
+          const double ang = std::atan2(cross2(p0, p1, p2), (p1.x - p0.x) * (p2.x - p1.x) + (p1.y - p0.y) * (p2.y - p1.y));
+          if (ang > best) { best = ang; pick = c; }
+        }
+      }
+      prev = cur;
+      cur = pick->second;
+      next.erase(pick);
+      if (cur == start) break;
+    }
+    if (cur != start) throw std::runtime_error("clip: cut loop does not close");
+    if (loop.size() < 3) throw std::runtime_error("clip: degenerate cut loop (fewer than three vertices)");
+    loops.push_back(std::move(loop));
+  }
+
+  std::vector<std::vector<Vec2>> loops2d;
+  for (const auto& loop : loops) {
+    std::vector<Vec2> p;
+    for (auto id : loop) p.push_back(project(id));
+    loops2d.push_back(std::move(p));
+  }
+  // A non-convex mesh can leave a cap with holes: loops winding clockwise (negative
+  // area) inside a counter-clockwise one. Each hole is joined to the loop around it
+  // by a bridge edge (to a vertex both can see), which makes one simple polygon
+  // with the bridge walked twice; ear clipping then triangulates it.
+  std::vector<double> area(loops2d.size());
+  for (std::size_t i = 0; i < loops2d.size(); ++i) area[i] = polygon_area2(loops2d[i]);
+  std::vector<std::vector<std::size_t>> holes_of(loops.size());
+  for (std::size_t h = 0; h < loops.size(); ++h) {
+    if (area[h] >= 0) continue;
+    std::size_t parent = loops.size();
+    for (std::size_t o = 0; o < loops.size(); ++o)
+      if (area[o] > 0 && point_in_polygon2(loops2d[h][0], loops2d[o]) &&
+          (parent == loops.size() || area[o] < area[parent]))
+        parent = o;
+    if (parent == loops.size()) {
+      if (fan_only) continue;
+      throw std::runtime_error("clip: cap loop winds the wrong way and lies in no other loop");
+    }
+    holes_of[parent].push_back(h);
+  }
+  for (std::size_t o = 0; o < loops.size() && !fan_only; ++o) {
+    if (holes_of[o].empty()) continue;
+    // Holes with the rightmost vertex first (the order of the classic bridging
+    // algorithm, so that later bridges never cross earlier ones).
+    auto right = [&](std::size_t h) {
+      double x = -1e300;
+      for (const Vec2& q : loops2d[h]) x = std::max(x, q.x);
+      return x;
+    };
+    std::sort(holes_of[o].begin(), holes_of[o].end(), [&](std::size_t a, std::size_t b) { return right(a) > right(b); });
+    for (std::size_t h : holes_of[o]) {
+      std::vector<std::vector<Vec2>> others;  // every edge a bridge must not cross
+      for (std::size_t k = 0; k < loops.size(); ++k)
+        if (k != h) others.push_back(loops2d[k]);
+      bridge_hole(loops[o], loops2d[o], loops[h], loops2d[h], others);
+    }
+  }
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    auto fan_from_first = [&] {
+      for (std::size_t k = 1; k + 1 < loops[i].size(); ++k)
+        out.triangles.push_back({loops[i][0], loops[i][k], loops[i][k + 1]});
+    };
+    if (area[i] < 0) {
+      if (fan_only) fan_from_first();  // not bridged in this mode: its own (negative) flux
+      continue;                        // else a hole, now part of the loop around it
+    }
+    // Work relative to the loop's area centroid: smaller coordinates for the
+    // orientation tests, and a fan centre that stays well inside a convex cap even
+    // when cut points cluster at one corner (a vertex average would be pulled there).
+    std::vector<Vec2>& p2 = loops2d[i];
+    Vec2 c{0, 0};
+    {
+      const Vec2 o = p2[0];
+      double a2 = 0, cx = 0, cy = 0;
+      for (std::size_t k = 0; k < p2.size(); ++k) {
+        const Vec2 a{p2[k].x - o.x, p2[k].y - o.y};
+        const Vec2 b{p2[(k + 1) % p2.size()].x - o.x, p2[(k + 1) % p2.size()].y - o.y};
+        const double w = a.x * b.y - b.x * a.y;
+        a2 += w;
+        cx += (a.x + b.x) * w;
+        cy += (a.y + b.y) * w;
+      }
+      if (a2 > 0) c = {o.x + cx / (3 * a2), o.y + cy / (3 * a2)};
+      else if (fan_only) { fan_from_first(); continue; }
+      else throw std::runtime_error("clip: cap loop has no positive area");
+    }
+    for (Vec2& q : p2) { q.x -= c.x; q.y -= c.y; }
+    if (star_shaped_ccw(p2)) {
+      // Fan from a new vertex at the area centroid. Unlike ear clipping this cannot
+      // fail on clusters of nearly coincident cut points, which occur when a vertex
+      // lies within rounding distance of the plane.
+      const Vec3 o3 = out.vertices[static_cast<std::size_t>(loops[i][0])];
+      const Vec2 o2 = project(loops[i][0]);
+      const Vec3 centre3 = o3 + u * (c.x - o2.x) + v * (c.y - o2.y);
+      const auto cid = static_cast<std::int32_t>(out.vertices.size());
+      out.vertices.push_back(centre3);
+      const std::size_t m = loops[i].size();
+      for (std::size_t k = 0; k < m; ++k) out.triangles.push_back({cid, loops[i][k], loops[i][(k + 1) % m]});
+    } else {
+      if (fan_only) fan_from_first();
+      else triangulate_polygon(p2, loops[i], out.triangles);
+    }
+  }
+}
+
 constexpr double kMinRelativeSnap = 1e-6;
 constexpr std::int32_t kSurfaceTag = -1;
 
 }  // namespace
 
+namespace {
+ClipResult clip_mesh_impl(const TriMesh& mesh, const Plane& plane, double snap, const std::vector<std::int32_t>* tags,
+                          std::int32_t cap_tag, bool fan_caps);
+}  // namespace
+
 ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap, const std::vector<std::int32_t>* tags,
                      std::int32_t cap_tag) {
+  return clip_mesh_impl(mesh, plane, snap, tags, cap_tag, false);
+}
+
+namespace {
+ClipResult clip_mesh_impl(const TriMesh& mesh, const Plane& plane, double snap, const std::vector<std::int32_t>* tags,
+                          std::int32_t cap_tag, bool fan_caps) {
   ClipResult result;
   if (tags && tags->size() != mesh.triangles.size())
     throw std::invalid_argument("clip_mesh: one tag per triangle is required");
@@ -268,129 +420,69 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap, const
   }
   if (next.empty()) return result;
 
-  // Plane basis with u x v = n, so that loops counter-clockwise about n are CCW in 2D.
-  Vec3 u, v;
-  orthonormal_basis(n, u, v);
-  auto project = [&](std::int32_t id) {
-    const Vec3& p = out.vertices[static_cast<std::size_t>(id)];
-    return Vec2{dot(p, u), dot(p, v)};
-  };
-
-  std::vector<std::vector<std::int32_t>> loops;
-  while (!next.empty()) {
-    std::vector<std::int32_t> loop;
-    auto it = next.begin();
-    const std::int32_t start = it->first;
-    std::int32_t cur = start;
-    std::int32_t prev = -1;
-    for (std::size_t guard = 0; guard <= half_edges.size(); ++guard) {
-      loop.push_back(cur);
-      auto range = next.equal_range(cur);
-      if (range.first == range.second) throw std::runtime_error("clip: open cut loop (input mesh not closed?)");
-      auto pick = range.first;
-      if (std::next(range.first) != range.second && prev >= 0) {
-        // Several loops touch at this vertex: take the sharpest left turn, which keeps
-        // each loop simple.
-        const Vec2 p0 = project(prev), p1 = project(cur);
-        double best = -10.0;
-        for (auto c = range.first; c != range.second; ++c) {
-          const Vec2 p2 = project(c->second);
-          const double ang = std::atan2(cross2(p0, p1, p2), (p1.x - p0.x) * (p2.x - p1.x) + (p1.y - p0.y) * (p2.y - p1.y));
-          if (ang > best) { best = ang; pick = c; }
-        }
-      }
-      prev = cur;
-      cur = pick->second;
-      next.erase(pick);
-      if (cur == start) break;
-    }
-    if (cur != start) throw std::runtime_error("clip: cut loop does not close");
-    if (loop.size() < 3) throw std::runtime_error("clip: degenerate cut loop (fewer than three vertices)");
-    loops.push_back(std::move(loop));
-  }
-
-  std::vector<std::vector<Vec2>> loops2d;
-  for (const auto& loop : loops) {
-    std::vector<Vec2> p;
-    for (auto id : loop) p.push_back(project(id));
-    loops2d.push_back(std::move(p));
-  }
-  // A non-convex mesh can leave a cap with holes: loops winding clockwise (negative
-  // area) inside a counter-clockwise one. Each hole is joined to the loop around it
-  // by a bridge edge (to a vertex both can see), which makes one simple polygon
-  // with the bridge walked twice; ear clipping then triangulates it.
-  std::vector<double> area(loops2d.size());
-  for (std::size_t i = 0; i < loops2d.size(); ++i) area[i] = polygon_area2(loops2d[i]);
-  std::vector<std::vector<std::size_t>> holes_of(loops.size());
-  for (std::size_t h = 0; h < loops.size(); ++h) {
-    if (area[h] >= 0) continue;
-    std::size_t parent = loops.size();
-    for (std::size_t o = 0; o < loops.size(); ++o)
-      if (area[o] > 0 && point_in_polygon2(loops2d[h][0], loops2d[o]) &&
-          (parent == loops.size() || area[o] < area[parent]))
-        parent = o;
-    if (parent == loops.size()) throw std::runtime_error("clip: cap loop winds the wrong way and lies in no other loop");
-    holes_of[parent].push_back(h);
-  }
-  for (std::size_t o = 0; o < loops.size(); ++o) {
-    if (holes_of[o].empty()) continue;
-    // Holes with the rightmost vertex first (the order of the classic bridging
-    // algorithm, so that later bridges never cross earlier ones).
-    auto right = [&](std::size_t h) {
-      double x = -1e300;
-      for (const Vec2& q : loops2d[h]) x = std::max(x, q.x);
-      return x;
-    };
-    std::sort(holes_of[o].begin(), holes_of[o].end(), [&](std::size_t a, std::size_t b) { return right(a) > right(b); });
-    for (std::size_t h : holes_of[o]) {
-      std::vector<std::vector<Vec2>> others;  // every edge a bridge must not cross
-      for (std::size_t k = 0; k < loops.size(); ++k)
-        if (k != h) others.push_back(loops2d[k]);
-      bridge_hole(loops[o], loops2d[o], loops[h], loops2d[h], others);
-    }
-  }
-  for (std::size_t i = 0; i < loops.size(); ++i) {
-    if (area[i] < 0) continue;  // a hole, now part of the loop around it
-    // Work relative to the loop's area centroid: smaller coordinates for the
-    // orientation tests, and a fan centre that stays well inside a convex cap even
-    // when cut points cluster at one corner (a vertex average would be pulled there).
-    std::vector<Vec2>& p2 = loops2d[i];
-    Vec2 c{0, 0};
-    {
-      const Vec2 o = p2[0];
-      double a2 = 0, cx = 0, cy = 0;
-      for (std::size_t k = 0; k < p2.size(); ++k) {
-        const Vec2 a{p2[k].x - o.x, p2[k].y - o.y};
-        const Vec2 b{p2[(k + 1) % p2.size()].x - o.x, p2[(k + 1) % p2.size()].y - o.y};
-        const double w = a.x * b.y - b.x * a.y;
-        a2 += w;
-        cx += (a.x + b.x) * w;
-        cy += (a.y + b.y) * w;
-      }
-      if (a2 > 0) c = {o.x + cx / (3 * a2), o.y + cy / (3 * a2)};
-      else throw std::runtime_error("clip: cap loop has no positive area");
-    }
-    for (Vec2& q : p2) { q.x -= c.x; q.y -= c.y; }
-    if (star_shaped_ccw(p2)) {
-      // Fan from a new vertex at the area centroid. Unlike ear clipping this cannot
-      // fail on clusters of nearly coincident cut points, which occur when a vertex
-      // lies within rounding distance of the plane.
-      const Vec3 o3 = out.vertices[static_cast<std::size_t>(loops[i][0])];
-      const Vec2 o2 = project(loops[i][0]);
-      const Vec3 centre3 = o3 + u * (c.x - o2.x) + v * (c.y - o2.y);
-      const auto cid = static_cast<std::int32_t>(out.vertices.size());
-      out.vertices.push_back(centre3);
-      const std::size_t m = loops[i].size();
-      for (std::size_t k = 0; k < m; ++k) out.triangles.push_back({cid, loops[i][k], loops[i][(k + 1) % m]});
-    } else {
-      triangulate_polygon(p2, loops[i], out.triangles);
-    }
-  }
+  close_cap(out, next, n, half_edges.size(), fan_caps);
   result.tags.resize(out.triangles.size(), cap_tag);  // the caps
   return result;
 }
+}  // namespace
 
-ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap) {
+// Replaces the triangles of every cap (tag >= 0) by a triangulation of the cap's
+// outline: the cap triangles' own boundary half-edges, chained as in clip_mesh.
+// Vertices that only cap triangles used (fan centres) are left unreferenced and
+// dropped.
+void recap(ClipResult& r, const Plane* planes) {
+  TriMesh& m = r.mesh;
+  std::vector<Triangle> kept;
+  std::vector<std::int32_t> kept_tags;
+  std::vector<std::vector<Triangle>> cap(6);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    if (r.tags[t] < 0) {
+      kept.push_back(m.triangles[t]);
+      kept_tags.push_back(r.tags[t]);
+    } else {
+      cap[static_cast<std::size_t>(r.tags[t])].push_back(m.triangles[t]);
+    }
+  }
+  m.triangles = std::move(kept);
+  r.tags = std::move(kept_tags);
+  for (std::size_t k = 0; k < 6; ++k) {
+    if (cap[k].empty()) continue;
+    std::map<std::pair<std::int32_t, std::int32_t>, int> half_edges;
+    for (const Triangle& t : cap[k])
+      for (std::size_t e = 0; e < 3; ++e) ++half_edges[{t[e], t[(e + 1) % 3]}];
+    std::multimap<std::int32_t, std::int32_t> next;
+    for (const auto& [e, count] : half_edges) {
+      if (half_edges.count({e.second, e.first})) continue;
+      for (int c = 0; c < count; ++c) next.emplace(e.first, e.second);
+    }
+    close_cap(m, next, planes[k].normal / norm(planes[k].normal), half_edges.size());
+    r.tags.resize(m.triangles.size(), static_cast<std::int32_t>(k));
+  }
+  // Drop vertices no triangle uses any more.
+  std::vector<std::int32_t> remap(m.vertices.size(), -1);
+  std::vector<Vec3> vertices;
+  for (Triangle& t : m.triangles)
+    for (auto& v : t) {
+      auto& nv = remap[static_cast<std::size_t>(v)];
+      if (nv < 0) {
+        nv = static_cast<std::int32_t>(vertices.size());
+        vertices.push_back(m.vertices[static_cast<std::size_t>(v)]);
+      }
+      v = nv;
+    }
+  m.vertices = std::move(vertices);
+}
+
+namespace {
+ClipResult clip_to_box(const TriMesh& mesh, const Aabb& box, double snap, bool recap_caps, bool fan_caps);
+}  // namespace
+
+ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap, bool recap_caps) {
+  return clip_to_box(mesh, box, snap, recap_caps, false);
+}
+
+namespace {
+ClipResult clip_to_box(const TriMesh& mesh, const Aabb& box, double snap, bool recap_caps, bool fan_caps) {
   ClipResult result;
   const Aabb b = mesh.bounds();
   if (b.lo.x >= box.hi.x || b.lo.y >= box.hi.y || b.lo.z >= box.hi.z || b.hi.x <= box.lo.x ||
@@ -410,7 +502,7 @@ ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap) {
   for (int k = 0; k < 6; ++k) {
     // Faces the bounds do not reach (within the snap) cannot cut or touch the mesh.
     if (beyond[k] < -snap) continue;
-    ClipResult step = clip_mesh(result.mesh, planes[k], snap, &result.tags, static_cast<std::int32_t>(k));
+    ClipResult step = clip_mesh_impl(result.mesh, planes[k], snap, &result.tags, static_cast<std::int32_t>(k), fan_caps);
     if (step.cut) result.cut = true;
     result.mesh = std::move(step.mesh);
     result.tags = std::move(step.tags);
@@ -420,15 +512,27 @@ ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap) {
       break;
     }
   }
+  // A cap made by one plane is cut again by the next: ear-clipped caps of non-convex
+  // grains are full of long thin triangles, and their pieces are slivers that TetGen
+  // cannot embed in the box faces (docs/ct.md). With two or more caps, each cap is
+  // triangulated afresh from its final outline (on request: convex caps are fans
+  // from the start and need no second pass).
+  int caps = 0;
+  bool has[6] = {false, false, false, false, false, false};
+  for (std::int32_t t : result.tags)
+    if (t >= 0 && !has[t]) { has[t] = true; ++caps; }
+  if (recap_caps && caps >= 2) recap(result, planes);
   return result;
 }
+}  // namespace
 
 double volume_inside_box(const TriMesh& mesh, const Aabb& box) {
   const Aabb b = mesh.bounds();
   if (b.lo.x >= box.lo.x && b.lo.y >= box.lo.y && b.lo.z >= box.lo.z && b.hi.x <= box.hi.x &&
       b.hi.y <= box.hi.y && b.hi.z <= box.hi.z)
     return signed_volume(mesh);
-  return signed_volume(clip_mesh_to_box(mesh, box).mesh);
+  // Fan caps: exact volume, and no triangulation of non-convex cap loops to fail.
+  return signed_volume(clip_to_box(mesh, box, 0.0, false, true).mesh);
 }
 
 }  // namespace vitrify

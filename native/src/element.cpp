@@ -12,7 +12,7 @@ Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& p
   if (grains.size() != poses.size()) throw std::invalid_argument("cut_element: one pose per grain is required");
   std::vector<ElementGrain> clipped(grains.size());
   parallel_for(grains.size(), threads, [&](std::size_t i) {
-    ClipResult r = clip_mesh_to_box(grains[i].mesh.transformed(poses[i]), box);
+    ClipResult r = clip_mesh_to_box(grains[i].mesh.transformed(poses[i]), box, 0.0, !grains[i].convex);
     ElementGrain& g = clipped[i];
     g.id = grains[i].id;
     g.cut = r.cut;

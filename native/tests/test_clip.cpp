@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "mesh_fixtures.h"
 #include "vitrify/clip.h"
@@ -85,6 +86,29 @@ TEST(ClipMesh, CapWithAHoleIsBridged) {
     ASSERT_VALID_MESH(b.mesh);
     EXPECT_NEAR(signed_volume(a.mesh) + signed_volume(b.mesh), total, 1e-12 * total) << k;
   }
+}
+
+TEST(ClipToBox, NonConvexGrainAtACornerIsRecappedValid) {
+  // A lumpy (non-convex) grain across a box corner: three caps, each triangulated
+  // again from its outline; the volume equals the fan-capped volume_inside_box.
+  Rng rng(12);
+  int recapped = 0;
+  for (int k = 0; k < 40; ++k) {
+    const TriMesh g = testing::make_lumpy_sphere(10.0, 0.35, 0.4 * k, 14, 20);
+    Pose p;
+    p.rotation = rng.rotation();
+    p.translation = Vec3{rng.uniform(-6, 6), rng.uniform(-6, 6), rng.uniform(-6, 6)};
+    const TriMesh w = g.transformed(p);
+    const Aabb box{{0, 0, 0}, {40, 40, 40}};
+    const ClipResult r = clip_mesh_to_box(w, box, 0.0, true);
+    if (r.mesh.triangles.empty()) continue;
+    ASSERT_VALID_MESH(r.mesh);
+    ASSERT_EQ(r.tags.size(), r.mesh.triangles.size());
+    EXPECT_NEAR(signed_volume(r.mesh), volume_inside_box(w, box), 1e-9 * signed_volume(w)) << k;
+    std::set<std::int32_t> faces(r.tags.begin(), r.tags.end());
+    recapped += faces.size() >= 3;  // -1 plus at least two caps
+  }
+  EXPECT_GT(recapped, 10);
 }
 
 TEST(ClipMesh, SphericalCapVolume) {

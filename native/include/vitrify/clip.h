@@ -41,7 +41,10 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0,
 
 // The part of the mesh inside an axis-aligned box, capped on each box face; cap
 // triangles are tagged with their BoxFace, the rest -1.
-ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0);
+// With recap_caps, a mesh cut by two or more faces gets each cap triangulated again
+// from its final outline (the box cut does this for non-convex grains, whose
+// ear-clipped caps the later planes would cut into slivers).
+ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0, bool recap_caps = false);
 
 // Volume of mesh-inside-box, with a fast path for meshes wholly inside; used in the packer's
 // inner loop. Same value as signed_volume(clip_mesh_to_box(...).mesh).
