@@ -57,7 +57,7 @@ def test_register_and_unregister_cleanly():
     for _ in range(2):  # twice: unregister must leave nothing behind
         assert addon_utils.enable("vitrify", default_set=True, handle_error=None) is not None
         assert hasattr(bpy.types, "VITRIFY_PT_main") and hasattr(bpy.types, "VITRIFY_PT_spec_grains")
-        for op in ("generate", "cancel", "cut", "uncut", "render", "load_spec", "save_spec"):
+        for op in ("generate", "cancel", "cut", "uncut", "render", "load_spec", "save_spec", "preview_grains"):
             assert hasattr(bpy.ops.vitrify, op), op
         assert hasattr(bpy.types.Scene, "vitrify")
         addon_utils.disable("vitrify", default_set=True)
@@ -258,3 +258,43 @@ def test_native_mismatch_gives_a_message_not_a_traceback(monkeypatch):
     with pytest.raises(RuntimeError, match="rebuild with ./setup"):
         bpy.ops.vitrify.generate()
     assert counts() == before
+
+
+def test_preview_grains_from_a_mesh_folder(addon, tmp_path):
+    from vitrify import native
+    from vitrify.blender.props import prop_name
+    from vitrify.plyio import ply_bytes
+
+    nat = native.load()
+    v, t = nat.platonic_solid("icosahedron")
+    for k in range(5):
+        (tmp_path / f"g{k}.ply").write_bytes(ply_bytes(np.asarray(v) * (1 + 0.1 * k), np.asarray(t), {}, "test"))
+    s = bpy.context.scene.vitrify
+    setattr(s, prop_name("grains.source"), "meshes")
+    setattr(s, prop_name("grains.meshes"), str(tmp_path))
+    setattr(s, prop_name("grains.count"), 8)
+    setattr(s, prop_name("grains.size_um"), 50.0)
+    for _ in range(2):  # a second preview replaces the first
+        assert bpy.ops.vitrify.preview_grains(limit=6) == {"FINISHED"}
+        coll = bpy.data.collections["Vitrify grain preview"]
+        assert len(coll.objects) == 6
+    files = [ob["file"] for ob in coll.objects]
+    assert len(set(files[:5])) == 5  # without replacement while the library lasts
+    sizes = [ob["size_um"] for ob in coll.objects]
+    assert all(ob.data.polygons[0].loop_total == 3 and len(ob.data.polygons) == 20 for ob in coll.objects)
+    assert max(sizes) / min(sizes) == pytest.approx(1.4, rel=1e-6)  # the library's own size spread is kept
+    assert len([m for m in bpy.data.meshes if m.users == 0]) == 0
+
+
+def test_preview_needs_an_extracted_ct_library(addon, tmp_path):
+    from vitrify.blender.props import prop_name
+
+    np.save(tmp_path / "v.npy", np.zeros((4, 4, 4), np.uint8))
+    s = bpy.context.scene.vitrify
+    setattr(s, prop_name("grains.source"), "ct")
+    setattr(s, prop_name("grains.ct.volume"), str(tmp_path / "v.npy"))
+    setattr(s, prop_name("grains.ct.voxel_size_um"), 10.0)
+    setattr(s, prop_name("grains.ct.library"), str(tmp_path / "lib"))
+    with pytest.raises(RuntimeError, match="not extracted yet"):
+        bpy.ops.vitrify.preview_grains()
+    assert "Vitrify grain preview" not in bpy.data.collections

@@ -96,7 +96,7 @@ def _cached(folder: str, opts: dict) -> bool:
         return json.load(fh).get("extraction") == opts
 
 
-def ct_library(ct: dict, progress: ProgressFn | None = None) -> tuple[str, dict]:
+def ct_library(ct: dict, progress: ProgressFn | None = None, extract: bool = True) -> tuple[str, dict]:
     """The grain library of a CT volume: reused when its index records the same
     extraction, else extracted (read, segment, surfaces) and written. Returns the
     folder and a summary (counts per step, whether it was reused)."""
@@ -109,6 +109,10 @@ def ct_library(ct: dict, progress: ProgressFn | None = None) -> tuple[str, dict]
             idx = json.load(fh)
         return folder, {"reused": True, "library": folder, "grains": len(idx["grains"]),
                         "counts": idx.get("counts", {})}
+
+    if not extract:
+        raise SpecError("grains.ct", f"{opts['volume']}: its grain library is not extracted yet (run Generate "
+                        "once, or scripts/extract_grains.py, which shows progress)")
 
     def report(stage, f):
         if progress is not None and progress(stage, f) is False:
@@ -139,12 +143,13 @@ def ct_library(ct: dict, progress: ProgressFn | None = None) -> tuple[str, dict]
     return folder, {"reused": False, "library": folder, "grains": len(grains), "counts": counts}
 
 
-def library_grains(spec: dict, native, threads: int = 0, progress: ProgressFn | None = None):
-    """The element's grains for source 'meshes' or 'ct': (native GrainList, summary)."""
+def library_grains(spec: dict, native, threads: int = 0, progress: ProgressFn | None = None, extract: bool = True):
+    """The element's grains for source 'meshes' or 'ct': (native GrainList, summary).
+    With extract=False a CT volume whose library is not cached is an error."""
     g = spec["grains"]
     summary: dict = {"source": g["source"]}
     if g["source"] == "ct":
-        folder, info = ct_library(g["ct"], progress)
+        folder, info = ct_library(g["ct"], progress, extract)
         summary.update(info)
         files = library_files(folder)
     else:
@@ -168,3 +173,33 @@ def library_grains(spec: dict, native, threads: int = 0, progress: ProgressFn | 
     summary.update({"library_grains": len(files), "distinct_grains_drawn": len(cache),
                     "files_repaired": repaired, "files": [os.path.basename(files[k]) for k in picks]})
     return grains, summary
+
+
+def preview(spec: dict, native, limit: int = 25) -> list[dict]:
+    """The first grains an element of this spec would draw (at most ``limit``), scaled
+    as in the element and laid out on a square grid in the z = 0 plane, for a look
+    before a run: [{"name", "vertices", "triangles", "size_um", "convex", "file"}].
+    A CT volume must already have its library (no extraction here)."""
+    import copy
+
+    import numpy as np
+
+    s = copy.deepcopy(spec)
+    s["grains"]["count"] = min(s["grains"]["count"], limit)
+    if s["grains"]["source"] == "convex":
+        from .pipeline import grain_params
+
+        grains, files = native.make_grains(grain_params(s, native), s["seed"]), None
+    else:
+        grains, summary = library_grains(s, native, extract=False)
+        files = summary["files"]
+    n = len(grains)
+    cols = int(np.ceil(np.sqrt(n)))
+    pitch = 2.2 * max(g.bounding_sphere[1] for g in grains)
+    out = []
+    for k, g in enumerate(grains):
+        offset = np.array([(k % cols) * pitch, (k // cols) * pitch, 0.0])
+        out.append({"name": f"grain {k:03d}", "vertices": np.asarray(g.vertices) + offset,
+                    "triangles": np.asarray(g.triangles), "size_um": g.size, "convex": g.convex,
+                    "file": files[k] if files else None})
+    return out

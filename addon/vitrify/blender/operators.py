@@ -369,5 +369,50 @@ class VITRIFY_OT_save_spec(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut, VITRIFY_OT_render,
+class VITRIFY_OT_preview_grains(bpy.types.Operator):
+    """Show the first grains the current fields would draw (from the grain files or the
+    CT library), scaled as in the element, side by side"""
+
+    bl_idname = "vitrify.preview_grains"
+    bl_label = "Preview grains"
+    bl_options = {"REGISTER", "UNDO"}
+
+    limit: bpy.props.IntProperty(name="At most", default=25, min=1, max=400)
+
+    def execute(self, context):
+        from ..grain_files import GrainFileError
+        from ..grain_sources import preview
+        from ..spec import SpecError
+        from .props import spec_from_props
+        from .scene import mesh_object
+
+        try:
+            nat = native.load()
+            grains = preview(spec_from_props(context.scene.vitrify), nat, self.limit)
+        except (native.NativeModuleError, SpecError, GrainFileError) as exc:
+            self.report({"ERROR"}, f"Vitrify: {exc}")
+            return {"CANCELLED"}
+        name = "Vitrify grain preview"
+        old = bpy.data.collections.get(name)
+        if old is not None:  # one preview at a time: the new one replaces it
+            for ob in list(old.objects):
+                mesh = ob.data
+                bpy.data.objects.remove(ob)
+                if mesh is not None and mesh.users == 0:
+                    bpy.data.meshes.remove(mesh)
+            bpy.data.collections.remove(old)
+        coll = bpy.data.collections.new(name)
+        context.scene.collection.children.link(coll)
+        for g in grains:
+            ob = mesh_object(g["name"], g["vertices"], g["triangles"])
+            ob["size_um"] = g["size_um"]
+            ob["convex"] = g["convex"]
+            if g["file"]:
+                ob["file"] = g["file"]
+            coll.objects.link(ob)
+        self.report({"INFO"}, f"Vitrify: {len(grains)} grains previewed in '{name}'")
+        return {"FINISHED"}
+
+
+classes = (VITRIFY_OT_preview_grains, VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut, VITRIFY_OT_render,
            VITRIFY_OT_load_spec, VITRIFY_OT_save_spec)

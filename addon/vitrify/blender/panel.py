@@ -48,6 +48,7 @@ class VITRIFY_PT_main(bpy.types.Panel):
         from .props import prop_name
 
         layout.prop(s, prop_name("seed"))
+        layout.operator("vitrify.preview_grains", icon="MESH_ICOSPHERE")
         layout.prop(s, "output_dir")
         job = running_job()
         if job is not None and not job.done:
