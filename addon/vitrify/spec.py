@@ -338,7 +338,6 @@ def load(path: str) -> dict:
 def resolve_paths(spec: dict, base: str) -> dict:
     """Paths in the spec made absolute against ``base`` (a spec file's folder), so that
     a spec means the same wherever the command runs."""
-    import os.path
 
     def fix(p: str) -> str:
         return os.path.normpath(os.path.join(base, os.path.expanduser(p))) if p else p
