@@ -74,6 +74,8 @@ def _parser() -> argparse.ArgumentParser:
                     "DIR/report.json is written last: its presence marks a complete run.")
     g.add_argument("spec", nargs="?", metavar="SPEC.toml",
                    help="specification file (default: the built-in paper case; see 'vitrify spec')")
+    g.add_argument("--preset", metavar="NAME",
+                   help="start from a preset instead of a spec file: " + ", ".join(_preset_names()))
     g.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (created if needed)")
     g.add_argument("--seed", type=int, metavar="N", help="override the spec's seed")
     g.add_argument("--threads", type=int, default=0, metavar="N",
@@ -111,13 +113,28 @@ def _parser() -> argparse.ArgumentParser:
                        description="Print SPEC (or the built-in default) as applied, with every key "
                                    "and a comment on each; a starting point for your own spec.")
     s.add_argument("spec", nargs="?", metavar="SPEC.toml", help="specification file to check and expand")
+    s.add_argument("--preset", metavar="NAME", help="print a preset instead: " + ", ".join(_preset_names()))
     return p
 
 
-def _load_spec(path: str | None, seed: int | None) -> dict:
-    from . import spec as specmod
+def _preset_names() -> list[str]:
+    from .presets import PRESETS
 
-    data = specmod.load(path) if path else specmod.default_spec()
+    return list(PRESETS)
+
+
+def _load_spec(path: str | None, seed: int | None, preset: str | None = None) -> dict:
+    from . import spec as specmod
+    from .presets import PRESETS, preset as preset_spec
+
+    if preset is not None:
+        if path:
+            raise _Invalid("--preset and SPEC.toml: give one of them")
+        if preset not in PRESETS:
+            raise _Invalid(f"--preset: must be one of {', '.join(PRESETS)}, got {preset!r}")
+        data = preset_spec(preset)
+    else:
+        data = specmod.load(path) if path else specmod.default_spec()
     if seed is not None:
         data = dict(data, seed=seed)
     return specmod.validate(data)
@@ -139,7 +156,7 @@ def _generate(args) -> int:
     from .outputs import write_outputs
     from .pipeline import run
 
-    spec = _load_spec(args.spec, args.seed)
+    spec = _load_spec(args.spec, args.seed, args.preset)
     if args.threads < 0:
         raise _Invalid("--threads must be >= 0")
     _check_output_dir(args.output)
@@ -259,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "spec":
             from .spec import to_toml
 
-            sys.stdout.write(to_toml(_load_spec(args.spec, None)))
+            sys.stdout.write(to_toml(_load_spec(args.spec, None, args.preset)))
             return EXIT_OK
         raise AssertionError(args.command)
     except (SpecError, _Invalid) as exc:

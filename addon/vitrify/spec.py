@@ -381,7 +381,7 @@ def to_toml(spec: dict, comments: bool = True) -> str:
             line = f"{key} = {_toml_value(values[key])}"
             if comments:
                 unit = f" [{f.unit}]" if f.unit else ""
-                line = f"{line:<34}# {f.doc}{unit}"
+                line = f"{line:<33} # {f.doc}{unit}"
             lines.append(line)
         for key, sub in tables:
             emit(sub, values[key], f"{table}.{key}" if table else key)

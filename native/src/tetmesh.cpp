@@ -266,8 +266,53 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const Progres
   return mesh;
 }
 
+namespace {
+
+constexpr double kMergedFacetTolerance = 1e-3;
+
+Vec3 face_normal(const TriMesh& m, std::size_t t) {
+  const Vec3& a = m.vertices[static_cast<std::size_t>(m.triangles[t][0])];
+  return cross(m.vertices[static_cast<std::size_t>(m.triangles[t][1])] - a,
+               m.vertices[static_cast<std::size_t>(m.triangles[t][2])] - a);
+}
+
+// Whether the grain surface has an edge between two triangles that are not exactly
+// coplanar but within 0.1 degrees of it. TetGen 1.5 merges such facets (its -p angle
+// tolerance, 179.9 degrees; 'M', which turns that off, crashes Debian's build on
+// element PLCs) and may then flip the edge, which moves the surface a little.
+// Decimated CT grains have many; generated convex grains have none.
+bool has_nearly_flat_edge(const TriMesh& m) {
+  std::map<std::pair<std::int32_t, std::int32_t>, std::size_t> first;
+  const double cos_tol = std::cos(0.1 / 180.0 * 3.14159265358979323846);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      std::int32_t a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      const auto found = first.find({a, b});
+      if (found == first.end()) {
+        first.emplace(std::make_pair(a, b), t);
+        continue;
+      }
+      const Vec3 n1 = face_normal(m, found->second), n2 = face_normal(m, t);
+      const double c = dot(n1, n2) / (norm(n1) * norm(n2));
+      if (c >= cos_tol && c < 1.0) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
   TetMesh mesh = tetrahedralize(element_plc(element), options, progress);
+  // TetGen gives a region without a seed the next free attribute. Every grain piece
+  // has a seed (element_plc), so such a region is a pore pocket closed off by a
+  // non-convex grain and a box face: pore. (A grain piece that lost its seed would
+  // become pore too, and the volume check below refuses that.)
+  std::int32_t max_id = -1;
+  for (const ElementGrain& g : element.grains) max_id = std::max(max_id, g.id);
+  for (std::int32_t& g : mesh.grain)
+    if (g > max_id) g = -1;
   // The region attributes must be exactly one per grain in the box plus the pore
   // space, and each grain region must have its grain's volume: a seed outside its
   // grain, or a leaking region, would break one of the two.
@@ -282,7 +327,12 @@ TetMesh mesh_element(const Element& element, const MeshOptions& options, const P
                        " region attributes for " + std::to_string(expected.size()) + " expected");
   for (const ElementGrain& g : element.grains) {
     const double v = volume[g.id];
-    if (std::abs(v - g.volume) > 1e-8 * g.volume)
+    // Exact up to rounding, unless TetGen merged nearly flat facets (see
+    // has_nearly_flat_edge): then within kMergedFacetTolerance, measured at 2.7e-5
+    // on the CT element and still 1/30 of the smallest error the check is for (a
+    // missing grain piece or a leak, of the order of the piece).
+    const double tolerance = has_nearly_flat_edge(g.mesh) ? kMergedFacetTolerance : 1e-8;
+    if (std::abs(v - g.volume) > tolerance * g.volume)
       throw MeshingError("tetrahedral mesh region of grain " + std::to_string(g.id) + " has volume " +
                          std::to_string(v) + " instead of " + std::to_string(g.volume));
   }

@@ -100,6 +100,30 @@ inline TriMesh make_u_prism(double unit = 1.0) {
   return m;
 }
 
+// A square cup (non-convex): outer [-a, a]^2 x [0, h], a cavity [-b, b]^2 x [t, h]
+// open at the top, b < a and t < h. Volume 4a^2 h - 4b^2 (h - t).
+inline TriMesh make_cup(double a, double b, double h, double t) {
+  TriMesh m;
+  const double sq[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  for (const auto& s : sq) m.vertices.push_back({s[0] * a, s[1] * a, 0});  // 0-3 outer bottom
+  for (const auto& s : sq) m.vertices.push_back({s[0] * a, s[1] * a, h});  // 4-7 outer top
+  for (const auto& s : sq) m.vertices.push_back({s[0] * b, s[1] * b, h});  // 8-11 inner top
+  for (const auto& s : sq) m.vertices.push_back({s[0] * b, s[1] * b, t});  // 12-15 cavity floor
+  auto quad = [&](int p, int q, int r, int s) {  // counter-clockwise seen from outside
+    m.triangles.push_back({p, q, r});
+    m.triangles.push_back({p, r, s});
+  };
+  quad(0, 3, 2, 1);  // bottom, facing -z
+  for (int i = 0; i < 4; ++i) {
+    const int j = (i + 1) % 4;
+    quad(i, j, j + 4, i + 4);        // outer wall
+    quad(i + 4, j + 4, j + 8, i + 8);  // rim, facing +z
+    quad(i + 8, j + 8, j + 12, i + 12);  // inner wall, facing the cavity
+  }
+  quad(12, 13, 14, 15);  // cavity floor, facing +z
+  return m;
+}
+
 inline ::testing::AssertionResult IsValidMesh(const TriMesh& mesh) {
   const MeshValidity v = check_mesh(mesh);
   if (v.ok()) return ::testing::AssertionSuccess();

@@ -26,6 +26,7 @@ namespace vitrify {
 namespace {
 
 using testing::make_box;
+using testing::make_cup;
 using testing::make_lumpy_sphere;
 using testing::make_u_prism;
 
@@ -330,6 +331,38 @@ TEST(NonConvexMesh, GrainCutIntoTwoPiecesGetsOneRegionSeedEach) {
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
     if (mesh.grain[t] == 0) grain += mesh.volume(t);
   EXPECT_NEAR(grain, 3600.0, 1e-6);
+}
+
+TEST(NonConvexMesh, PorePocketClosedByABoxFaceIsPore) {
+  // A cup whose rim the box's top face cuts: the cavity is a pore pocket closed off by
+  // the grain and the face, a region without a seed, which TetGen numbers beyond the
+  // grains. It must come out as pore, and every volume must add up.
+  const TriMesh cup = make_cup(10.0, 6.0, 12.0, 4.0);
+  ASSERT_VALID_MESH(cup);
+  ASSERT_NEAR(signed_volume(cup), 4 * 100 * 12 - 4 * 36 * 8, 1e-9);
+  std::vector<Grain> grains{grain_from_mesh(cup, 1.0, 3)};
+  ASSERT_FALSE(grains[0].convex);
+  Pose pose;
+  pose.translation = mass_properties(cup).centroid;  // the grain's centroid is its origin
+  const Aabb box{{-20, -20, -5}, {20, 20, 10}};
+  const Element e = cut_element(grains, {pose}, box);
+  ASSERT_EQ(e.grains.size(), 1u);
+  const double grain_in_box = 4 * 100 * 10 - 4 * 36 * 6;  // z in [0, 10]
+  EXPECT_NEAR(e.grains[0].volume, grain_in_box, 1e-9);
+  MeshOptions mo;
+  mo.max_tet_volume = 20.0;
+  mo.worker = VITRIFY_TETGEN_WORKER;
+  const TetMesh mesh = mesh_element(e, mo);
+  double grain = 0, pore = 0, pocket = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    ASSERT_TRUE(mesh.grain[t] == -1 || mesh.grain[t] == 3) << mesh.grain[t];
+    (mesh.grain[t] == 3 ? grain : pore) += mesh.volume(t);
+    const Vec3 c = mesh.centroid(t);
+    if (mesh.grain[t] == -1 && std::abs(c.x) < 6 && std::abs(c.y) < 6 && c.z > 4) pocket += mesh.volume(t);
+  }
+  EXPECT_NEAR(grain, grain_in_box, 1e-6);
+  EXPECT_NEAR(pore, box.volume() - grain_in_box, 1e-6);
+  EXPECT_NEAR(pocket, 12.0 * 12.0 * 6.0, 1e-6);  // the cavity between its floor and the face
 }
 
 }  // namespace
