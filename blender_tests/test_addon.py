@@ -286,6 +286,32 @@ def test_preview_grains_from_a_mesh_folder(addon, tmp_path):
     assert len([m for m in bpy.data.meshes if m.users == 0]) == 0
 
 
+def test_generate_with_non_convex_grains_from_a_mesh_folder(addon, tmp_path):
+    from vitrify import native
+    from vitrify.blender.props import prop_name
+    from vitrify.plyio import ply_bytes
+
+    nat = native.load()
+    v, t = nat.platonic_solid("icosahedron")
+    v = np.asarray(v, float)
+    r = np.linalg.norm(v[0])
+    for k in range(4):  # one vertex pushed below its neighbours' ring: a dent
+        d = v.copy()
+        d[k] *= 0.3
+        (tmp_path / f"dent{k}.ply").write_bytes(ply_bytes(d * (1 + 0.05 * k) / r, np.asarray(t), {}, "test"))
+    s = bpy.context.scene.vitrify
+    s.preset = "quick"
+    setattr(s, prop_name("grains.source"), "meshes")
+    setattr(s, prop_name("grains.meshes"), str(tmp_path))
+    s.output_dir = str(tmp_path / "out")
+    assert bpy.ops.vitrify.generate() == {"FINISHED"}
+    coll = bpy.data.collections[bpy.context.scene.vitrify_active]
+    report = json.loads(coll["vitrify_report"])
+    assert report["grains"]["source"] == "meshes" and report["grains"]["non_convex"] == report["grains_created"]
+    assert report["grain_volume_fraction"] == pytest.approx(0.30, abs=1e-3)
+    assert len(set(face_ids(bpy.data.objects["Grains"], "grain_id"))) == report["grains_in_box"]
+
+
 def test_preview_needs_an_extracted_ct_library(addon, tmp_path):
     from vitrify.blender.props import prop_name
 

@@ -6,6 +6,15 @@ find_path(TETGEN_INCLUDE_DIR tetgen.h REQUIRED)
 find_library(TETGEN_LIBRARY tet REQUIRED)
 find_package(embree 3.13 CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)
+# CGAL (Debian's libcgal-dev, header-only): the exact constrained Delaunay
+# triangulation of the box faces, in face_triangulation.cpp only.
+find_package(CGAL 5.5 CONFIG REQUIRED)
+
+# CGAL's compile flags (-frounding-math) stay on the one source that needs them; its
+# templates trip GCC 12's null-dereference analysis (third-party code).
+add_library(vitrify_face_triangulation OBJECT src/face_triangulation.cpp)
+target_link_libraries(vitrify_face_triangulation PRIVATE vitrify_warnings CGAL::CGAL)
+set_source_files_properties(src/face_triangulation.cpp PROPERTIES COMPILE_OPTIONS "-Wno-null-dereference")
 
 # The core library: one source per topic; stages (grains, packing, element) sit on
 # the geometry layer (trimesh, hull, clip, bounding_sphere, collision, distance).
@@ -29,6 +38,7 @@ add_library(vitrify_core STATIC
   src/packing.cpp
   src/element.cpp
   src/tetmesh.cpp
+  $<TARGET_OBJECTS:vitrify_face_triangulation>
   src/grain_scene.cpp
   src/bridges.cpp
   src/bond.cpp
@@ -37,7 +47,8 @@ target_include_directories(vitrify_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 # OpenMesh's templates, instantiated in decimate.cpp, trip GCC 12's
 # maybe-uninitialized inside std::allocator (a false positive in third-party code).
 set_source_files_properties(src/decimate.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
-target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r embree OpenMeshTools OpenMeshCore PUBLIC Threads::Threads)
+target_link_libraries(vitrify_core PRIVATE vitrify_warnings Qhull::qhull_r embree OpenMeshTools OpenMeshCore $<LINK_ONLY:CGAL::CGAL>
+                      PUBLIC Threads::Threads)
 target_compile_definitions(vitrify_core PUBLIC VITRIFY_VERSION="${PROJECT_VERSION}")
 
 # The TetGen worker process (tetmesh.h explains why meshing runs out of process).

@@ -175,6 +175,7 @@ class Result:
                 "face_clearance_violations": st["face_clearance_violations"],
             },
             "tetrahedra": self.mesh.num_tets,
+            "mesh_grain_region_error": self.mesh.grain_region_error,
             "bond_volume_fraction": volumes["bond"] / vbox,
             "pore_volume_fraction": volumes["pore"] / vbox,
             "bridges": len(self.bond.bridges),

@@ -387,7 +387,9 @@ PYBIND11_MODULE(_native, m) {
       .def_property_readonly("grain", [](const TetMesh& t) { return vector_array(t.grain); },
                              "Per tet: grain id, or -1 in the pore space.")
       .def_property_readonly("neighbours", [](const TetMesh& t) { return rows_array(t.neighbours); })
-      .def_property_readonly("num_tets", [](const TetMesh& t) { return t.tets.size(); });
+      .def_property_readonly("num_tets", [](const TetMesh& t) { return t.tets.size(); })
+      .def_readonly("grain_region_error", &TetMesh::grain_region_error,
+                    "Largest relative difference of a grain's region volume from its clipped volume.");
   m.def("mesh_element", &mesh_element, py::arg("element"), py::arg("options"),
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>(),
         "Tetrahedral mesh of a structure element by TetGen (in the vitrify-tetgen worker).");

@@ -19,6 +19,7 @@
 #include <thread>
 #include <tuple>
 
+#include "face_triangulation.h"
 #include "tetgen_io.h"
 #include "vitrify/distance.h"
 #include "vitrify/random.h"
@@ -101,6 +102,52 @@ class TempDir {
   std::string path_;
 };
 
+// Facet markers for a grain's own triangles (cap triangles, tag >= 0, are skipped):
+// TetGen merges adjacent facets of equal marker within 0.1 degrees of coplanar and may
+// then flip their common edge. For triangles that are coplanar up to rounding (the
+// triangulated polygon faces of convex grains) that is harmless, and TetGen copes
+// better with the merged facets than with their slivers (the paper element's region
+// volumes stay exact only so). For a nearly flat but curved surface (decimated CT
+// grains) the flip moves the surface, so the two triangles at such an edge get
+// different markers. Greedy colouring in triangle order: at most three neighbours, so
+// colours 0-3. Deterministic.
+std::vector<std::int32_t> surface_colours(const TriMesh& m, const std::vector<std::int32_t>& tags) {
+  std::map<std::pair<std::int32_t, std::int32_t>, std::vector<std::size_t>> by_edge;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::int32_t u = m.triangles[t][k], v = m.triangles[t][(k + 1) % 3];
+      by_edge[{std::min(u, v), std::max(u, v)}].push_back(t);
+    }
+  std::vector<Vec3> unit(m.triangles.size());
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    const Vec3& a = m.vertices[static_cast<std::size_t>(m.triangles[t][0])];
+    const Vec3 n = cross(m.vertices[static_cast<std::size_t>(m.triangles[t][1])] - a,
+                         m.vertices[static_cast<std::size_t>(m.triangles[t][2])] - a);
+    const double len = norm(n);
+    unit[t] = len > 0 ? n / len : n;
+  }
+  // Angles between the normals: below kRoundingAngle is coplanar up to rounding (even
+  // for slivers), above kMergeAngle TetGen keeps the edge.
+  constexpr double kRoundingAngle = 1e-8, kMergeAngle = 0.1 / 180.0 * 3.14159265358979323846;
+  std::vector<std::int32_t> colour(m.triangles.size(), -1);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    if (tags[t] >= 0) continue;
+    bool used[kGrainSurfaceColours] = {};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::int32_t u = m.triangles[t][k], v = m.triangles[t][(k + 1) % 3];
+      for (std::size_t n : by_edge[{std::min(u, v), std::max(u, v)}]) {
+        if (n == t || colour[n] < 0) continue;
+        const double angle = 2.0 * std::asin(std::min(1.0, 0.5 * norm(unit[t] - unit[n])));
+        if (angle > kRoundingAngle && angle < kMergeAngle) used[colour[n]] = true;
+      }
+    }
+    std::int32_t c = 0;
+    while (used[c]) ++c;  // < 4: at most three neighbours
+    colour[t] = c;
+  }
+  return colour;
+}
+
 }  // namespace
 
 Plc element_plc(const Element& e) {
@@ -112,7 +159,7 @@ Plc element_plc(const Element& e) {
     if (inserted) plc.points.push_back(p);
     return it->second;
   };
-  std::vector<std::vector<std::vector<std::int32_t>>> caps(6);
+  std::vector<std::vector<std::array<std::int32_t, 3>>> caps(6);  // cap triangles per box face
   for (const ElementGrain& g : e.grains) {
     if (g.face_tags.size() != g.mesh.triangles.size())
       throw std::invalid_argument("element_plc: grain " + std::to_string(g.id) + " has no face tags");
@@ -126,16 +173,17 @@ Plc element_plc(const Element& e) {
         plc.points.push_back(p);
       }
     }
+    const std::vector<std::int32_t> colour = surface_colours(g.mesh, g.face_tags);
     for (std::size_t t = 0; t < g.mesh.triangles.size(); ++t) {
       const Triangle& tri = g.mesh.triangles[t];
-      std::vector<std::int32_t> ring{global[static_cast<std::size_t>(tri[0])], global[static_cast<std::size_t>(tri[1])],
-                                     global[static_cast<std::size_t>(tri[2])]};
+      std::array<std::int32_t, 3> ring{global[static_cast<std::size_t>(tri[0])], global[static_cast<std::size_t>(tri[1])],
+                                       global[static_cast<std::size_t>(tri[2])]};
       const std::int32_t tag = g.face_tags[t];
       if (tag < 0) {
-        plc.facets.push_back({std::move(ring)});
-        plc.facet_markers.push_back(kGrainSurface);
+        plc.facets.push_back({{ring.begin(), ring.end()}});
+        plc.facet_markers.push_back(kGrainSurface + colour[t]);
       } else {
-        caps[static_cast<std::size_t>(tag)].push_back(std::move(ring));
+        caps[static_cast<std::size_t>(tag)].push_back(ring);
       }
     }
     // Region seeds: a point inside each piece of the grain (a non-convex grain cut by
@@ -179,10 +227,38 @@ Plc element_plc(const Element& e) {
     std::reverse(e3.begin(), e3.end());
     std::vector<std::int32_t> ring;
     for (const auto* edge : {&e0, &e1, &e2, &e3}) ring.insert(ring.end(), edge->begin(), edge->end() - 1);
-    std::vector<std::vector<std::int32_t>> facet{std::move(ring)};
-    for (auto& cap : caps[face]) facet.push_back(std::move(cap));
-    plc.facets.push_back(std::move(facet));
-    plc.facet_markers.push_back(kBoxFace);
+    // The face is triangulated here (a constrained Delaunay triangulation of its
+    // outline and the cap triangles' edges, exact predicates) and each triangle is a
+    // facet: TetGen 1.5's own triangulation of a facet with hundreds of cap polygons
+    // reports "two segments intersect" for segments that do not (CT elements, where
+    // grains meet box edges and corners), then crashes.
+    std::vector<Point2> pts2;
+    std::vector<std::int32_t> ids;
+    std::map<std::int32_t, std::int32_t> local;
+    auto add = [&](std::int32_t id) {
+      auto [it, inserted] = local.try_emplace(id, static_cast<std::int32_t>(ids.size()));
+      if (inserted) {
+        const Vec3& q = plc.points[static_cast<std::size_t>(id)];
+        pts2.push_back({q[a], q[b]});
+        ids.push_back(id);
+      }
+      return it->second;
+    };
+    std::set<std::pair<std::int32_t, std::int32_t>> constraints;
+    auto constrain = [&](std::int32_t u, std::int32_t v) {
+      const std::int32_t lu = add(u), lv = add(v);
+      constraints.insert({std::min(lu, lv), std::max(lu, lv)});
+    };
+    for (std::size_t k = 0; k < ring.size(); ++k) constrain(ring[k], ring[(k + 1) % ring.size()]);
+    for (const auto& tri : caps[face])
+      for (std::size_t k = 0; k < 3; ++k) constrain(tri[k], tri[(k + 1) % 3]);
+    static const char* const kFaceNames[6] = {"x = min", "x = max", "y = min", "y = max", "z = min", "z = max"};
+    const auto triangles = triangulate_face(pts2, ids, {constraints.begin(), constraints.end()},
+                                            std::string("box face ") + kFaceNames[face]);
+    for (const auto& tri : triangles) {
+      plc.facets.push_back({{tri.begin(), tri.end()}});
+      plc.facet_markers.push_back(kBoxFace);
+    }
   }
   plc.regions.push_back({pore_seed(e), 0.0});
   return plc;
@@ -266,43 +342,6 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const Progres
   return mesh;
 }
 
-namespace {
-
-constexpr double kMergedFacetTolerance = 1e-3;
-
-Vec3 face_normal(const TriMesh& m, std::size_t t) {
-  const Vec3& a = m.vertices[static_cast<std::size_t>(m.triangles[t][0])];
-  return cross(m.vertices[static_cast<std::size_t>(m.triangles[t][1])] - a,
-               m.vertices[static_cast<std::size_t>(m.triangles[t][2])] - a);
-}
-
-// Whether the grain surface has an edge between two triangles that are not exactly
-// coplanar but within 0.1 degrees of it. TetGen 1.5 merges such facets (its -p angle
-// tolerance, 179.9 degrees; 'M', which turns that off, crashes Debian's build on
-// element PLCs) and may then flip the edge, which moves the surface a little.
-// Decimated CT grains have many; generated convex grains have none.
-bool has_nearly_flat_edge(const TriMesh& m) {
-  std::map<std::pair<std::int32_t, std::int32_t>, std::size_t> first;
-  const double cos_tol = std::cos(0.1 / 180.0 * 3.14159265358979323846);
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
-    for (int k = 0; k < 3; ++k) {
-      std::int32_t a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
-      if (a > b) std::swap(a, b);
-      const auto found = first.find({a, b});
-      if (found == first.end()) {
-        first.emplace(std::make_pair(a, b), t);
-        continue;
-      }
-      const Vec3 n1 = face_normal(m, found->second), n2 = face_normal(m, t);
-      const double c = dot(n1, n2) / (norm(n1) * norm(n2));
-      if (c >= cos_tol && c < 1.0) return true;
-    }
-  }
-  return false;
-}
-
-}  // namespace
-
 TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
   TetMesh mesh = tetrahedralize(element_plc(element), options, progress);
   // TetGen gives a region without a seed the next free attribute. Every grain piece
@@ -326,15 +365,11 @@ TetMesh mesh_element(const Element& element, const MeshOptions& options, const P
     throw MeshingError("tetrahedral mesh regions do not match the grains: " + std::to_string(found.size()) +
                        " region attributes for " + std::to_string(expected.size()) + " expected");
   for (const ElementGrain& g : element.grains) {
-    const double v = volume[g.id];
-    // Exact up to rounding, unless TetGen merged nearly flat facets (see
-    // has_nearly_flat_edge): then within kMergedFacetTolerance, measured at 2.7e-5
-    // on the CT element and still 1/30 of the smallest error the check is for (a
-    // missing grain piece or a leak, of the order of the piece).
-    const double tolerance = has_nearly_flat_edge(g.mesh) ? kMergedFacetTolerance : 1e-8;
-    if (std::abs(v - g.volume) > tolerance * g.volume)
+    const double v = volume[g.id], error = std::abs(v - g.volume) / g.volume;
+    if (!(error <= kGrainRegionTolerance))
       throw MeshingError("tetrahedral mesh region of grain " + std::to_string(g.id) + " has volume " +
                          std::to_string(v) + " instead of " + std::to_string(g.volume));
+    mesh.grain_region_error = std::max(mesh.grain_region_error, error);
   }
   return mesh;
 }

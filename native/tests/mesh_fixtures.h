@@ -124,6 +124,48 @@ inline TriMesh make_cup(double a, double b, double h, double t) {
   return m;
 }
 
+// A box [0, a]^2 x [0, h] whose top is an n x n grid bent by
+// amplitude * sin(2 pi x / a) sin(2 pi y / a): neighbouring top triangles are within
+// a fraction of a degree of coplanar (a decimated CT surface has many such edges).
+inline TriMesh make_bent_box(double a, double h, int n, double amplitude) {
+  TriMesh m;
+  const double kTwoPi = 6.283185307179586;
+  auto id = [n](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = a * i / n, y = a * j / n;
+      m.vertices.push_back({x, y, h + amplitude * std::sin(kTwoPi * x / a) * std::sin(kTwoPi * y / a)});
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  // The bottom corners, and the sides as fans from them down to the top's border.
+  const int base = static_cast<int>(m.vertices.size());
+  for (const auto& c : {Vec3{0, 0, 0}, Vec3{a, 0, 0}, Vec3{a, a, 0}, Vec3{0, a, 0}}) m.vertices.push_back(c);
+  m.triangles.push_back({base, base + 2, base + 1});
+  m.triangles.push_back({base, base + 3, base + 2});
+  // Border of the top, counter-clockwise seen from above, one side per bottom edge.
+  for (int side = 0; side < 4; ++side) {
+    const int b0 = base + side, b1 = base + (side + 1) % 4;
+    for (int k = 0; k < n; ++k) {
+      auto border = [&](int s, int t) {
+        switch (s) {
+          case 0: return id(t, 0);
+          case 1: return id(n, t);
+          case 2: return id(n - t, n);
+          default: return id(0, n - t);
+        }
+      };
+      const int p = border(side, k), q = border(side, k + 1);
+      m.triangles.push_back({p, b0, q});
+      if (k == n - 1) m.triangles.push_back({q, b0, b1});
+    }
+  }
+  return m;
+}
+
 inline ::testing::AssertionResult IsValidMesh(const TriMesh& mesh) {
   const MeshValidity v = check_mesh(mesh);
   if (v.ok()) return ::testing::AssertionSuccess();

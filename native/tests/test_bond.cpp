@@ -125,7 +125,10 @@ TEST(BondCells, SyntheticPairMatchesTheSolidOfRevolution) {
     const double exact = revolved_volume(bridges[0], a / 2, a / 2 + gap);
     const double error = std::abs(cells.volume - exact) / exact;
     ::testing::Test::RecordProperty("error_at_" + std::to_string(max_volume), std::to_string(error));
-    EXPECT_LT(error, previous_error) << "max volume " << max_volume;
+    // Converges as the cells shrink, down to the level where which side of the
+    // surface single cell centres fall dominates (a few 1e-4 of this 300 um^3 bridge,
+    // a 0.125 um^3 cell being 4e-4 of it).
+    EXPECT_TRUE(error < previous_error || error < 5e-4) << "max volume " << max_volume << ": " << error;
     previous_error = error;
   }
   EXPECT_LT(previous_error, 0.002);

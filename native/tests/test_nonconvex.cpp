@@ -25,6 +25,7 @@
 namespace vitrify {
 namespace {
 
+using testing::make_bent_box;
 using testing::make_box;
 using testing::make_cup;
 using testing::make_lumpy_sphere;
@@ -363,6 +364,28 @@ TEST(NonConvexMesh, PorePocketClosedByABoxFaceIsPore) {
   EXPECT_NEAR(grain, grain_in_box, 1e-6);
   EXPECT_NEAR(pore, box.volume() - grain_in_box, 1e-6);
   EXPECT_NEAR(pocket, 12.0 * 12.0 * 6.0, 1e-6);  // the cavity between its floor and the face
+}
+
+TEST(NonConvexMesh, NearlyFlatCurvedSurfaceKeepsItsVolume) {
+  // Neighbouring top triangles are 0.01-0.05 degrees from coplanar: TetGen would merge
+  // and flip them (moving the surface) unless their facet markers differ.
+  const TriMesh bent = make_bent_box(10.0, 6.0, 12, 2e-3);
+  ASSERT_VALID_MESH(bent);
+  std::vector<Grain> grains{grain_from_mesh(bent, 1.0, 0)};
+  ASSERT_FALSE(grains[0].convex);
+  Pose pose;
+  pose.translation = mass_properties(bent).centroid;
+  for (const Aabb& box : {Aabb{{-3, -3, -3}, {13, 13, 9}}, Aabb{{-3, -3, 1}, {8, 8, 9}}}) {  // whole, and cut
+    const Element e = cut_element(grains, {pose}, box);
+    MeshOptions mo;
+    mo.max_tet_volume = 2.0;
+    mo.worker = VITRIFY_TETGEN_WORKER;
+    const TetMesh mesh = mesh_element(e, mo);  // refuses a grain region 1e-8 off its volume
+    double grain = 0;
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      if (mesh.grain[t] == 0) grain += mesh.volume(t);
+    EXPECT_NEAR(grain, e.grains[0].volume, 1e-9 * e.grains[0].volume);
+  }
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "vitrify/element.h"
 #include "vitrify/packing.h"
 #include "vitrify/tetmesh.h"
+#include "../src/face_triangulation.h"
 
 namespace vitrify {
 namespace {
@@ -128,6 +129,72 @@ TEST(TetMesh, PaperElementMeshes) {
   EXPECT_NEAR(total, pp.box.volume(), 1e-9 * pp.box.volume());
   EXPECT_NEAR(grain, e.grain_volume, 1e-9 * e.grain_volume);
   expect_consistent_neighbours(m);
+}
+
+}  // namespace
+}  // namespace vitrify
+
+namespace vitrify {
+namespace {
+
+double area2(const std::vector<Point2>& p, const std::vector<std::int32_t>& ids, const std::array<std::int32_t, 3>& t) {
+  auto at = [&](std::int32_t id) {
+    return p[static_cast<std::size_t>(std::find(ids.begin(), ids.end(), id) - ids.begin())];
+  };
+  const Point2 a = at(t[0]), b = at(t[1]), c = at(t[2]);
+  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+TEST(FaceTriangulation, SquareWithACapKeepsTheCapAndTilesTheFace) {
+  // A unit square face with a point on its lower edge, and a cap triangle inside.
+  const std::vector<Point2> p{{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0, 1}, {0.2, 0.3}, {0.6, 0.3}, {0.4, 0.7}};
+  const std::vector<std::int32_t> ids{10, 11, 12, 13, 14, 15, 16, 17};
+  const std::vector<std::pair<std::int32_t, std::int32_t>> c{{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 0}, {5, 6}, {6, 7}, {7, 5}};
+  const auto tris = triangulate_face(p, ids, c, "test face");
+  double area = 0;
+  bool cap = false;
+  for (const auto& t : tris) {
+    const double a2 = area2(p, ids, t);
+    EXPECT_GT(a2, 0.0);  // counter-clockwise, none degenerate
+    area += a2 / 2;
+    std::set<std::int32_t> s(t.begin(), t.end());
+    cap = cap || s == std::set<std::int32_t>{15, 16, 17};
+  }
+  EXPECT_NEAR(area, 1.0, 1e-15);
+  EXPECT_TRUE(cap);  // the cap is one of the triangles, as its edges are constraints
+  EXPECT_EQ(tris.size(), 2 * p.size() - 5 - 2);  // Euler: 2n - h - 2, h = 5 points on the outline
+}
+
+TEST(FaceTriangulation, CrossingOutlinesAndPointsOnOutlinesAreClearErrors) {
+  const std::vector<Point2> square{{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  std::vector<Point2> p = square;
+  p.push_back({0.2, 0.2});
+  p.push_back({0.8, 0.8});
+  p.push_back({0.2, 0.8});
+  p.push_back({0.8, 0.2});
+  const std::vector<std::int32_t> ids{0, 1, 2, 3, 4, 5, 6, 7};
+  std::vector<std::pair<std::int32_t, std::int32_t>> ring{{0, 1}, {1, 2}, {2, 3}, {3, 0}};
+  auto crossing = ring;
+  crossing.push_back({4, 5});
+  crossing.push_back({6, 7});
+  EXPECT_THROW(
+      {
+        try {
+          triangulate_face(p, ids, crossing, "box face z = max");
+        } catch (const std::runtime_error& e) {
+          EXPECT_NE(std::string(e.what()).find("box face z = max: the outlines"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::runtime_error);
+  p.push_back({0.5, 0.5});  // on the diagonal 4-5
+  auto on_line = ring;
+  on_line.push_back({4, 5});
+  std::vector<std::int32_t> ids9{0, 1, 2, 3, 4, 5, 6, 7, 8};
+  EXPECT_THROW(triangulate_face(p, ids9, on_line, "f"), std::runtime_error);
+  std::vector<Point2> twice = square;
+  twice.push_back({0, 0});
+  EXPECT_THROW(triangulate_face(twice, {0, 1, 2, 3, 4}, ring, "f"), std::runtime_error);
 }
 
 }  // namespace

@@ -20,7 +20,7 @@ using namespace vitrify::tetgen_io;
 namespace {
 
 // Fills a tetgenio (which frees its arrays itself, with delete[]) from the PLC; a
-// positive max_grain_face_area bounds the triangles of the kGrainSurface facets.
+// positive max_grain_face_area bounds the triangles of the grain-surface facets.
 void fill(const Plc& plc, tetgenio& in, double max_grain_face_area) {
   in.firstnumber = 0;
   in.numberofpoints = static_cast<int>(plc.points.size());
@@ -50,10 +50,12 @@ void fill(const Plc& plc, tetgenio& in, double max_grain_face_area) {
     for (std::size_t i = 0; i < plc.facets.size(); ++i) in.facetmarkerlist[i] = plc.facet_markers[i];
   }
   if (max_grain_face_area > 0) {
-    in.numberoffacetconstraints = 1;
-    in.facetconstraintlist = new REAL[2];
-    in.facetconstraintlist[0] = kGrainSurface;
-    in.facetconstraintlist[1] = max_grain_face_area;
+    in.numberoffacetconstraints = kGrainSurfaceColours;
+    in.facetconstraintlist = new REAL[2 * kGrainSurfaceColours];
+    for (int c = 0; c < kGrainSurfaceColours; ++c) {
+      in.facetconstraintlist[2 * c] = kGrainSurface + c;
+      in.facetconstraintlist[2 * c + 1] = max_grain_face_area;
+    }
   }
   in.numberofregions = static_cast<int>(plc.regions.size());
   in.regionlist = new REAL[5 * plc.regions.size()];
@@ -130,11 +132,10 @@ int main(int argc, char** argv) {
     }
   }
   // 2. Meshing: p (PLC), q (radius-edge bound), a (volume bound), A (region
-  // attributes), n (neighbours), Q (quiet). TetGen merges adjacent facets within
-  // 0.1 degrees of coplanar, which would move a grain's surface; grains are built
-  // without such nearly flat edges, and the packer keeps grain faces from grazing
-  // the box faces, so only exactly coplanar facets merge. ('M', which turns merging
-  // off, crashes Debian's TetGen 1.5.0 on element PLCs.)
+  // attributes), n (neighbours), Q (quiet). TetGen merges adjacent facets of equal
+  // marker within 0.1 degrees of coplanar; neighbouring grain triangles never share a
+  // marker (tetmesh.h), so only the exactly coplanar box-face triangles merge. ('M',
+  // which turns merging off, crashes Debian's TetGen 1.5.0 on element PLCs.)
   tetgenio in, out;
   fill(input.plc, in, input.max_grain_face_area);
   char sw[128];

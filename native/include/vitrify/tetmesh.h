@@ -26,8 +26,8 @@ namespace vitrify {
 struct Plc {
   std::vector<Vec3> points;
   std::vector<std::vector<std::vector<std::int32_t>>> facets;
-  // Per facet (empty: none): kGrainSurface for a grain's own surface, kBoxFace for a
-  // box face with its caps.
+  // Per facet (empty: none): is_grain_surface for a grain's own surface, kBoxFace for
+  // a triangle of a box face (caps included).
   std::vector<std::int32_t> facet_markers;
   struct Region {
     Vec3 seed;
@@ -36,7 +36,15 @@ struct Plc {
   std::vector<Region> regions;
 };
 
-constexpr std::int32_t kGrainSurface = 1, kBoxFace = 2;
+// Facet markers. A grain's own triangles carry one of four markers (kGrainSurface to
+// kGrainSurface + 3, 4 colours suffice as each triangle has 3 neighbours) so that no two
+// neighbouring triangles share one: TetGen merges adjacent facets of equal marker
+// within 0.1 degrees of coplanar and may then flip their edge, which would move a
+// curved (CT) grain's surface. Box-face triangles may merge: they are coplanar.
+constexpr std::int32_t kGrainSurface = 1, kGrainSurfaceColours = 4, kBoxFace = kGrainSurface + kGrainSurfaceColours;
+inline bool is_grain_surface(std::int32_t marker) {
+  return marker >= kGrainSurface && marker < kGrainSurface + kGrainSurfaceColours;
+}
 
 struct TetMesh {
   std::vector<Vec3> points;
@@ -44,10 +52,20 @@ struct TetMesh {
   std::vector<std::int32_t> grain;  // per tet: grain id, or -1 in the pore space
   // Per tet: the tet across the face opposite corner k, or -1 on the box boundary.
   std::vector<std::array<std::int32_t, 4>> neighbours;
+  // Set by mesh_element: the largest |region volume - clipped volume| / clipped volume
+  // over the grains (at most kGrainRegionTolerance, see there).
+  double grain_region_error = 0.0;
 
   double volume(std::size_t t) const;
   Vec3 centroid(std::size_t t) const;
 };
+
+// How far a grain's region in the mesh may differ from its clipped volume (relative).
+// TetGen 1.5.0 now and then leaves a tetrahedron or two just outside a grain facet
+// with the grain's attribute (measured on a CT element: a 0.17 um bump, 2.7e-7 of the
+// grain); the check is for seeds outside their grain and leaking regions, errors of
+// the size of a grain piece.
+constexpr double kGrainRegionTolerance = 1e-5;
 
 struct MeshOptions {
   double max_tet_volume = 50.0;  // um^3 ('a' switch)
