@@ -89,7 +89,7 @@ def test_ct_case_meets_the_fractions(ct_case):
     # Every grain in the element is valid after the cut.
     nat = native.load()
     for g in ct_case.element.grains:
-        assert nat.check_mesh(g.vertices, g.triangles).ok, g.id
+        assert nat.check_mesh(g.vertices, g.triangles)["ok"], g.id
 
 
 @needs_data
