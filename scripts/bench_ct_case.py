@@ -77,6 +77,7 @@ def main() -> int:
     print(f"  packing: lattice {ti['packing.lattice']:.2f} s, compaction {ti['packing.compaction']:.2f} s "
           f"({rep['packing']['compaction_sweeps']} sweeps), relaxation {ti['packing.relaxation']:.2f} s; "
           f"bond: init {ti['bond.init']:.2f} s, cells {ti['bond.cells']:.2f} s, queries {ti['bond.queries']:.2f} s")
+    print(f"  mesh: largest grain-region error {rep['mesh_grain_region_error']:.2e}")
     print(f"  total {wall:.1f} s; {rep['tetrahedra']} tetrahedra; {rep['grains_in_box']} grains in the box "
           f"({rep['grains_cut_by_box']} cut); grain {rep['grain_volume_fraction']:.4f}, bond "
           f"{rep['bond_volume_fraction']:.4f} in {len(rep['bond_iterations'])} iterations, pores "

@@ -83,8 +83,8 @@ def test_ct_case_meets_the_fractions(ct_case):
     v = ct_case.region_volumes()
     box = 320.0 ** 3
     assert v["total"] == pytest.approx(box, rel=1e-9)
-    assert v["grain"] / box == pytest.approx(r["grain_volume_fraction"], rel=1e-5)
-    assert r["mesh_grain_region_error"] <= 1e-5
+    assert v["grain"] / box == pytest.approx(r["grain_volume_fraction"], rel=1e-8)
+    assert r["mesh_grain_region_error"] <= 1e-8
     assert v["bond"] / box == pytest.approx(r["bond_volume_fraction"], rel=1e-9)
     # Every grain in the element is valid after the cut.
     nat = native.load()

@@ -132,14 +132,17 @@ int main(int argc, char** argv) {
     }
   }
   // 2. Meshing: p (PLC), q (radius-edge bound), a (volume bound), A (region
-  // attributes), n (neighbours), Q (quiet). TetGen merges adjacent facets of equal
+  // attributes), n (neighbours), Q (quiet), O2/3 (mesh optimisation by flips and
+  // smoothing only: its default also inserts and deletes vertices, and then, on CT
+  // elements, leaves tetrahedra just outside a grain facet with the grain's attribute
+  // (up to 1.8e-5 of a grain's volume) and a stale list of subfaces). TetGen merges adjacent facets of equal
   // marker within 0.1 degrees of coplanar; neighbouring grain triangles never share a
   // marker (tetmesh.h), so only the exactly coplanar box-face triangles merge. ('M',
   // which turns merging off, crashes Debian's TetGen 1.5.0 on element PLCs.)
   tetgenio in, out;
   fill(input.plc, in, input.max_grain_face_area);
   char sw[128];
-  std::snprintf(sw, sizeof sw, "pq%.6ga%.17gAnQ", input.radius_edge, input.max_tet_volume);
+  std::snprintf(sw, sizeof sw, "pq%.6ga%.17gAnQO2/3", input.radius_edge, input.max_tet_volume);
   try {
     tetrahedralize(sw, &in, &out);
   } catch (int code) {

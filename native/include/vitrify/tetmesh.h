@@ -60,12 +60,9 @@ struct TetMesh {
   Vec3 centroid(std::size_t t) const;
 };
 
-// How far a grain's region in the mesh may differ from its clipped volume (relative).
-// TetGen 1.5.0 now and then leaves a tetrahedron or two just outside a grain facet
-// with the grain's attribute (measured on a CT element: a 0.17 um bump, 2.7e-7 of the
-// grain); the check is for seeds outside their grain and leaking regions, errors of
-// the size of a grain piece.
-constexpr double kGrainRegionTolerance = 1e-5;
+// How far a grain's region in the mesh may differ from its clipped volume (relative):
+// rounding only. Measured: 1e-14 on the CT element, with the worker's O2/3 (see there).
+constexpr double kGrainRegionTolerance = 1e-8;
 
 struct MeshOptions {
   double max_tet_volume = 50.0;  // um^3 ('a' switch)
