@@ -119,7 +119,8 @@ SCHEMA: dict[str, Any] = {
                                  "docs/bond.md has the resolution study).", "um^3", 0.0, 1e6, True),
         "max_grain_face_area_um2": _f(0.0, "Largest triangle on the grain surfaces; 0 for no bound beyond "
                                       "the volume bound. Bond growth (Algorithm 2) adds cell layers, so this "
-                                      "sets the thickness of the bond films on the grains (docs/bond.md).",
+                                      "sets the thickness of the bond films on the grains (docs/bond.md). TetGen's mesh "
+                                      "optimisation may flip two coplanar surface triangles into one a few % larger.",
                                       "um^2", 0.0, 1e6),
     },
     "bond": {
