@@ -101,6 +101,20 @@ def _parser() -> argparse.ArgumentParser:
                    help="which side of the plane to keep (default: below)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
+    x = sub.add_parser(
+        "section", parents=[common], help="structure cuts of a generated element: label images and area fractions",
+        description="Cut the element of DIR (the output of 'vitrify generate') by planes and write, per plane, "
+                    "DIR/sections/section_NN.png (grains grey, bond black, pores white), section_NN_ids.png "
+                    "(16-bit: grain id + 1, 0 elsewhere) and, last, DIR/sections/sections.json (plane, area "
+                    "fractions of grain, bond and pore, and over all planes their mean with a 95 % interval). "
+                    "Pixels take the label of the tetrahedron section their centre lies in.")
+    x.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
+    x.add_argument("--axis", choices=("x", "y", "z"), default="z", help="normal of the plane (default: z)")
+    x.add_argument("--at", type=float, metavar="POS_UM", help="position of the plane, um (default: the middle)")
+    x.add_argument("--pixel-um", type=float, default=0.5, metavar="P", help="pixel size, um (default: 0.5)")
+    x.add_argument("--random", type=int, metavar="N", help="N random planes (axes and positions) instead")
+    x.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the random planes (default: 1)")
+
     c = sub.add_parser(
         "check-mesh", parents=[common], help="check grain mesh files (STL, OBJ, PLY)",
         description="Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
@@ -254,6 +268,77 @@ def _check_mesh(args) -> int:
     return EXIT_INVALID if bad else EXIT_OK
 
 
+def _section(args) -> int:
+    import json
+    import math
+    import shutil
+    import tempfile
+
+    import numpy as np
+    from PIL import Image
+
+    from . import structure_cut as sc
+    from .section import tet_regions
+    from .vtu import read_vtu
+
+    vtu = os.path.join(args.dir, "element.vtu")
+    if not os.path.isfile(os.path.join(args.dir, "report.json")) or not os.path.isfile(vtu):
+        raise _Invalid(f"{args.dir}: not a complete 'vitrify generate' output (report.json and element.vtu needed)")
+    points, tets, cells = read_vtu(vtu)
+    region = tet_regions(cells["grain_id"], cells["bridge_id"])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    if args.random is not None:
+        if args.at is not None:
+            raise _Invalid("--random and --at: give one of them")
+        planes = sc.random_planes(args.random, lo, hi, args.seed)
+    else:
+        a = "xyz".index(args.axis)
+        planes = [(a, 0.5 * (lo[a] + hi[a]) if args.at is None else args.at)]
+    if int(cells["grain_id"].max(initial=-1)) >= 65535:
+        raise _Invalid("grain ids above 65534 do not fit the 16-bit id images")
+    out = os.path.join(args.dir, "sections")
+    os.makedirs(out, exist_ok=True)
+    staging = tempfile.mkdtemp(prefix=".vitrify-partial-", dir=out)
+    try:
+        rows = []
+        for k, (axis, pos) in enumerate(planes):
+            im = sc.section_image(points, tets, region, cells["grain_id"], axis, pos, args.pixel_um)
+            name = f"section_{k:02d}"
+            Image.fromarray(im.grey()).save(os.path.join(staging, name + ".png"))
+            Image.fromarray((im.grain + 1).astype(np.uint16)).save(os.path.join(staging, name + "_ids.png"))
+            rows.append({"image": name + ".png", "ids": name + "_ids.png", "axis": "xyz"[axis],
+                         "position_um": im.position, "pixel_um": im.pixel_um,
+                         "pixels": [int(im.region.shape[0]), int(im.region.shape[1])],
+                         "area_fractions": im.area_fractions()})
+        summary = {}
+        for key in ("grain", "bond", "pore"):
+            v = np.array([r["area_fractions"][key] for r in rows])
+            half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
+            summary[key] = {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half),
+                                                                                       float(v.mean() + half)]}
+        doc = {"sections": rows, "area_fractions": summary,
+               "definition": "pixels take the label of the tetrahedron section their centre lies in; by the "
+                             "Delesse principle the mean area fractions estimate the volume fractions; ci95: "
+                             "mean +- 1.96 standard errors over the sections (normal approximation)"}
+        # Commit: invalidate the old set first, so that a failure never leaves a
+        # sections.json next to images it does not describe.
+        if os.path.exists(os.path.join(out, "sections.json")):
+            os.remove(os.path.join(out, "sections.json"))
+        for r in rows:
+            for f in (r["image"], r["ids"]):
+                os.replace(os.path.join(staging, f), os.path.join(out, f))
+        with open(os.path.join(staging, "sections.json"), "w", encoding="utf-8") as fh:
+            json.dump(doc, fh, indent=2)
+            fh.write("\n")
+        os.replace(os.path.join(staging, "sections.json"), os.path.join(out, "sections.json"))
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    m = summary
+    print(f"{len(rows)} section(s): grain {m['grain']['mean']:.4f}, bond {m['bond']['mean']:.4f}, "
+          f"pore {m['pore']['mean']:.4f} (area fractions); wrote {out}", file=sys.stderr)
+    return EXIT_OK
+
+
 class _Invalid(Exception):
     pass
 
@@ -264,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
         _parser().print_help(sys.stderr)
         return EXIT_INVALID
     from .native import NativeModuleError
+    from .section import SectionError
     from .spec import SpecError
 
     try:
@@ -273,13 +359,15 @@ def main(argv: list[str] | None = None) -> int:
             return _render(args)
         if args.command == "check-mesh":
             return _check_mesh(args)
+        if args.command == "section":
+            return _section(args)
         if args.command == "spec":
             from .spec import to_toml
 
             sys.stdout.write(to_toml(_load_spec(args.spec, None, args.preset)))
             return EXIT_OK
         raise AssertionError(args.command)
-    except (SpecError, _Invalid) as exc:
+    except (SpecError, _Invalid, SectionError) as exc:
         return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
     except NativeModuleError as exc:
         return _fail(args, str(exc), EXIT_FAILURE)

@@ -1,0 +1,136 @@
+"""Structure cuts of a generated element (issue 6, first part): the label image of a
+plane section, computed from the tetrahedral mesh, and its area fractions.
+
+The plane x[axis] = position meets every tetrahedron that has corners on both sides
+in a triangle or a convex quadrilateral; together they tile the section exactly (a
+planar subdivision, with one cut point per crossed mesh edge). Each pixel takes the
+label of the piece its centre lies in (matplotlib's trapezoid-map point location), so
+the image is exact up to the sampling at pixel centres. By the Delesse principle the
+mean area fractions over sections estimate the volume fractions. Pure NumPy and
+matplotlib; no ``bpy``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .section import AXES, REGION_BOND, REGION_GRAIN, REGION_PORE, SectionError, _plane
+
+# The label image's grey values: grains grey, bond black, pores white (as the paper's
+# structure cuts and `vitrify render`'s section.png).
+GREY = {REGION_PORE: 255, REGION_GRAIN: 160, REGION_BOND: 0}
+
+
+@dataclass
+class SectionImage:
+    axis: int
+    position: float          # um, the plane actually used (moved off mesh points by at most 1e-9 of the box)
+    pixel_um: float
+    origin: tuple[float, float]  # um, the lower corner of the image in the plane's (u, v) axes
+    region: np.ndarray       # (rows, cols) uint8: 0 pore, 1 grain, 2 bond; row 0 at the top (largest v)
+    grain: np.ndarray        # (rows, cols) int32: grain id, -1 elsewhere
+
+    def area_fractions(self) -> dict[str, float]:
+        n = self.region.size
+        return {"grain": float(np.count_nonzero(self.region == REGION_GRAIN)) / n,
+                "bond": float(np.count_nonzero(self.region == REGION_BOND)) / n,
+                "pore": float(np.count_nonzero(self.region == REGION_PORE)) / n}
+
+    def grey(self) -> np.ndarray:
+        lut = np.zeros(256, np.uint8)
+        for r, g in GREY.items():
+            lut[r] = g
+        return lut[self.region]
+
+
+def section_image(points: np.ndarray, tets: np.ndarray, region: np.ndarray, grain_id: np.ndarray,
+                  axis: int | str, position: float, pixel_um: float) -> SectionImage:
+    """The label image of the section x[axis] = position of a tetrahedral mesh whose
+    tets carry ``region`` (0 pore, 1 grain, 2 bond) and ``grain_id``."""
+    import matplotlib.tri as mtri
+
+    if isinstance(axis, str):
+        if axis not in AXES:
+            raise SectionError(f"section.axis: must be one of x, y, z, got {axis!r}")
+        axis = AXES[axis]
+    if not (isinstance(pixel_um, (int, float)) and pixel_um > 0):
+        raise SectionError(f"section.pixel_um: must be > 0, got {pixel_um!r}")
+    points = np.asarray(points, np.float64)
+    tets = np.asarray(tets, np.int64)
+    c = _plane(points, axis, float(position))
+    u_ax, v_ax = [k for k in range(3) if k != axis]
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cols = int(np.floor((hi[u_ax] - lo[u_ax]) / pixel_um))
+    rows = int(np.floor((hi[v_ax] - lo[v_ax]) / pixel_um))
+    if rows < 1 or cols < 1:
+        raise SectionError(f"section.pixel_um: {pixel_um:g} um is larger than the element")
+    if rows * cols > 64_000_000:
+        raise SectionError(f"section.pixel_um: {pixel_um:g} um gives {rows} x {cols} pixels, more than 64 million")
+
+    above = points[:, axis] > c  # no point lies on the plane (_plane)
+    n_above = above[tets].sum(axis=1)
+    crossing = np.nonzero((n_above > 0) & (n_above < 4))[0]
+    # The six edges of each crossing tet; those with ends on both sides are cut.
+    pairs = np.array([(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)])
+    ends = tets[crossing][:, pairs]                      # (T, 6, 2)
+    cut = above[ends[..., 0]] != above[ends[..., 1]]     # (T, 6)
+    a, b = np.minimum(ends[..., 0], ends[..., 1]), np.maximum(ends[..., 0], ends[..., 1])
+    keys = a * len(points) + b
+    uniq, inverse = np.unique(keys[cut], return_inverse=True)
+    pa, pb = points[uniq // len(points)], points[uniq % len(points)]
+    t = (c - pa[:, axis]) / (pb[:, axis] - pa[:, axis])
+    xy = (pa + t[:, None] * (pb - pa))[:, [u_ax, v_ax]]
+    # Per crossing tet: 3 cut edges (one corner apart) or 4 (two and two).
+    counts = cut.sum(axis=1)
+    index = np.full(cut.shape, -1, np.int64)
+    index[cut] = inverse
+    tris, owner = [], []
+    for n in (3, 4):
+        sel = counts == n
+        if not np.any(sel):
+            continue
+        ids = index[sel][cut[sel]].reshape(-1, n)
+        tet_of = crossing[sel]
+        if n == 3:
+            tris.append(ids)
+            owner.append(tet_of)
+            continue
+        # Order the quadrilateral's corners around their centroid (it is convex).
+        q = xy[ids]
+        ang = np.arctan2(q[..., 1] - q[..., 1].mean(axis=1, keepdims=True),
+                         q[..., 0] - q[..., 0].mean(axis=1, keepdims=True))
+        ids = np.take_along_axis(ids, np.argsort(ang, axis=1), axis=1)
+        tris += [ids[:, [0, 1, 2]], ids[:, [0, 2, 3]]]
+        owner += [tet_of, tet_of]
+    tris = np.concatenate(tris)
+    owner = np.concatenate(owner)
+    # Counter-clockwise, as matplotlib's triangulation requires.
+    p0, p1, p2 = xy[tris[:, 0]], xy[tris[:, 1]], xy[tris[:, 2]]
+    cw = (p1[:, 0] - p0[:, 0]) * (p2[:, 1] - p0[:, 1]) - (p1[:, 1] - p0[:, 1]) * (p2[:, 0] - p0[:, 0]) < 0
+    tris[cw] = tris[cw][:, [0, 2, 1]]
+
+    finder = mtri.Triangulation(xy[:, 0], xy[:, 1], tris).get_trifinder()
+    u = lo[u_ax] + (np.arange(cols) + 0.5) * pixel_um
+    v = lo[v_ax] + (np.arange(rows)[::-1] + 0.5) * pixel_um  # row 0 at the top
+    uu, vv = np.meshgrid(u, v)
+    hit = finder(uu.ravel(), vv.ravel())
+    if np.any(hit < 0):
+        raise SectionError(f"section: {int(np.sum(hit < 0))} pixel centres fell outside the section's "
+                           "triangles (a mesh that does not fill its box?)")
+    tet = owner[hit]
+    reg = np.asarray(region)[tet].astype(np.uint8).reshape(rows, cols)
+    gid = np.asarray(grain_id)[tet].astype(np.int32).reshape(rows, cols)
+    return SectionImage(axis, c, float(pixel_um), (float(lo[u_ax]), float(lo[v_ax])), reg, gid)
+
+
+def random_planes(n: int, box_lo, box_hi, seed: int) -> list[tuple[int, float]]:
+    """``n`` planes (axis, position), axes and positions uniform, from the seed."""
+    if n < 1:
+        raise SectionError(f"section.random: must be >= 1, got {n}")
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        axis = int(rng.integers(3))
+        out.append((axis, float(rng.uniform(box_lo[axis], box_hi[axis]))))
+    return out
