@@ -93,5 +93,46 @@ def test_section_command_writes_images_and_json_that_agree(paper_run):
         assert np.array_equal(ids > 0, grey == 160)
     means = [np.mean([s["area_fractions"][k] for s in doc["sections"]]) for k in ("grain", "bond", "pore")]
     assert [doc["area_fractions"][k]["mean"] for k in ("grain", "bond", "pore")] == pytest.approx(means)
+    na = [s["statistics"]["grains_per_mm2"] for s in doc["sections"]]
+    assert doc["grains_per_mm2"]["mean"] == pytest.approx(np.mean(na))
+    assert all(s["statistics"]["sections"] > 0 for s in doc["sections"])
     bad = run_cli("section", str(paper_run), "--axis", "x", "--at", "500")
     assert bad.returncode == 2 and "section.position" in bad.stderr
+
+
+def test_statistics_of_disks_on_a_square_lattice():
+    # Spheres of radius 3 um on a cubic lattice of spacing 10 um, cut through their
+    # centres: disks of radius 3 on a square lattice. N_A = 1/a^2, nearest neighbours
+    # at a, gaps a - 2r (less half a pixel's sampling on each side), areas pi r^2.
+    a, r, p, n = 10.0, 3.0, 0.1, 6
+    size = int(round(n * a / p))
+    c = (np.arange(size) + 0.5) * p
+    x, y = np.meshgrid(c, c)
+    gid = np.full((size, size), -1, np.int32)
+    for i in range(n):
+        for j in range(n):
+            gid[(x - (i + 0.5) * a) ** 2 + (y - (j + 0.5) * a) ** 2 <= r * r] = i * n + j
+    im = sc.SectionImage(2, 0.0, p, (0.0, 0.0), np.where(gid >= 0, 1, 0).astype(np.uint8), gid)
+    s = sc.section_statistics(im)
+    assert s["sections"] == n * n
+    assert s["grains_per_mm2"] == pytest.approx(1 / (a * a) * 1e6)
+    assert s["section_area_um2"]["mean"] == pytest.approx(np.pi * r * r, rel=0.01)
+    assert s["equivalent_diameter_um"]["mean"] == pytest.approx(2 * r, rel=0.005)
+    assert s["nearest_neighbour_um"]["n"] == (n - 0) ** 2  # no disk touches the border
+    assert s["nearest_neighbour_um"]["mean"] == pytest.approx(a, abs=1e-9)
+    assert s["gap_um"]["mean"] == pytest.approx(a - 2 * r, abs=2 * p)
+    assert s["area_fractions"]["grain"] == pytest.approx(np.pi * r * r / (a * a), rel=0.01)
+
+
+def test_counting_frame_drops_sections_on_the_right_and_bottom_borders():
+    gid = np.full((10, 10), -1, np.int32)
+    gid[0:2, 4:6] = 0    # top border: counted
+    gid[4:6, 8:10] = 1   # right border: not counted
+    gid[8:10, 4:6] = 2   # bottom border: not counted
+    gid[4:6, 0:2] = 3    # left border: counted
+    gid[4:6, 4:6] = 4    # inside: counted
+    im = sc.SectionImage(2, 0.0, 1.0, (0.0, 0.0), np.where(gid >= 0, 1, 0).astype(np.uint8), gid)
+    s = sc.section_statistics(im)
+    assert s["sections"] == 5
+    assert s["grains_per_mm2"] == pytest.approx(3 / 100 * 1e6)
+    assert s["nearest_neighbour_um"]["n"] == 1  # only the inner square

@@ -309,14 +309,23 @@ def _section(args) -> int:
             rows.append({"image": name + ".png", "ids": name + "_ids.png", "axis": "xyz"[axis],
                          "position_um": im.position, "pixel_um": im.pixel_um,
                          "pixels": [int(im.region.shape[0]), int(im.region.shape[1])],
-                         "area_fractions": im.area_fractions()})
+                         "area_fractions": im.area_fractions(),
+                         "statistics": {k: v for k, v in sc.section_statistics(im).items() if k != "area_fractions"}})
         summary = {}
+
+        def over_sections(v):
+            v = np.asarray(v, float)
+            half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
+            return {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half),
+                                                                               float(v.mean() + half)]}
+
+        per_mm2 = over_sections([r["statistics"]["grains_per_mm2"] for r in rows])
         for key in ("grain", "bond", "pore"):
             v = np.array([r["area_fractions"][key] for r in rows])
             half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
             summary[key] = {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half),
                                                                                        float(v.mean() + half)]}
-        doc = {"sections": rows, "area_fractions": summary,
+        doc = {"sections": rows, "area_fractions": summary, "grains_per_mm2": per_mm2,
                "definition": "pixels take the label of the tetrahedron section their centre lies in; by the "
                              "Delesse principle the mean area fractions estimate the volume fractions; ci95: "
                              "mean +- 1.96 standard errors over the sections (normal approximation)"}

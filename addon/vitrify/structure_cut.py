@@ -134,3 +134,90 @@ def random_planes(n: int, box_lo, box_hi, seed: int) -> list[tuple[int, float]]:
         axis = int(rng.integers(3))
         out.append((axis, float(rng.uniform(box_lo[axis], box_hi[axis]))))
     return out
+
+
+def grain_sections(grain: np.ndarray, pixel_um: float) -> tuple[list[dict], np.ndarray]:
+    """The grain sections of a grain-id image (-1 elsewhere): each 4-connected piece of
+    one grain is a section (a non-convex grain, or one the plane cuts twice, gives
+    several). Per section: grain id, area (um^2), equivalent diameter sqrt(4 A / pi),
+    centroid (um, image axes: column and row from the top-left corner) and which image
+    borders it touches. Also returns the image of section indices (-1 elsewhere)."""
+    from scipy import ndimage
+
+    grain = np.asarray(grain)
+    mask = grain >= 0
+    comp, _ = ndimage.label(mask)
+    # Pieces of two grains that touch in the image are still two sections.
+    key = comp.astype(np.int64) * (int(grain.max(initial=0)) + 2) + (grain + 1)
+    rows, cols = np.nonzero(mask)
+    uniq, inv = np.unique(key[mask], return_inverse=True)
+    n = len(uniq)
+    piece = np.full(grain.shape, -1, np.int64)
+    piece[rows, cols] = inv
+    count = np.bincount(inv, minlength=n)
+    cr = np.bincount(inv, weights=rows + 0.5, minlength=n) / np.maximum(count, 1)
+    cc = np.bincount(inv, weights=cols + 0.5, minlength=n) / np.maximum(count, 1)
+    gid = np.zeros(n, np.int64)
+    gid[inv] = grain[rows, cols]
+    h, w = grain.shape
+    borders = {"left": piece[:, 0], "right": piece[:, w - 1], "top": piece[0, :], "bottom": piece[h - 1, :]}
+    touch = {k: set(np.unique(v[v >= 0]).tolist()) for k, v in borders.items()}
+    out = []
+    for k in range(n):
+        area = float(count[k]) * pixel_um ** 2
+        out.append({"grain": int(gid[k]), "area_um2": area, "equivalent_diameter_um": float(np.sqrt(4 * area / np.pi)),
+                    "centroid_um": [float(cc[k] * pixel_um), float(cr[k] * pixel_um)],
+                    "touches": [b for b in ("left", "right", "top", "bottom") if k in touch[b]]})
+    return out, piece
+
+
+def section_statistics(im: SectionImage) -> dict:
+    """Statistics of one section image:
+
+    - area fractions (Delesse);
+    - N_A, grain sections per mm^2, counted in an unbiased frame: sections touching the
+      right or bottom border are not counted, those touching only the left or top are;
+    - the distributions of section areas and equivalent diameters;
+    - nearest-neighbour distances between section centroids;
+    - edge-to-edge gaps, each section's smallest distance to another section. For
+      both, only sections clear of the borders contribute, though their neighbours may
+      touch a border.
+
+    Distances are between pixel centres, in um."""
+    from scipy.spatial import cKDTree
+
+    secs, piece = grain_sections(im.grain, im.pixel_um)
+    h, w = piece.shape
+    area_mm2 = h * w * im.pixel_um ** 2 * 1e-6
+    counted = [s for s in secs if "right" not in s["touches"] and "bottom" not in s["touches"]]
+    inner = [i for i, s in enumerate(secs) if not s["touches"]]
+    nn, gaps = [], []
+    if len(secs) > 1 and inner:
+        cent = np.array([s["centroid_um"] for s in secs])
+        d, _ = cKDTree(cent).query(cent[inner], k=2)
+        nn = d[:, 1].tolist()
+        # Outline pixels: a 4-neighbour in another piece (or none).
+        pad = np.pad(piece, 1, constant_values=-1)
+        core = pad[1:-1, 1:-1]
+        edge = (core >= 0) & ((pad[:-2, 1:-1] != core) | (pad[2:, 1:-1] != core) |
+                              (pad[1:-1, :-2] != core) | (pad[1:-1, 2:] != core))
+        r, c = np.nonzero(edge)
+        xy = np.stack([c + 0.5, r + 0.5], axis=1) * im.pixel_um
+        owner = core[r, c]
+        for i in inner:
+            mine = owner == i
+            d, _ = cKDTree(xy[~mine]).query(xy[mine], k=1)
+            gaps.append(float(d.min()))
+
+    def summary(v):
+        v = np.asarray(v, float)
+        return {"n": int(len(v)), "mean": float(v.mean()) if len(v) else None,
+                "median": float(np.median(v)) if len(v) else None, "values": v.tolist()}
+
+    return {"area_fractions": im.area_fractions(),
+            "grains_per_mm2": len(counted) / area_mm2,
+            "sections": len(secs),
+            "section_area_um2": summary([s["area_um2"] for s in secs]),
+            "equivalent_diameter_um": summary([s["equivalent_diameter_um"] for s in secs]),
+            "nearest_neighbour_um": summary(nn),
+            "gap_um": summary(gaps)}
