@@ -96,6 +96,7 @@ def test_section_command_writes_images_and_json_that_agree(paper_run):
     na = [s["statistics"]["grains_per_mm2"] for s in doc["sections"]]
     assert doc["grains_per_mm2"]["mean"] == pytest.approx(np.mean(na))
     assert all(s["statistics"]["sections"] > 0 for s in doc["sections"])
+    assert all(s["statistics"]["bond_contacts"]["n"] == s["statistics"]["sections"] for s in doc["sections"])
     bad = run_cli("section", str(paper_run), "--axis", "x", "--at", "500")
     assert bad.returncode == 2 and "section.position" in bad.stderr
 
@@ -136,3 +137,18 @@ def test_counting_frame_drops_sections_on_the_right_and_bottom_borders():
     assert s["sections"] == 5
     assert s["grains_per_mm2"] == pytest.approx(3 / 100 * 1e6)
     assert s["nearest_neighbour_um"]["n"] == 1  # only the inner square
+
+
+def test_bond_contacts_count_the_bridges_touching_each_section():
+    gid = np.full((10, 20), -1, np.int32)
+    gid[3:7, 2:6] = 0
+    gid[3:7, 12:16] = 1
+    bridge = np.full_like(gid, -1)
+    bridge[4:6, 6:12] = 5     # joins the two grains
+    bridge[7:9, 13:15] = 8    # below grain 1 only
+    bridge[0:2, 0:2] = 9      # touches nothing
+    region = np.where(gid >= 0, 1, np.where(bridge >= 0, 2, 0)).astype(np.uint8)
+    im = sc.SectionImage(2, 0.0, 1.0, (0.0, 0.0), region, gid, bridge)
+    s = sc.section_statistics(im)
+    assert s["bond_contacts"]["values"] == [1.0, 2.0]
+    assert sc.section_statistics(sc.SectionImage(2, 0.0, 1.0, (0.0, 0.0), region, gid))["bond_contacts"] is None

@@ -302,7 +302,8 @@ def _section(args) -> int:
     try:
         rows = []
         for k, (axis, pos) in enumerate(planes):
-            im = sc.section_image(points, tets, region, cells["grain_id"], axis, pos, args.pixel_um)
+            im = sc.section_image(points, tets, region, cells["grain_id"], axis, pos, args.pixel_um,
+                                  cells["bridge_id"])
             name = f"section_{k:02d}"
             Image.fromarray(im.grey()).save(os.path.join(staging, name + ".png"))
             Image.fromarray((im.grain + 1).astype(np.uint16)).save(os.path.join(staging, name + "_ids.png"))

@@ -30,6 +30,7 @@ class SectionImage:
     origin: tuple[float, float]  # um, the lower corner of the image in the plane's (u, v) axes
     region: np.ndarray       # (rows, cols) uint8: 0 pore, 1 grain, 2 bond; row 0 at the top (largest v)
     grain: np.ndarray        # (rows, cols) int32: grain id, -1 elsewhere
+    bridge: np.ndarray | None = None  # (rows, cols) int32: bond bridge id, -1 elsewhere
 
     def area_fractions(self) -> dict[str, float]:
         n = self.region.size
@@ -45,9 +46,11 @@ class SectionImage:
 
 
 def section_image(points: np.ndarray, tets: np.ndarray, region: np.ndarray, grain_id: np.ndarray,
-                  axis: int | str, position: float, pixel_um: float) -> SectionImage:
+                  axis: int | str, position: float, pixel_um: float,
+                  bridge_id: np.ndarray | None = None) -> SectionImage:
     """The label image of the section x[axis] = position of a tetrahedral mesh whose
-    tets carry ``region`` (0 pore, 1 grain, 2 bond) and ``grain_id``."""
+    tets carry ``region`` (0 pore, 1 grain, 2 bond), ``grain_id`` and, optionally,
+    ``bridge_id``."""
     import matplotlib.tri as mtri
 
     if isinstance(axis, str):
@@ -121,7 +124,8 @@ def section_image(points: np.ndarray, tets: np.ndarray, region: np.ndarray, grai
     tet = owner[hit]
     reg = np.asarray(region)[tet].astype(np.uint8).reshape(rows, cols)
     gid = np.asarray(grain_id)[tet].astype(np.int32).reshape(rows, cols)
-    return SectionImage(axis, c, float(pixel_um), (float(lo[u_ax]), float(lo[v_ax])), reg, gid)
+    bid = None if bridge_id is None else np.asarray(bridge_id)[tet].astype(np.int32).reshape(rows, cols)
+    return SectionImage(axis, c, float(pixel_um), (float(lo[u_ax]), float(lo[v_ax])), reg, gid, bid)
 
 
 def random_planes(n: int, box_lo, box_hi, seed: int) -> list[tuple[int, float]]:
@@ -181,7 +185,9 @@ def section_statistics(im: SectionImage) -> dict:
     - nearest-neighbour distances between section centroids;
     - edge-to-edge gaps, each section's smallest distance to another section. For
       both, only sections clear of the borders contribute, though their neighbours may
-      touch a border.
+      touch a border;
+    - with a bridge image: bond contacts per grain section, the number of distinct
+      bond bridges with a pixel 4-adjacent to the section (all sections).
 
     Distances are between pixel centres, in um."""
     from scipy.spatial import cKDTree
@@ -209,6 +215,18 @@ def section_statistics(im: SectionImage) -> dict:
             d, _ = cKDTree(xy[~mine]).query(xy[mine], k=1)
             gaps.append(float(d.min()))
 
+    contacts = None
+    if im.bridge is not None:
+        pairs = []
+        for dr, dc in ((0, 1), (1, 0)):
+            a, b = piece[: h - dr, : w - dc], im.bridge[dr:, dc:]
+            a2, b2 = im.bridge[: h - dr, : w - dc], piece[dr:, dc:]
+            for sec, br in ((a, b), (b2, a2)):
+                m = (sec >= 0) & (br >= 0)
+                pairs.append(np.stack([sec[m], br[m]], axis=1))
+        pairs = np.unique(np.concatenate(pairs), axis=0) if pairs else np.zeros((0, 2), np.int64)
+        contacts = np.bincount(pairs[:, 0].astype(np.int64), minlength=len(secs)) if len(secs) else np.zeros(0)
+
     def summary(v):
         v = np.asarray(v, float)
         return {"n": int(len(v)), "mean": float(v.mean()) if len(v) else None,
@@ -220,4 +238,5 @@ def section_statistics(im: SectionImage) -> dict:
             "section_area_um2": summary([s["area_um2"] for s in secs]),
             "equivalent_diameter_um": summary([s["equivalent_diameter_um"] for s in secs]),
             "nearest_neighbour_um": summary(nn),
-            "gap_um": summary(gaps)}
+            "gap_um": summary(gaps),
+            "bond_contacts": None if contacts is None else summary(contacts)}
