@@ -115,6 +115,21 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--random", type=int, metavar="N", help="N random planes (axes and positions) instead")
     x.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the random planes (default: 1)")
 
+    ai = sub.add_parser(
+        "analyze-image", parents=[common], help="measure real structure cuts (micrographs, CT slices)",
+        description="Segment each grey IMAGE into grain (brightest), bond and pore (darkest) by multi-level "
+                    "Otsu or --thresholds, inside the specimen (--mask auto: measured in the largest square "
+                    "inside it), split touching grain sections, and write the statistics of 'vitrify section' "
+                    "per image and over all images to OUT (JSON, written complete or not at all).")
+    ai.add_argument("images", nargs="+", metavar="IMAGE", help="grey images (PNG, TIFF, ...), or folders of them")
+    ai.add_argument("--pixel-um", type=float, required=True, metavar="P", help="pixel size, um")
+    ai.add_argument("--thresholds", type=float, nargs=2, metavar=("PORE_BOND", "BOND_GRAIN"),
+                    help="grey thresholds (default: multi-level Otsu per image)")
+    ai.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
+    ai.add_argument("--h", type=float, default=2.0, metavar="PIXELS",
+                    help="saddle depth that splits touching grains, pixels (default: 2)")
+    ai.add_argument("-o", "--output", required=True, metavar="OUT.json", help="statistics file")
+
     c = sub.add_parser(
         "check-mesh", parents=[common], help="check grain mesh files (STL, OBJ, PLY)",
         description="Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
@@ -270,7 +285,6 @@ def _check_mesh(args) -> int:
 
 def _section(args) -> int:
     import json
-    import math
     import shutil
     import tempfile
 
@@ -312,20 +326,8 @@ def _section(args) -> int:
                          "pixels": [int(im.region.shape[0]), int(im.region.shape[1])],
                          "area_fractions": im.area_fractions(),
                          "statistics": {k: v for k, v in sc.section_statistics(im).items() if k != "area_fractions"}})
-        summary = {}
-
-        def over_sections(v):
-            v = np.asarray(v, float)
-            half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
-            return {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half),
-                                                                               float(v.mean() + half)]}
-
-        per_mm2 = over_sections([r["statistics"]["grains_per_mm2"] for r in rows])
-        for key in ("grain", "bond", "pore"):
-            v = np.array([r["area_fractions"][key] for r in rows])
-            half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
-            summary[key] = {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half),
-                                                                                       float(v.mean() + half)]}
+        per_mm2 = _mean_ci([r["statistics"]["grains_per_mm2"] for r in rows])
+        summary = {key: _mean_ci([r["area_fractions"][key] for r in rows]) for key in ("grain", "bond", "pore")}
         doc = {"sections": rows, "area_fractions": summary, "grains_per_mm2": per_mm2,
                "definition": "pixels take the label of the tetrahedron section their centre lies in; by the "
                              "Delesse principle the mean area fractions estimate the volume fractions; ci95: "
@@ -349,6 +351,60 @@ def _section(args) -> int:
     return EXIT_OK
 
 
+def _mean_ci(values) -> dict:
+    """Mean and 95 % interval (mean +- 1.96 standard errors) over sections or images."""
+    import math
+
+    import numpy as np
+
+    v = np.asarray(values, float)
+    half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
+    return {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half), float(v.mean() + half)]}
+
+
+def _analyze_image(args) -> int:
+    import json
+    import time
+
+    from . import image_analysis as ia
+
+    files = []
+    for p in args.images:
+        if os.path.isdir(p):
+            files += sorted(os.path.join(p, f) for f in os.listdir(p)
+                            if f.lower().endswith((".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp")))
+        else:
+            files.append(p)
+    if not files:
+        raise _Invalid(f"no images in {' '.join(args.images)}")
+    t0 = time.perf_counter()
+    rows = []
+    for k, f in enumerate(files):
+        a = ia.analyze(ia.read_grey(f), args.pixel_um, tuple(args.thresholds) if args.thresholds else None,
+                       args.mask, args.h)
+        rows.append({"image": os.path.abspath(f), "thresholds": list(a.thresholds), "window_rows_cols": list(a.window),
+                     "pixel_um": args.pixel_um, **a.statistics})
+        if sys.stderr.isatty():
+            print(f"\r[{time.perf_counter() - t0:7.1f} s] {k + 1}/{len(files)} images", end="", file=sys.stderr)
+    print(file=sys.stderr)
+    doc = {"images": rows,
+           "area_fractions": {k: _mean_ci([r["area_fractions"][k] for r in rows]) for k in ("grain", "bond", "pore")},
+           "grains_per_mm2": _mean_ci([r["grains_per_mm2"] for r in rows]),
+           "seconds": time.perf_counter() - t0,
+           "definition": "three phases by grey value (grain brightest, pore darkest); statistics as 'vitrify "
+                         "section' (docs/sections.md), in the largest square inside the specimen"}
+    tmp = args.output + ".partial"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(doc, fh, indent=1)
+        fh.write("\n")
+    os.replace(tmp, args.output)
+    m = doc["area_fractions"]
+    print(f"{len(rows)} image(s) in {doc['seconds']:.1f} s: grain {m['grain']['mean']:.4f}, bond "
+          f"{m['bond']['mean']:.4f}, pore {m['pore']['mean']:.4f}, {doc['grains_per_mm2']['mean']:.1f} grain "
+          f"sections per mm^2; wrote {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
 class _Invalid(Exception):
     pass
 
@@ -359,6 +415,7 @@ def main(argv: list[str] | None = None) -> int:
         _parser().print_help(sys.stderr)
         return EXIT_INVALID
     from .native import NativeModuleError
+    from .image_analysis import ImageError
     from .section import SectionError
     from .spec import SpecError
 
@@ -371,13 +428,15 @@ def main(argv: list[str] | None = None) -> int:
             return _check_mesh(args)
         if args.command == "section":
             return _section(args)
+        if args.command == "analyze-image":
+            return _analyze_image(args)
         if args.command == "spec":
             from .spec import to_toml
 
             sys.stdout.write(to_toml(_load_spec(args.spec, None, args.preset)))
             return EXIT_OK
         raise AssertionError(args.command)
-    except (SpecError, _Invalid, SectionError) as exc:
+    except (SpecError, _Invalid, SectionError, ImageError) as exc:
         return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
     except NativeModuleError as exc:
         return _fail(args, str(exc), EXIT_FAILURE)

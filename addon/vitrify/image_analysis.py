@@ -1,0 +1,118 @@
+"""Real structure cuts (issue 6): a grey image (a light-optical micrograph or a CT
+slice) segmented into grain, bond and pore and measured as `vitrify section` measures
+a model's cuts (`structure_cut.section_statistics`).
+
+Choices (docs/sections.md):
+- Three phases by grey value, brightest grain, then bond, darkest pore: thresholds
+  given, or multi-level Otsu (three classes) over the specimen.
+- Specimen mask 'auto' as for CT volumes (`segment.specimen`: brighter than the air by
+  Otsu, largest component, holes filled); the statistics are then taken in the largest
+  axis-aligned square inside the specimen, so that the counting frame and the border
+  rules of the model's sections apply unchanged.
+- Touching grain sections are split by a watershed of the distance transform seeded at
+  its h-maxima (h in pixels), as for CT volumes; a section too thin for an h-maximum
+  is seeded at its deepest pixel."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .section import REGION_BOND, REGION_GRAIN, REGION_PORE
+from .structure_cut import SectionImage, section_statistics
+
+
+class ImageError(ValueError):
+    """An image that cannot be analysed (names the file or option and why)."""
+
+
+@dataclass
+class Analysis:
+    thresholds: tuple[float, float]
+    window: tuple[int, int, int, int]  # row0, row1, col0, col1 of the measured square
+    image: SectionImage                # region and grain ids inside the window
+    statistics: dict
+
+
+def read_grey(path: str) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im.convert("L"))
+    except FileNotFoundError:
+        raise ImageError(f"{path}: no such file") from None
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ImageError(f"{path}: not an image PIL can read ({exc})") from None
+
+
+def _inner_square(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """The largest square (rows r0:r1, cols c0:c1) wholly inside the mask, centred on
+    the mask's centroid (shrunk until it fits)."""
+    rows, cols = np.nonzero(mask)
+    cr, cc = rows.mean(), cols.mean()
+    half = int(np.sqrt(mask.sum() / np.pi) / np.sqrt(2.0)) + 1  # inscribed in a disk of the mask's area
+    while half > 0:
+        r0, r1 = int(round(cr)) - half, int(round(cr)) + half
+        c0, c1 = int(round(cc)) - half, int(round(cc)) + half
+        if r0 >= 0 and c0 >= 0 and r1 <= mask.shape[0] and c1 <= mask.shape[1] and mask[r0:r1, c0:c1].all():
+            return r0, r1, c0, c1
+        half -= 1
+    raise ImageError("specimen mask: no square fits inside the specimen")
+
+
+def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
+    """Grain-section ids (-1 elsewhere) of a grain mask, touching sections split."""
+    from scipy import ndimage
+    from skimage.morphology import h_maxima
+    from skimage.segmentation import watershed
+
+    labels, n = ndimage.label(grain)
+    if n == 0:
+        return np.full(grain.shape, -1, np.int32)
+    dist = ndimage.distance_transform_edt(grain)
+    markers, m = ndimage.label(h_maxima(dist, h_pixels))
+    seeded = np.zeros(n + 1, dtype=bool)
+    seeded[np.unique(labels[markers > 0])] = True
+    missing = np.nonzero(~seeded[1:])[0] + 1
+    for k, pos in enumerate(ndimage.maximum_position(dist, labels, missing), start=m + 1):
+        markers[pos] = k
+    out = watershed(-dist, markers, mask=grain).astype(np.int32)
+    return out - 1  # watershed labels from 1; -1 outside grains
+
+
+def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,
+            specimen_mask: str = "auto", h_pixels: float = 2.0) -> Analysis:
+    from skimage.filters import threshold_multiotsu
+
+    from .segment import specimen
+
+    if not pixel_um > 0:
+        raise ImageError(f"--pixel-um: must be > 0, got {pixel_um}")
+    grey = np.asarray(grey)
+    if grey.ndim != 2:
+        raise ImageError(f"image: must be one grey channel (2D), got shape {grey.shape}")
+    if specimen_mask == "auto":
+        mask = specimen(grey[None])[0]
+    elif specimen_mask == "none":
+        mask = np.ones(grey.shape, bool)
+    else:
+        raise ImageError(f"--mask: must be 'auto' or 'none', got {specimen_mask!r}")
+    if not mask.any():
+        raise ImageError("specimen mask: empty (an image of one grey value?)")
+    r0, r1, c0, c1 = _inner_square(mask) if specimen_mask == "auto" else (0, grey.shape[0], 0, grey.shape[1])
+    win = grey[r0:r1, c0:c1].astype(np.float64)
+    if thresholds is None:
+        values = grey[mask]
+        if len(np.unique(values)) < 3:
+            raise ImageError("thresholds: fewer than three grey values in the specimen; give --thresholds")
+        t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
+    else:
+        t1, t2 = (float(t) for t in thresholds)
+        if not t1 < t2:
+            raise ImageError(f"--thresholds: the pore/bond threshold must be below the bond/grain one, got {t1} {t2}")
+    region = np.where(win > t2, REGION_GRAIN, np.where(win > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
+    grain = split_grains(region == REGION_GRAIN, h_pixels)
+    im = SectionImage(-1, 0.0, float(pixel_um), (c0 * pixel_um, r0 * pixel_um), region, grain)
+    return Analysis((t1, t2), (r0, r1, c0, c1), im, section_statistics(im))
