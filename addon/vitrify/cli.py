@@ -130,6 +130,16 @@ def _parser() -> argparse.ArgumentParser:
                     help="saddle depth that splits touching grains, pixels (default: 2)")
     ai.add_argument("-o", "--output", required=True, metavar="OUT.json", help="statistics file")
 
+    cp = sub.add_parser(
+        "compare", parents=[common], help="model sections against real images: an HTML report",
+        description="Put the statistics of MODEL (a 'vitrify generate' directory after 'vitrify section', or its "
+                    "sections.json) next to REAL_STATS ('vitrify analyze-image' output): a table of means, "
+                    "overlaid histograms and Kolmogorov-Smirnov distances, in REPORT (HTML) with its plots "
+                    "and REPORT's stem + _numbers.json beside it.")
+    cp.add_argument("model", metavar="MODEL")
+    cp.add_argument("real", metavar="REAL_STATS")
+    cp.add_argument("-o", "--output", required=True, metavar="REPORT.html")
+
     c = sub.add_parser(
         "check-mesh", parents=[common], help="check grain mesh files (STL, OBJ, PLY)",
         description="Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
@@ -415,6 +425,7 @@ def main(argv: list[str] | None = None) -> int:
         _parser().print_help(sys.stderr)
         return EXIT_INVALID
     from .native import NativeModuleError
+    from .compare import CompareError
     from .image_analysis import ImageError
     from .section import SectionError
     from .spec import SpecError
@@ -430,13 +441,22 @@ def main(argv: list[str] | None = None) -> int:
             return _section(args)
         if args.command == "analyze-image":
             return _analyze_image(args)
+        if args.command == "compare":
+            from .compare import compare
+
+            model = args.model
+            if os.path.isdir(model):
+                model = os.path.join(model, "sections", "sections.json")
+            numbers = compare(model, args.real, args.output)
+            print(f"compared {len(numbers['distributions'])} distributions; wrote {args.output}", file=sys.stderr)
+            return EXIT_OK
         if args.command == "spec":
             from .spec import to_toml
 
             sys.stdout.write(to_toml(_load_spec(args.spec, None, args.preset)))
             return EXIT_OK
         raise AssertionError(args.command)
-    except (SpecError, _Invalid, SectionError, ImageError) as exc:
+    except (SpecError, _Invalid, SectionError, ImageError, CompareError) as exc:
         return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
     except NativeModuleError as exc:
         return _fail(args, str(exc), EXIT_FAILURE)

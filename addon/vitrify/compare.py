@@ -1,0 +1,131 @@
+"""Model against reality (issue 6): the statistics of a model's sections
+(`vitrify section`, DIR/sections/sections.json) next to those of real images
+(`vitrify analyze-image`), as one HTML report with its plots beside it.
+
+For each distribution (section areas, equivalent diameters, nearest-neighbour
+distances, gaps, bond contacts) the values of all sections or images are pooled, and
+the two-sample Kolmogorov-Smirnov distance (the largest gap between the empirical
+distribution functions) says how far apart they are: 0 for identical, 1 for disjoint."""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+
+import numpy as np
+
+DISTRIBUTIONS = [("equivalent_diameter_um", "equivalent diameter of grain sections (µm)"),
+                 ("section_area_um2", "grain section area (µm²)"),
+                 ("nearest_neighbour_um", "nearest-neighbour distance of section centroids (µm)"),
+                 ("gap_um", "edge-to-edge gap to the nearest section (µm)"),
+                 ("bond_contacts", "bond contacts per grain section")]
+
+
+class CompareError(ValueError):
+    """An input that is not a statistics file of the expected kind."""
+
+
+def _load(path: str, kind: str) -> list[dict]:
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except FileNotFoundError:
+        raise CompareError(f"{path}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise CompareError(f"{path}: not JSON ({exc})") from None
+    if kind == "model":
+        if "sections" not in doc:
+            raise CompareError(f"{path}: not a 'vitrify section' sections.json")
+        return [dict(s["statistics"], area_fractions=s["area_fractions"]) for s in doc["sections"]]
+    if "images" not in doc:
+        raise CompareError(f"{path}: not a 'vitrify analyze-image' statistics file")
+    return doc["images"]
+
+
+def ks_distance(a, b) -> float:
+    """The two-sample Kolmogorov-Smirnov statistic sup |F_a - F_b|."""
+    a, b = np.sort(np.asarray(a, float)), np.sort(np.asarray(b, float))
+    if len(a) == 0 or len(b) == 0:
+        return float("nan")
+    x = np.concatenate([a, b])
+    fa = np.searchsorted(a, x, side="right") / len(a)
+    fb = np.searchsorted(b, x, side="right") / len(b)
+    return float(np.max(np.abs(fa - fb)))
+
+
+def _pooled(rows: list[dict], key: str) -> np.ndarray:
+    vals = [r[key]["values"] for r in rows if r.get(key)]
+    return np.concatenate([np.asarray(v, float) for v in vals]) if vals else np.zeros(0)
+
+
+def compare(model_stats: str, real_stats: str, report: str) -> dict:
+    """Write ``report`` (HTML), its plots (``<stem>_<quantity>.png``) and its numbers
+    (``<stem>_numbers.json``) next to it; returns the numbers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    model, real = _load(model_stats, "model"), _load(real_stats, "real")
+    out_dir = os.path.dirname(os.path.abspath(report))
+    os.makedirs(out_dir, exist_ok=True)
+    stem = os.path.splitext(os.path.basename(report))[0]
+    table = []
+    for name, label in (("grain", "grain area fraction"), ("bond", "bond area fraction"),
+                        ("pore", "pore area fraction")):
+        table.append((label, float(np.mean([r["area_fractions"][name] for r in model])),
+                      float(np.mean([r["area_fractions"][name] for r in real]))))
+    table.append(("grain sections per mm²", float(np.mean([r["grains_per_mm2"] for r in model])),
+                  float(np.mean([r["grains_per_mm2"] for r in real]))))
+    numbers = {"table": [{"quantity": q, "model": m, "real": r} for q, m, r in table], "distributions": []}
+    figures = []
+    for key, label in DISTRIBUTIONS:
+        a, b = _pooled(model, key), _pooled(real, key)
+        if len(a) == 0 or len(b) == 0:
+            continue
+        d = ks_distance(a, b)
+        numbers["distributions"].append({"quantity": key, "model_n": int(len(a)), "real_n": int(len(b)),
+                                         "model_mean": float(a.mean()), "real_mean": float(b.mean()),
+                                         "ks_distance": d})
+        fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
+        bins = np.histogram_bin_edges(np.concatenate([a, b]), bins=30)
+        ax.hist(a, bins=bins, density=True, alpha=0.55, label=f"model (n = {len(a)})", color="#c0803a")
+        ax.hist(b, bins=bins, density=True, alpha=0.55, label=f"real (n = {len(b)})", color="#3a7ec0")
+        ax.set_xlabel(label)
+        ax.set_ylabel("density")
+        ax.set_title(f"KS distance {d:.3f}")
+        ax.legend()
+        fig.tight_layout()
+        png = f"{stem}_{key}.png"
+        fig.savefig(os.path.join(out_dir, png))
+        plt.close(fig)
+        figures.append((png, label))
+    rows = "".join(f"<tr><td>{html.escape(q)}</td><td>{m:.4g}</td><td>{r:.4g}</td></tr>" for q, m, r in table)
+    drows = "".join(f"<tr><td>{html.escape(d['quantity'])}</td><td>{d['model_mean']:.4g} (n = {d['model_n']})</td>"
+                    f"<td>{d['real_mean']:.4g} (n = {d['real_n']})</td><td>{d['ks_distance']:.3f}</td></tr>"
+                    for d in numbers["distributions"])
+    imgs = "".join(f'<figure><img src="{html.escape(p)}" alt="{html.escape(lab)}"><figcaption>'
+                   f"{html.escape(lab)}</figcaption></figure>" for p, lab in figures)
+    page = f"""<!doctype html><html><head><meta charset="utf-8"><title>Vitrify: model against real structure</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #bbb;padding:0.3em 0.7em;text-align:right}}td:first-child{{text-align:left}}
+figure{{display:inline-block;margin:0.5em}}</style></head><body>
+<h1>Model against real structure cuts</h1>
+<p>Model: {html.escape(os.path.abspath(model_stats))} ({len(model)} sections).<br>
+Real: {html.escape(os.path.abspath(real_stats))} ({len(real)} images).</p>
+<h2>Means</h2><table><tr><th>quantity</th><th>model</th><th>real</th></tr>{rows}</table>
+<h2>Distributions</h2><p>Values of all sections (images) pooled; the Kolmogorov–Smirnov distance is the largest
+difference of the two empirical distribution functions (0 identical, 1 disjoint).</p>
+<table><tr><th>quantity</th><th>model mean</th><th>real mean</th><th>KS distance</th></tr>{drows}</table>
+{imgs}
+</body></html>
+"""
+    tmp = report + ".partial"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(page)
+    os.replace(tmp, report)
+    with open(os.path.join(out_dir, f"{stem}_numbers.json"), "w", encoding="utf-8") as fh:
+        json.dump(numbers, fh, indent=1)
+        fh.write("\n")
+    return numbers
