@@ -133,6 +133,29 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
     assert os.path.exists(os.path.join(coll["vitrify_output_dir"], "report.json"))
 
 
+def test_section_image_button_makes_the_image_and_its_statistics(addon, tmp_path):
+    from vitrify import structure_cut as sc
+    from vitrify.blender.operators import _active_element, element_data
+
+    s = bpy.context.scene.vitrify
+    s.preset = "quick"
+    s.output_dir = str(tmp_path)
+    assert bpy.ops.vitrify.generate() == {"FINISHED"}
+    s.section_axis, s.section_position, s.section_pixel_um = "z", 0.5, 1.0
+    assert bpy.ops.vitrify.section_image() == {"FINISHED"}
+    img = bpy.data.images["Vitrify section"]
+    assert tuple(img.size) == (100, 100)  # the quick preset's 100 um at 1 um pixels
+    coll = _active_element(bpy.context)
+    st = json.loads(coll["vitrify_section_stats"])
+    t = element_data(coll).tets
+    ref = sc.section_statistics(sc.section_image(t.points, t.tets, t.region, t.grain_id, "z", 50.0, 1.0, t.bridge_id))
+    assert st["area_fractions"] == pytest.approx(ref["area_fractions"])
+    assert st["grains_per_mm2"] == pytest.approx(ref["grains_per_mm2"])
+    assert os.path.exists(st["image"])
+    assert bpy.ops.vitrify.section_image() == {"FINISHED"}  # a second image replaces the first
+    assert len([i for i in bpy.data.images if i.name.startswith("Vitrify section")]) == 1
+
+
 def test_cut_produces_closed_caps(addon, small_dir):
     import bmesh
 

@@ -277,6 +277,69 @@ class VITRIFY_OT_cut(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class VITRIFY_OT_section_image(bpy.types.Operator):
+    """Make the section image of the element at the section plane (grains grey, bond
+    black, pores white), load it as the image 'Vitrify section' and show its statistics"""
+
+    bl_idname = "vitrify.section_image"
+    bl_label = "Section image"
+    bl_options = {"REGISTER"}
+
+    def execute(self, context):
+        import json
+        import os
+        import tempfile
+
+        import numpy as np
+
+        from .. import structure_cut as sc
+        from ..section import SectionError
+
+        coll = _active_element(context)
+        if coll is None:
+            self.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
+            return {"CANCELLED"}
+        s = context.scene.vitrify
+        try:
+            data = element_data(coll)
+            axis = "xyz".index(s.section_axis)
+            lo, hi = data.box[0][axis], data.box[1][axis]
+            t = data.tets
+            im = sc.section_image(t.points, t.tets, t.region, t.grain_id, axis,
+                                  lo + min(max(s.section_position, 1e-6), 1 - 1e-6) * (hi - lo),
+                                  s.section_pixel_um, t.bridge_id)
+            stats = sc.section_statistics(im)
+        except (SectionError, OSError, ValueError, KeyError) as exc:
+            self.report({"ERROR"}, f"Vitrify: no section image of {coll.name}: {type(exc).__name__}: {exc}")
+            return {"CANCELLED"}
+        out = bpy.path.abspath(coll.get("vitrify_output_dir", "")) or tempfile.mkdtemp(prefix="vitrify-section-")
+        folder = os.path.join(out, "sections")
+        os.makedirs(folder, exist_ok=True)
+        path = os.path.join(folder, f"blender_{s.section_axis}.png")
+        from PIL import Image as PILImage
+
+        PILImage.fromarray(im.grey()).save(path)
+        name = "Vitrify section"
+        old = bpy.data.images.get(name)
+        if old is not None:
+            bpy.data.images.remove(old)
+        img = bpy.data.images.load(path)
+        img.name = name
+        summary = {k: v for k, v in stats.items() if not isinstance(v, dict) or "values" not in v}
+        summary.update({k: {kk: vv for kk, vv in v.items() if kk != "values"} for k, v in stats.items()
+                        if isinstance(v, dict) and "values" in v})
+        summary.update(axis=s.section_axis, position_um=im.position, pixel_um=im.pixel_um, image=path)
+        coll["vitrify_section_stats"] = json.dumps(summary)
+        # Show it where an image editor is open (there is none under blender -b).
+        for area in getattr(context.screen, "areas", []) if context.screen else []:
+            if area.type == "IMAGE_EDITOR":
+                area.spaces.active.image = img
+        f = stats["area_fractions"]
+        self.report({"INFO"}, f"Vitrify: section at {im.position:.1f} um: grain {f['grain']:.3f}, bond "
+                              f"{f['bond']:.3f}, pore {f['pore']:.3f}, {stats['grains_per_mm2']:.0f} grains/mm^2")
+        return {"FINISHED"}
+
+
 class VITRIFY_OT_uncut(bpy.types.Operator):
     """Remove the cut and show the whole element"""
 
@@ -414,5 +477,6 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (VITRIFY_OT_preview_grains, VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut, VITRIFY_OT_render,
+classes = (VITRIFY_OT_preview_grains, VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut,
+           VITRIFY_OT_section_image, VITRIFY_OT_render,
            VITRIFY_OT_load_spec, VITRIFY_OT_save_spec)

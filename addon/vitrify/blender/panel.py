@@ -123,6 +123,24 @@ class VITRIFY_PT_cut(bpy.types.Panel):
         row = col.row(align=True)
         row.operator("vitrify.cut", icon="MOD_BOOLEAN")
         row.operator("vitrify.uncut")
+        row = col.row(align=True)
+        row.prop(s, "section_pixel_um")
+        row.operator("vitrify.section_image", icon="IMAGE_DATA")
+        from .operators import _active_element
+
+        coll = _active_element(context)
+        if coll is not None and "vitrify_section_stats" in coll:
+            import json
+
+            st = json.loads(coll["vitrify_section_stats"])
+            f = st["area_fractions"]
+            box = col.box()
+            box.label(text=f"Section {st['axis']} = {st['position_um']:.1f} um (image 'Vitrify section')")
+            box.label(text=f"Area: grain {f['grain']:.3f}, bond {f['bond']:.3f}, pore {f['pore']:.3f}")
+            box.label(text=f"{st['grains_per_mm2']:.0f} grain sections/mm², "
+                           f"mean diameter {st['equivalent_diameter_um']['mean'] or 0:.1f} um")
+            box.label(text=f"Nearest neighbour {st['nearest_neighbour_um']['mean'] or 0:.1f} um, "
+                           f"gap {st['gap_um']['mean'] or 0:.1f} um")
         col.separator()
         col.prop(s, "render_engine")
         col.prop(s, "render_size")

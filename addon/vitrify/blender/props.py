@@ -171,6 +171,9 @@ def _settings_class():
     ann["section_position"] = bpy.props.FloatProperty(
         name="Position", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
         description="Position of the section plane, as a fraction of the element along the axis")
+    ann["section_pixel_um"] = bpy.props.FloatProperty(
+        name="Pixel", default=0.5, min=0.05, max=100.0, unit="NONE",
+        description="Pixel size of the section image, micrometres")
     ann["section_keep"] = bpy.props.EnumProperty(name="Keep", items=[("below", "Below", "Keep the lower part"),
                                                                      ("above", "Above", "Keep the upper part")],
                                                  default="below", description="Side of the plane to keep")
