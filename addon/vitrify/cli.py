@@ -396,7 +396,8 @@ def _analyze_image(args) -> int:
                      "pixel_um": args.pixel_um, **a.statistics})
         if sys.stderr.isatty():
             print(f"\r[{time.perf_counter() - t0:7.1f} s] {k + 1}/{len(files)} images", end="", file=sys.stderr)
-    print(file=sys.stderr)
+    if sys.stderr.isatty():
+        print(file=sys.stderr)  # end the progress line
     doc = {"images": rows,
            "area_fractions": {k: _mean_ci([r["area_fractions"][k] for r in rows]) for k in ("grain", "bond", "pore")},
            "grains_per_mm2": _mean_ci([r["grains_per_mm2"] for r in rows]),

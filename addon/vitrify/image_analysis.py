@@ -63,23 +63,16 @@ def _inner_square(mask: np.ndarray) -> tuple[int, int, int, int]:
 
 
 def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
-    """Grain-section ids (-1 elsewhere) of a grain mask, touching sections split."""
+    """Grain-section ids (-1 elsewhere) of a grain mask, touching sections split as
+    for CT volumes (`segment.split_touching`)."""
     from scipy import ndimage
-    from skimage.morphology import h_maxima
-    from skimage.segmentation import watershed
+
+    from .segment import split_touching
 
     labels, n = ndimage.label(grain)
     if n == 0:
         return np.full(grain.shape, -1, np.int32)
-    dist = ndimage.distance_transform_edt(grain)
-    markers, m = ndimage.label(h_maxima(dist, h_pixels))
-    seeded = np.zeros(n + 1, dtype=bool)
-    seeded[np.unique(labels[markers > 0])] = True
-    missing = np.nonzero(~seeded[1:])[0] + 1
-    for k, pos in enumerate(ndimage.maximum_position(dist, labels, missing), start=m + 1):
-        markers[pos] = k
-    out = watershed(-dist, markers, mask=grain).astype(np.int32)
-    return out - 1  # watershed labels from 1; -1 outside grains
+    return split_touching(grain, labels, n, h_pixels)[0] - 1  # labels from 1; -1 outside grains
 
 
 def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,

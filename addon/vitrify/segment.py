@@ -88,6 +88,29 @@ def specimen(volume: np.ndarray) -> np.ndarray:
     return mask
 
 
+def split_touching(grain: np.ndarray, labels: np.ndarray, n: int, h: float) -> tuple[np.ndarray, int]:
+    """Touching grains split: a watershed of the distance transform of the mask
+    ``grain`` (its ``n`` connected components in ``labels``), seeded at the h-maxima.
+    Any dimension (CT volumes, section images). Returns labels from 1 (0 outside) and
+    their number."""
+    from scipy import ndimage
+    from skimage.morphology import h_maxima
+    from skimage.segmentation import watershed
+
+    dist = ndimage.distance_transform_edt(grain)
+    markers, m = ndimage.label(h_maxima(dist, h))
+    # A component thinner than h has no h-maximum; it is one grain, seeded at its
+    # deepest voxel (otherwise the watershed would drop it).
+    seeded = np.zeros(n + 1, dtype=bool)
+    seeded[np.unique(labels[markers > 0])] = True
+    missing = np.nonzero(~seeded[1:])[0] + 1
+    if len(missing):
+        for k, pos in enumerate(ndimage.maximum_position(dist, labels, missing), start=m + 1):
+            markers[pos] = k
+        m += len(missing)
+    return watershed(-dist, markers, mask=grain).astype(np.int32), int(m)
+
+
 def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmentation:
     from scipy import ndimage
 
@@ -111,21 +134,7 @@ def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmen
     labels, n = ndimage.label(grain)
     counts["components"] = int(n)
     if o.split and n:
-        from skimage.morphology import h_maxima
-        from skimage.segmentation import watershed
-
-        dist = ndimage.distance_transform_edt(grain)
-        markers, m = ndimage.label(h_maxima(dist, o.h_voxels))
-        # A component thinner than h has no h-maximum; it is one grain, seeded at its
-        # deepest voxel (otherwise the watershed would drop it).
-        seeded = np.zeros(n + 1, dtype=bool)
-        seeded[np.unique(labels[markers > 0])] = True
-        missing = np.nonzero(~seeded[1:])[0] + 1
-        if len(missing):
-            for k, pos in enumerate(ndimage.maximum_position(dist, labels, missing), start=m + 1):
-                markers[pos] = k
-            m += len(missing)
-        labels = watershed(-dist, markers, mask=grain).astype(np.int32)
+        labels, m = split_touching(grain, labels, n, o.h_voxels)
         counts["after_split"] = int(m)
     # Cut by the volume border or the specimen edge: touching the outer faces, or
     # within edge_margin_voxels of the outside of the specimen.

@@ -250,6 +250,14 @@ def element_data(coll):
     return data
 
 
+def _plane_position(data, s, margin: float = 0.0) -> float:
+    """The panel's section plane in um: its position (a fraction of the element along
+    the axis, clamped to [margin, 1 - margin]) in the box of ``data``."""
+    axis = "xyz".index(s.section_axis)
+    lo, hi = data.box[0][axis], data.box[1][axis]
+    return lo + min(max(s.section_position, margin), 1 - margin) * (hi - lo)
+
+
 class VITRIFY_OT_cut(bpy.types.Operator):
     """Cut the element open by the section plane, with closed caps coloured by region"""
 
@@ -268,9 +276,7 @@ class VITRIFY_OT_cut(bpy.types.Operator):
         s = context.scene.vitrify
         try:
             data = element_data(coll)
-            axis = "xyz".index(s.section_axis)
-            lo, hi = data.box[0][axis], data.box[1][axis]
-            make_cutaway(coll, data, s.section_axis, lo + s.section_position * (hi - lo), s.section_keep)
+            make_cutaway(coll, data, s.section_axis, _plane_position(data, s), s.section_keep)
         except (SectionError, OSError, ValueError, KeyError) as exc:  # bad plane, missing or damaged files
             self.report({"ERROR"}, f"Vitrify: cannot cut {coll.name}: {type(exc).__name__}: {exc}")
             return {"CANCELLED"}
@@ -290,8 +296,6 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
         import os
         import tempfile
 
-        import numpy as np
-
         from .. import structure_cut as sc
         from ..section import SectionError
 
@@ -302,12 +306,10 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
         s = context.scene.vitrify
         try:
             data = element_data(coll)
-            axis = "xyz".index(s.section_axis)
-            lo, hi = data.box[0][axis], data.box[1][axis]
             t = data.tets
-            im = sc.section_image(t.points, t.tets, t.region, t.grain_id, axis,
-                                  lo + min(max(s.section_position, 1e-6), 1 - 1e-6) * (hi - lo),
-                                  s.section_pixel_um, t.bridge_id)
+            # Kept strictly inside the box: a section needs tetrahedra on both sides.
+            im = sc.section_image(t.points, t.tets, t.region, t.grain_id, s.section_axis,
+                                  _plane_position(data, s, margin=1e-6), s.section_pixel_um, t.bridge_id)
             stats = sc.section_statistics(im)
         except (SectionError, OSError, ValueError, KeyError) as exc:
             self.report({"ERROR"}, f"Vitrify: no section image of {coll.name}: {type(exc).__name__}: {exc}")
