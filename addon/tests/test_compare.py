@@ -46,5 +46,14 @@ def test_compare_report_end_to_end(paper_run, tmp_path):
     for d in numbers["distributions"]:
         assert 0 <= d["ks_distance"] <= 1
         assert (tmp_path / "out" / f"report_{d['quantity']}.png").exists()
+    assert all(m["same"] for m in numbers["measured"].values()) and "differ in" not in page
+    assert numbers["measured"]["pixel_um"]["model"] == [1.0] == numbers["measured"]["pixel_um"]["real"]
+    # A detection limit on one side only is flagged in the report.
+    limited = tmp_path / "real_limited.json"
+    assert run_cli("analyze-image", str(tmp_path), "--pixel-um", "1", "--mask", "none", "--min-area-um2", "20",
+                   "-o", str(limited)).returncode == 0
+    proc = run_cli("compare", str(paper_run), str(limited), "-o", str(tmp_path / "out2" / "report.html"))
+    assert proc.returncode == 0, proc.stderr
+    assert "differ in smallest section counted" in (tmp_path / "out2" / "report.html").read_text()
     bad = run_cli("compare", str(tmp_path), str(real), "-o", str(tmp_path / "r.html"))
     assert bad.returncode == 2 and "sections.json: no such file" in bad.stderr

@@ -95,6 +95,10 @@ def test_section_command_writes_images_and_json_that_agree(paper_run):
     assert [doc["area_fractions"][k]["mean"] for k in ("grain", "bond", "pore")] == pytest.approx(means)
     na = [s["statistics"]["grains_per_mm2"] for s in doc["sections"]]
     assert doc["grains_per_mm2"]["mean"] == pytest.approx(np.mean(na))
+    pooled = np.concatenate([s["statistics"]["equivalent_diameter_um"]["values"] for s in doc["sections"]])
+    d = doc["equivalent_diameter_um"]
+    assert d["mean"] == pytest.approx(pooled.mean(), rel=1e-12) and d["n"] == len(pooled)
+    assert d["ci95"][0] < d["mean"] < d["ci95"][1]
     assert all(s["statistics"]["sections"] > 0 for s in doc["sections"])
     assert all(s["statistics"]["bond_contacts"]["n"] == s["statistics"]["sections"] for s in doc["sections"])
     bad = run_cli("section", str(paper_run), "--axis", "x", "--at", "500")
@@ -123,6 +127,19 @@ def test_statistics_of_disks_on_a_square_lattice():
     assert s["nearest_neighbour_um"]["mean"] == pytest.approx(a, abs=1e-9)
     assert s["gap_um"]["mean"] == pytest.approx(a - 2 * r, abs=2 * p)
     assert s["area_fractions"]["grain"] == pytest.approx(np.pi * r * r / (a * a), rel=0.01)
+    # Specks of a few pixels between the disks (noise in a real image) are sections
+    # too; a detection limit between their area and the disks' leaves them out of the
+    # statistics, and only of those.
+    specked = gid.copy()
+    for k, (i, j) in enumerate([(99, 99), (199, 299), (399, 499), (499, 99)]):
+        specked[i:i + 2, j:j + 2] = n * n + k
+    im2 = sc.SectionImage(2, 0.0, p, (0.0, 0.0), np.where(specked >= 0, 1, 0).astype(np.uint8), specked)
+    raw = sc.section_statistics(im2)
+    assert raw["sections"] == n * n + 4 and raw["nearest_neighbour_um"]["mean"] < a
+    lim = sc.section_statistics(im2, min_area_um2=1.0)  # specks 0.04 um^2, disks 28 um^2
+    assert lim["area_fractions"] == raw["area_fractions"] and lim["min_section_area_um2"] == 1.0
+    for key in ("sections", "grains_per_mm2", "section_area_um2", "nearest_neighbour_um", "gap_um"):
+        assert lim[key] == s[key], key
 
 
 def test_counting_frame_drops_sections_on_the_right_and_bottom_borders():
@@ -152,3 +169,42 @@ def test_bond_contacts_count_the_bridges_touching_each_section():
     s = sc.section_statistics(im)
     assert s["bond_contacts"]["values"] == [1.0, 2.0]
     assert sc.section_statistics(sc.SectionImage(2, 0.0, 1.0, (0.0, 0.0), region, gid))["bond_contacts"] is None
+
+
+def test_pooled_mean_over_sections_by_hand():
+    rows = [{"gap_um": {"values": [1.0, 2.0, 3.0]}}, {"gap_um": {"values": [5.0]}},
+            {"gap_um": {"values": [4.0, 4.0]}}, {"gap_um": None}, {"gap_um": {"values": []}}]
+    s = sc.pooled_mean_ci(rows, "gap_um")
+    mean = 19.0 / 6.0  # (1 + 2 + 3 + 5 + 4 + 4) / 6
+    # Section means 2, 5, 4 with weights n_i / n_bar = 1.5, 0.5, 1.
+    se = np.sqrt((1.5**2 * (2 - mean) ** 2 + 0.5**2 * (5 - mean) ** 2 + 1.0 * (4 - mean) ** 2) / (3 * 2))
+    assert s["n"] == 6 and s["sections"] == 3
+    assert s["mean"] == pytest.approx(mean, rel=1e-14)
+    assert s["ci95"] == pytest.approx([mean - 1.96 * se, mean + 1.96 * se], rel=1e-14)
+    assert sc.pooled_mean_ci([{"gap_um": None}], "gap_um") is None
+
+
+def test_intervals_across_sections_cover_the_true_mean_95_percent_of_the_time():
+    # 400 repeated studies of 20 sections each. Every section has its own random
+    # level (sections differ, as planes through a structure do) and a random number
+    # of values; the intervals must cover the true mean about 95 % of the time (the
+    # binomial 99.9 % range for 400 trials is 0.93-0.97; the normal approximation
+    # with 20 sections runs slightly low). Intervals that took the values as
+    # independent would cover only about 71 %.
+    rng = np.random.default_rng(7)
+    covered_pooled = covered_mean = 0
+    for _ in range(400):
+        rows = []
+        for _ in range(20):
+            level = 10.0 + rng.normal(0.0, 1.0)
+            n = int(rng.integers(5, 40))
+            rows.append({"gap_um": {"values": (level + rng.normal(0.0, 3.0, n)).tolist()},
+                         "area_fractions": {"grain": 0.4 + rng.normal(0, 0.02), "bond": 0.2, "pore": 0.4},
+                         "grains_per_mm2": 100.0})
+        s = sc.over_sections(rows)
+        lo, hi = s["gap_um"]["ci95"]
+        covered_pooled += lo <= 10.0 <= hi
+        lo, hi = s["area_fractions"]["grain"]["ci95"]
+        covered_mean += lo <= 0.4 <= hi
+    assert 0.91 <= covered_pooled / 400 <= 0.975
+    assert 0.91 <= covered_mean / 400 <= 0.975

@@ -114,6 +114,9 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--pixel-um", type=float, default=0.5, metavar="P", help="pixel size, um (default: 0.5)")
     x.add_argument("--random", type=int, metavar="N", help="N random planes (axes and positions) instead")
     x.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the random planes (default: 1)")
+    x.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
+                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
+                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
 
     ai = sub.add_parser(
         "analyze-image", parents=[common], help="measure real structure cuts (micrographs, CT slices)",
@@ -128,6 +131,9 @@ def _parser() -> argparse.ArgumentParser:
     ai.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
     ai.add_argument("--h", type=float, default=2.0, metavar="PIXELS",
                     help="saddle depth that splits touching grains, pixels (default: 2)")
+    ai.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
+                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
+                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
     ai.add_argument("-o", "--output", required=True, metavar="OUT.json", help="statistics file")
 
     cp = sub.add_parser(
@@ -139,6 +145,35 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("model", metavar="MODEL")
     cp.add_argument("real", metavar="REAL_STATS")
     cp.add_argument("-o", "--output", required=True, metavar="REPORT.html")
+
+    tw = sub.add_parser(
+        "twin", parents=[common], help="estimate a real CT volume's composition and grains: specs of its twin",
+        description="Digital twin of a real structure (docs/twin.md). From a CT VOLUME (a folder of slices, a "
+                    "multi-page TIFF, NRRD or .npy) estimate the grain, bond and pore fractions (multi-level "
+                    "Otsu, in the largest square prism inside the specimen) and the grain sizes (3D "
+                    "segmentation, minus-sampling weights), and write to DIR: estimate.json (written last), "
+                    "sizes.png, real_3d_labels.json (the slices measured with the 3D grain labels, readable by "
+                    "'vitrify compare') and a spec per grain source (convex.toml, ct.toml) whose element "
+                    "matches the fractions and the mean grain volume.")
+    tw.add_argument("volume", metavar="VOLUME")
+    tw.add_argument("--voxel-um", type=float, required=True, metavar="V", help="voxel edge, um")
+    tw.add_argument("--thresholds", type=float, nargs=2, metavar=("PORE_BOND", "BOND_GRAIN"),
+                    help="grey thresholds (default: multi-level Otsu over the specimen)")
+    tw.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
+    tw.add_argument("--h", type=float, default=2.0, metavar="VOXELS",
+                    help="saddle depth that splits touching grains, voxels (default: 2)")
+    tw.add_argument("--min-voxels", type=int, default=27, metavar="N",
+                    help="smaller grains are noise (default: 27)")
+    tw.add_argument("--grains", choices=("convex", "ct", "both"), default="both",
+                    help="grain sources to write specs for (default: both; 'ct' extracts the volume's grain "
+                         "library if it is not cached)")
+    tw.add_argument("--library", default="", metavar="DIR", help="grain library folder for the CT spec")
+    tw.add_argument("--in-box", type=int, default=90, metavar="N", help="grains in the twin's element (default: 90)")
+    tw.add_argument("--seed", type=int, default=1, metavar="N", help="seed of the specs (default: 1)")
+    tw.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
+                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
+                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
+    tw.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
     c = sub.add_parser(
         "check-mesh", parents=[common], help="check grain mesh files (STL, OBJ, PLY)",
@@ -335,13 +370,13 @@ def _section(args) -> int:
                          "position_um": im.position, "pixel_um": im.pixel_um,
                          "pixels": [int(im.region.shape[0]), int(im.region.shape[1])],
                          "area_fractions": im.area_fractions(),
-                         "statistics": {k: v for k, v in sc.section_statistics(im).items() if k != "area_fractions"}})
-        per_mm2 = _mean_ci([r["statistics"]["grains_per_mm2"] for r in rows])
-        summary = {key: _mean_ci([r["area_fractions"][key] for r in rows]) for key in ("grain", "bond", "pore")}
-        doc = {"sections": rows, "area_fractions": summary, "grains_per_mm2": per_mm2,
+                         "statistics": {k: v for k, v in sc.section_statistics(im, args.min_area_um2).items() if k != "area_fractions"}})
+        summary = sc.over_sections([dict(r["statistics"], area_fractions=r["area_fractions"]) for r in rows])
+        doc = {"sections": rows, **summary,
                "definition": "pixels take the label of the tetrahedron section their centre lies in; by the "
                              "Delesse principle the mean area fractions estimate the volume fractions; ci95: "
-                             "mean +- 1.96 standard errors over the sections (normal approximation)"}
+                             "mean +- 1.96 standard errors over the sections (normal approximation; for the "
+                             "distributions the pooled mean with the sections as clusters, docs/sections.md)"}
         # Commit: invalidate the old set first, so that a failure never leaves a
         # sections.json next to images it does not describe.
         if os.path.exists(os.path.join(out, "sections.json")):
@@ -355,21 +390,10 @@ def _section(args) -> int:
         os.replace(os.path.join(staging, "sections.json"), os.path.join(out, "sections.json"))
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    m = summary
+    m = summary["area_fractions"]
     print(f"{len(rows)} section(s): grain {m['grain']['mean']:.4f}, bond {m['bond']['mean']:.4f}, "
           f"pore {m['pore']['mean']:.4f} (area fractions); wrote {out}", file=sys.stderr)
     return EXIT_OK
-
-
-def _mean_ci(values) -> dict:
-    """Mean and 95 % interval (mean +- 1.96 standard errors) over sections or images."""
-    import math
-
-    import numpy as np
-
-    v = np.asarray(values, float)
-    half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else None
-    return {"mean": float(v.mean()), "ci95": None if half is None else [float(v.mean() - half), float(v.mean() + half)]}
 
 
 def _analyze_image(args) -> int:
@@ -377,6 +401,7 @@ def _analyze_image(args) -> int:
     import time
 
     from . import image_analysis as ia
+    from .structure_cut import over_sections
 
     files = []
     for p in args.images:
@@ -391,16 +416,14 @@ def _analyze_image(args) -> int:
     rows = []
     for k, f in enumerate(files):
         a = ia.analyze(ia.read_grey(f), args.pixel_um, tuple(args.thresholds) if args.thresholds else None,
-                       args.mask, args.h)
+                       args.mask, args.h, args.min_area_um2)
         rows.append({"image": os.path.abspath(f), "thresholds": list(a.thresholds), "window_rows_cols": list(a.window),
                      "pixel_um": args.pixel_um, **a.statistics})
         if sys.stderr.isatty():
             print(f"\r[{time.perf_counter() - t0:7.1f} s] {k + 1}/{len(files)} images", end="", file=sys.stderr)
     if sys.stderr.isatty():
         print(file=sys.stderr)  # end the progress line
-    doc = {"images": rows,
-           "area_fractions": {k: _mean_ci([r["area_fractions"][k] for r in rows]) for k in ("grain", "bond", "pore")},
-           "grains_per_mm2": _mean_ci([r["grains_per_mm2"] for r in rows]),
+    doc = {"images": rows, **over_sections(rows),
            "seconds": time.perf_counter() - t0,
            "definition": "three phases by grey value (grain brightest, pore darkest); statistics as 'vitrify "
                          "section' (docs/sections.md), in the largest square inside the specimen"}
@@ -414,6 +437,104 @@ def _analyze_image(args) -> int:
           f"{m['bond']['mean']:.4f}, pore {m['pore']['mean']:.4f}, {doc['grains_per_mm2']['mean']:.1f} grain "
           f"sections per mm^2; wrote {args.output}", file=sys.stderr)
     return EXIT_OK
+
+
+def _twin(args) -> int:
+    import json
+    import shutil
+    import tempfile
+    import time
+
+    from . import twin, volume
+    from .native import load
+    from .spec import to_toml
+    from .structure_cut import over_sections
+
+    if not args.voxel_um > 0:
+        raise _Invalid(f"--voxel-um: must be > 0, got {args.voxel_um}")
+    if args.min_voxels < 1 or args.in_box < 1:
+        raise _Invalid("--min-voxels and --in-box: must be at least 1")
+    t0 = time.perf_counter()
+
+    def say(what):
+        print(f"[{time.perf_counter() - t0:7.1f} s] {what}", file=sys.stderr)
+
+    try:
+        vol = volume.read_volume(args.volume, args.voxel_um)
+    except volume.VolumeError as exc:
+        raise _Invalid(str(exc)) from None
+    say(f"read {args.volume}: {vol.data.shape[0]} slices of {vol.data.shape[1]} x {vol.data.shape[2]}")
+    try:
+        est = twin.estimate(vol.data, args.voxel_um, args.thresholds, args.mask, args.h, args.min_voxels,
+                            keep_labels=True)
+    except twin.TwinError as exc:
+        raise _Invalid(str(exc)) from None
+    f, g = est["volume_fractions"], est["grains"]
+    say(f"fractions grain {f['grain']:.4f}, bond {f['bond']:.4f}, pore {f['pore']:.4f}; {g['count']} grains, "
+        f"mean equivalent diameter {g['mean_equivalent_diameter_um']:.1f} um")
+    rows = twin.volume_sections(vol.data, est, min_area_um2=args.min_area_um2)
+    labels_doc = {"images": rows, **over_sections(rows),
+                  "definition": "the volume's slices in the measuring prism, grain ids from the 3D segmentation "
+                                "(vitrify twin, docs/twin.md)"}
+    say(f"measured {len(rows)} slices with the 3D grain labels")
+    public = {k: v for k, v in est.items() if not k.startswith("_")}
+    native = load()
+    specs = {}
+    for source in (("convex", "ct") if args.grains == "both" else (args.grains,)):
+        specs[source] = twin.twin_spec(public, source, native, args.in_box, args.seed,
+                                       ct_volume=os.path.abspath(args.volume),
+                                       ct_library=os.path.abspath(args.library) if args.library else "")
+        sp = specs[source]
+        say(f"{source} twin: {sp['element']['size_um']} um box, {sp['grains']['count']} grains of nominal "
+            f"{sp['grains']['size_um']} um")
+    os.makedirs(args.output, exist_ok=True)
+    staging = tempfile.mkdtemp(prefix=".vitrify-partial-", dir=args.output)
+    try:
+        _size_plot(public, os.path.join(staging, "sizes.png"))
+        with open(os.path.join(staging, "real_3d_labels.json"), "w", encoding="utf-8") as fh:
+            json.dump(labels_doc, fh, indent=1)
+            fh.write("\n")
+        for source, sp in specs.items():
+            with open(os.path.join(staging, f"{source}.toml"), "w", encoding="utf-8") as fh:
+                fh.write(to_toml(sp))
+        with open(os.path.join(staging, "estimate.json"), "w", encoding="utf-8") as fh:
+            json.dump(public, fh, indent=1)
+            fh.write("\n")
+        # estimate.json goes last: its presence marks a complete set.
+        if os.path.exists(os.path.join(args.output, "estimate.json")):
+            os.remove(os.path.join(args.output, "estimate.json"))
+        for name in sorted(os.listdir(staging), key=lambda n: n == "estimate.json"):
+            os.replace(os.path.join(staging, name), os.path.join(args.output, name))
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    say(f"wrote {args.output}")
+    return EXIT_OK
+
+
+def _size_plot(est: dict, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    g = est["grains"]
+    d = np.asarray(g["equivalent_diameter_um"], float)
+    w = np.array([np.nan if x is None else x for x in g["weights"]], float)
+    ok = np.isfinite(w)
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
+    bins = np.histogram_bin_edges(d, bins=30)
+    ax.hist(d, bins=bins, density=True, alpha=0.5, color="#999999", label=f"grains wholly inside (n = {len(d)})")
+    ax.hist(d[ok], bins=bins, weights=w[ok], density=True, histtype="step", lw=2, color="#3a7ec0",
+            label="minus-sampling weighted")
+    ax.axvline(g["mean_equivalent_diameter_um"], color="#3a7ec0", ls="--", lw=1)
+    ax.set_xlabel("volume-equivalent diameter (µm)")
+    ax.set_ylabel("density (number)")
+    ax.set_title(f"grain sizes at {est['voxel_size_um']:g} µm voxels")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 class _Invalid(Exception):
@@ -432,6 +553,8 @@ def main(argv: list[str] | None = None) -> int:
     from .spec import SpecError
 
     try:
+        if getattr(args, "min_area_um2", 0.0) < 0:
+            raise _Invalid(f"--min-area-um2: must be >= 0, got {args.min_area_um2}")
         if args.command == "generate":
             return _generate(args)
         if args.command == "render":
@@ -451,6 +574,8 @@ def main(argv: list[str] | None = None) -> int:
             numbers = compare(model, args.real, args.output)
             print(f"compared {len(numbers['distributions'])} distributions; wrote {args.output}", file=sys.stderr)
             return EXIT_OK
+        if args.command == "twin":
+            return _twin(args)
         if args.command == "spec":
             from .spec import to_toml
 

@@ -37,7 +37,7 @@ def _load(path: str, kind: str) -> list[dict]:
     if kind == "model":
         if "sections" not in doc:
             raise CompareError(f"{path}: not a 'vitrify section' sections.json")
-        return [dict(s["statistics"], area_fractions=s["area_fractions"]) for s in doc["sections"]]
+        return [dict(s["statistics"], area_fractions=s["area_fractions"], pixel_um=s["pixel_um"]) for s in doc["sections"]]
     if "images" not in doc:
         raise CompareError(f"{path}: not a 'vitrify analyze-image' statistics file")
     return doc["images"]
@@ -59,6 +59,10 @@ def _pooled(rows: list[dict], key: str) -> np.ndarray:
     return np.concatenate([np.asarray(v, float) for v in vals]) if vals else np.zeros(0)
 
 
+def _with_ci(mean: float, ci) -> str:
+    return f"{mean:.4g}" if ci is None else f"{mean:.4g} ({ci[0]:.4g}–{ci[1]:.4g})"
+
+
 def compare(model_stats: str, real_stats: str, report: str) -> dict:
     """Write ``report`` (HTML), its plots (``<stem>_<quantity>.png``) and its numbers
     (``<stem>_numbers.json``) next to it; returns the numbers."""
@@ -71,14 +75,22 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
     out_dir = os.path.dirname(os.path.abspath(report))
     os.makedirs(out_dir, exist_ok=True)
     stem = os.path.splitext(os.path.basename(report))[0]
-    table = []
-    for name, label in (("grain", "grain area fraction"), ("bond", "bond area fraction"),
-                        ("pore", "pore area fraction")):
-        table.append((label, float(np.mean([r["area_fractions"][name] for r in model])),
-                      float(np.mean([r["area_fractions"][name] for r in real]))))
-    table.append(("grain sections per mm²", float(np.mean([r["grains_per_mm2"] for r in model])),
-                  float(np.mean([r["grains_per_mm2"] for r in real]))))
-    numbers = {"table": [{"quantity": q, "model": m, "real": r} for q, m, r in table], "distributions": []}
+    from .structure_cut import over_sections
+
+    ms, rs = over_sections(model), over_sections(real)
+    # Measured alike? Pixel size and detection limit shape the small sections, so a
+    # comparison across different ones is flagged in the report (not refused).
+    alike = {}
+    for key, label in (("pixel_um", "pixel size (µm)"), ("min_section_area_um2", "smallest section counted (µm²)")):
+        vals = [sorted({float(r.get(key, 0.0)) for r in rows}) for rows in (model, real)]
+        alike[key] = {"label": label, "model": vals[0], "real": vals[1], "same": vals[0] == vals[1]}
+    table = [(label, ms["area_fractions"][name], rs["area_fractions"][name])
+             for name, label in (("grain", "grain area fraction"), ("bond", "bond area fraction"),
+                                 ("pore", "pore area fraction"))]
+    table.append(("grain sections per mm²", ms["grains_per_mm2"], rs["grains_per_mm2"]))
+    numbers = {"measured": alike, "table": [{"quantity": q, "model": m["mean"], "real": r["mean"], "model_ci95": m["ci95"],
+                          "real_ci95": r["ci95"]} for q, m, r in table],
+               "distributions": []}
     figures = []
     for key, label in DISTRIBUTIONS:
         a, b = _pooled(model, key), _pooled(real, key)
@@ -87,6 +99,7 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
         d = ks_distance(a, b)
         numbers["distributions"].append({"quantity": key, "model_n": int(len(a)), "real_n": int(len(b)),
                                          "model_mean": float(a.mean()), "real_mean": float(b.mean()),
+                                         "model_ci95": ms[key]["ci95"], "real_ci95": rs[key]["ci95"],
                                          "ks_distance": d})
         fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
         bins = np.histogram_bin_edges(np.concatenate([a, b]), bins=30)
@@ -101,20 +114,29 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
         fig.savefig(os.path.join(out_dir, png))
         plt.close(fig)
         figures.append((png, label))
-    rows = "".join(f"<tr><td>{html.escape(q)}</td><td>{m:.4g}</td><td>{r:.4g}</td></tr>" for q, m, r in table)
-    drows = "".join(f"<tr><td>{html.escape(d['quantity'])}</td><td>{d['model_mean']:.4g} (n = {d['model_n']})</td>"
-                    f"<td>{d['real_mean']:.4g} (n = {d['real_n']})</td><td>{d['ks_distance']:.3f}</td></tr>"
-                    for d in numbers["distributions"])
+    def fmt(v):
+        return ", ".join(f"{x:g}" for x in v)
+
+    mrows = "".join(f"<tr><td>{html.escape(a['label'])}</td><td>{fmt(a['model'])}</td><td>{fmt(a['real'])}</td></tr>"
+                    for a in alike.values())
+    warn = "".join(f'<p class="warn">The two sides differ in {html.escape(a["label"])}: small sections are '
+                   f"not measured alike.</p>" for a in alike.values() if not a["same"])
+    rows = "".join(f"<tr><td>{html.escape(t['quantity'])}</td><td>{_with_ci(t['model'], t['model_ci95'])}</td>"
+                   f"<td>{_with_ci(t['real'], t['real_ci95'])}</td></tr>" for t in numbers["table"])
+    drows = "".join(f"<tr><td>{html.escape(d['quantity'])}</td><td>{_with_ci(d['model_mean'], d['model_ci95'])} "
+                    f"(n = {d['model_n']})</td><td>{_with_ci(d['real_mean'], d['real_ci95'])} (n = {d['real_n']})"
+                    f"</td><td>{d['ks_distance']:.3f}</td></tr>" for d in numbers["distributions"])
     imgs = "".join(f'<figure><img src="{html.escape(p)}" alt="{html.escape(lab)}"><figcaption>'
                    f"{html.escape(lab)}</figcaption></figure>" for p, lab in figures)
     page = f"""<!doctype html><html><head><meta charset="utf-8"><title>Vitrify: model against real structure</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}table{{border-collapse:collapse}}
 td,th{{border:1px solid #bbb;padding:0.3em 0.7em;text-align:right}}td:first-child{{text-align:left}}
-figure{{display:inline-block;margin:0.5em}}</style></head><body>
+figure{{display:inline-block;margin:0.5em}}.warn{{color:#a00;font-weight:bold}}</style></head><body>
 <h1>Model against real structure cuts</h1>
 <p>Model: {html.escape(os.path.abspath(model_stats))} ({len(model)} sections).<br>
 Real: {html.escape(os.path.abspath(real_stats))} ({len(real)} images).</p>
-<h2>Means</h2><table><tr><th>quantity</th><th>model</th><th>real</th></tr>{rows}</table>
+<table><tr><th>measured with</th><th>model</th><th>real</th></tr>{mrows}</table>{warn}
+<h2>Means</h2><p>In brackets: 95 % intervals across sections (images).</p><table><tr><th>quantity</th><th>model</th><th>real</th></tr>{rows}</table>
 <h2>Distributions</h2><p>Values of all sections (images) pooled; the Kolmogorov–Smirnov distance is the largest
 difference of the two empirical distribution functions (0 identical, 1 disjoint).</p>
 <table><tr><th>quantity</th><th>model mean</th><th>real mean</th><th>KS distance</th></tr>{drows}</table>

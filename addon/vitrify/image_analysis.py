@@ -76,7 +76,7 @@ def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
 
 
 def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,
-            specimen_mask: str = "auto", h_pixels: float = 2.0) -> Analysis:
+            specimen_mask: str = "auto", h_pixels: float = 2.0, min_area_um2: float = 0.0) -> Analysis:
     from skimage.filters import threshold_multiotsu
 
     from .segment import specimen
@@ -108,4 +108,4 @@ def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] |
     region = np.where(win > t2, REGION_GRAIN, np.where(win > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
     grain = split_grains(region == REGION_GRAIN, h_pixels)
     im = SectionImage(-1, 0.0, float(pixel_um), (c0 * pixel_um, r0 * pixel_um), region, grain)
-    return Analysis((t1, t2), (r0, r1, c0, c1), im, section_statistics(im))
+    return Analysis((t1, t2), (r0, r1, c0, c1), im, section_statistics(im, min_area_um2))

@@ -25,6 +25,7 @@ class SegmentOptions:
     h_voxels: float = 1.5            # depth of the distance-transform saddle that separates two grains
     min_voxels: int = 64             # smaller grains are dropped (noise, fragments)
     max_voxels: int | None = None
+    keep_all_labels: bool = False    # also return the labels before any grain is dropped
 
 
 @dataclass
@@ -32,6 +33,9 @@ class Segmentation:
     labels: np.ndarray               # (z, y, x) int32, 0 background, 1..n grains
     threshold: float
     counts: dict = field(default_factory=dict)  # step -> grains after it
+    # keep_all_labels: every grain after the split, cut and small ones too (other ids
+    # than ``labels``); what a section through the volume shows.
+    all_labels: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -160,4 +164,4 @@ def segment(volume: np.ndarray, options: SegmentOptions | None = None) -> Segmen
     remap[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
     out = remap[labels]
     counts["grains"] = int(keep.sum())
-    return Segmentation(out, t, counts)
+    return Segmentation(out, t, counts, labels if o.keep_all_labels else None)

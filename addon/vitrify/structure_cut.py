@@ -175,8 +175,12 @@ def grain_sections(grain: np.ndarray, pixel_um: float) -> tuple[list[dict], np.n
     return out, piece
 
 
-def section_statistics(im: SectionImage) -> dict:
+def section_statistics(im: SectionImage, min_area_um2: float = 0.0) -> dict:
     """Statistics of one section image:
+
+    - sections smaller than ``min_area_um2`` are left out of everything below (not of
+      the area fractions): a detection limit, for noise specks in real images, applied
+      alike to model and real sections when they are compared;
 
     - area fractions (Delesse);
     - N_A, grain sections per mm^2, counted in an unbiased frame: sections touching the
@@ -193,6 +197,12 @@ def section_statistics(im: SectionImage) -> dict:
     from scipy.spatial import cKDTree
 
     secs, piece = grain_sections(im.grain, im.pixel_um)
+    if min_area_um2 > 0 and secs:
+        keep = np.array([s["area_um2"] >= min_area_um2 for s in secs])
+        remap = np.full(len(secs) + 1, -1, np.int64)
+        remap[:-1][keep] = np.arange(int(keep.sum()))
+        piece = remap[piece]  # index -1 (no section) maps to the last entry, -1
+        secs = [s for s, k in zip(secs, keep) if k]
     h, w = piece.shape
     area_mm2 = h * w * im.pixel_um ** 2 * 1e-6
     counted = [s for s in secs if "right" not in s["touches"] and "bottom" not in s["touches"]]
@@ -233,6 +243,7 @@ def section_statistics(im: SectionImage) -> dict:
                 "median": float(np.median(v)) if len(v) else None, "values": v.tolist()}
 
     return {"area_fractions": im.area_fractions(),
+            "min_section_area_um2": float(min_area_um2),
             "grains_per_mm2": len(counted) / area_mm2,
             "sections": len(secs),
             "section_area_um2": summary([s["area_um2"] for s in secs]),
@@ -240,3 +251,55 @@ def section_statistics(im: SectionImage) -> dict:
             "nearest_neighbour_um": summary(nn),
             "gap_um": summary(gaps),
             "bond_contacts": None if contacts is None else summary(contacts)}
+
+
+# The distributions measured per section, each summarised by its values.
+DISTRIBUTION_KEYS = ("section_area_um2", "equivalent_diameter_um", "nearest_neighbour_um", "gap_um",
+                     "bond_contacts")
+
+
+def mean_ci(values) -> dict:
+    """Mean over sections (or images) with a 95 % interval: mean +- 1.96 standard
+    errors, the sections taken as independent replicates (normal approximation)."""
+    v = np.asarray(values, float)
+    half = 1.96 * v.std(ddof=1) / np.sqrt(len(v)) if len(v) > 1 else None
+    return {"n": int(len(v)), "mean": float(v.mean()),
+            "ci95": None if half is None else [float(v.mean() - half), float(v.mean() + half)]}
+
+
+def pooled_mean_ci(rows: list[dict], key: str) -> dict | None:
+    """Mean of a distribution over all sections, with a 95 % interval across sections.
+
+    The values of one section are not independent (neighbours share gaps), so the
+    sections are the replicates: the pooled mean is the ratio estimator
+    sum(n_i m_i) / sum(n_i) over sections i with n_i values of mean m_i, and its
+    standard error is the usual one for cluster samples,
+    se^2 = sum((n_i / n_bar)^2 (m_i - mean)^2) / (k (k - 1)) over the k sections with
+    values. None when no section has the distribution (e.g. no bond ids)."""
+    parts = [np.asarray(r[key]["values"], float) for r in rows if r.get(key)]
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return None
+    n = np.array([len(p) for p in parts], float)
+    m = np.array([p.mean() for p in parts])
+    mean = float((n * m).sum() / n.sum())
+    k = len(parts)
+    if k < 2:
+        return {"n": int(n.sum()), "sections": k, "mean": mean, "ci95": None}
+    se = np.sqrt(((n / n.mean()) ** 2 * (m - mean) ** 2).sum() / (k * (k - 1)))
+    return {"n": int(n.sum()), "sections": k, "mean": mean,
+            "ci95": [float(mean - 1.96 * se), float(mean + 1.96 * se)]}
+
+
+def over_sections(rows: list[dict]) -> dict:
+    """The summary over many sections or images of the per-section statistics
+    (``section_statistics`` dicts, each with its area fractions): the mean area
+    fractions and N_A with 95 % intervals, and the pooled mean of every distribution
+    with its interval across sections (``pooled_mean_ci``)."""
+    out = {"area_fractions": {k: mean_ci([r["area_fractions"][k] for r in rows]) for k in ("grain", "bond", "pore")},
+           "grains_per_mm2": mean_ci([r["grains_per_mm2"] for r in rows])}
+    for key in DISTRIBUTION_KEYS:
+        s = pooled_mean_ci(rows, key)
+        if s is not None:
+            out[key] = s
+    return out

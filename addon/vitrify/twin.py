@@ -1,0 +1,228 @@
+"""Digital twin of a real structure (issue 6, point 5): what a CT volume says about
+its composition and grains, a spec that generates a matching element, and the real
+volume's own slices measured with its 3D grain labels.
+
+Choices and assumptions (docs/twin.md):
+- **Phases** by grey value, as `vitrify analyze-image`: multi-level Otsu (three
+  classes) over the specimen, or given thresholds. The volume fractions are voxel
+  counts inside the **measuring prism**: the largest square inside the specimen in
+  every slice, through all slices, the window `analyze-image` measures per slice.
+- **Grains** are the 3D segmentation of `segment.segment` at the bond/grain threshold
+  (touching grains split by the watershed, h in voxels). Specks below ``min_voxels``
+  are noise. Grains cut by the volume border or the specimen edge are dropped, which
+  under-counts large grains; each kept grain is weighted by the Miles-Lantuejoul
+  minus-sampling weight prod_a L_a / (L_a - h_a) (L_a: the specimen's extent along
+  axis a, h_a: the grain's), the inverse chance that a grain of its extent lies
+  wholly inside.
+- **Sizes** are volume-equivalent diameters; the twin matches the weighted mean grain
+  volume (the number of grains per volume then follows from the grain fraction) and
+  the spread of their diameters.
+- The **voxel size** is a parameter: every length scales with it, fractions do not.
+No ``bpy``."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from .section import REGION_BOND, REGION_GRAIN, REGION_PORE
+from .structure_cut import SectionImage, section_statistics
+
+
+class TwinError(ValueError):
+    """Input a twin cannot be estimated from (names the option and why)."""
+
+
+def thresholds_of(vol: np.ndarray, inside: np.ndarray, thresholds=None) -> tuple[float, float]:
+    """(pore/bond, bond/grain) thresholds: given, or multi-level Otsu over the specimen."""
+    from skimage.filters import threshold_multiotsu
+
+    if thresholds is not None:
+        t1, t2 = (float(t) for t in thresholds)
+        if not t1 < t2:
+            raise TwinError(f"thresholds: the pore/bond threshold must be below the bond/grain one, got {t1} {t2}")
+        return t1, t2
+    values = vol[inside]
+    # Every 7th specimen voxel: the histogram of 10^7 voxels is the same to a grey
+    # level, and a fixed stride keeps it deterministic.
+    values = values[::7] if values.size > 7_000_000 else values
+    if len(np.unique(values)) < 3:
+        raise TwinError("thresholds: fewer than three grey values in the specimen; give them")
+    t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
+    return t1, t2
+
+
+def minus_sampling_weights(extents: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """Miles-Lantuejoul weights prod_a L_a / (L_a - h_a) of grains with extents
+    (k, 3) in a window of extents (3,) (same units); a grain as large as the window
+    cannot be seen whole and has no finite weight (inf)."""
+    h = np.asarray(extents, float)
+    L = np.asarray(window, float)
+    free = L[None, :] - h
+    with np.errstate(divide="ignore"):
+        return np.where((free > 0).all(axis=1), np.prod(L[None, :] / np.where(free > 0, free, 1.0), axis=1), np.inf)
+
+
+def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: str = "auto",
+             h_voxels: float = 2.0, min_voxels: int = 27, keep_labels: bool = False) -> dict:
+    """Composition and grain sizes of a CT volume (z, y, x): a JSON-able dict, and
+    with keep_labels the segmentation under "_labels" / "_region_inputs" for
+    ``volume_sections``."""
+    from scipy import ndimage
+
+    from . import segment
+    from .image_analysis import _inner_square
+
+    if not voxel_um > 0:
+        raise TwinError(f"voxel size: must be > 0 um, got {voxel_um}")
+    vol = np.asarray(vol)
+    if vol.ndim != 3:
+        raise TwinError(f"volume: must be 3D (z, y, x), got shape {vol.shape}")
+    if specimen_mask == "auto":
+        inside = segment.specimen(vol)
+    elif specimen_mask == "none":
+        inside = np.ones(vol.shape, bool)
+    else:
+        raise TwinError(f"specimen mask: must be 'auto' or 'none', got {specimen_mask!r}")
+    if not inside.any():
+        raise TwinError("specimen mask: empty (a volume of one grey value?)")
+    t1, t2 = thresholds_of(vol, inside, thresholds)
+    everywhere = inside.all(axis=0)
+    if not everywhere.any():
+        raise TwinError("specimen mask: no column lies inside the specimen in every slice")
+    r0, r1, c0, c1 = _inner_square(everywhere) if specimen_mask == "auto" else (0, vol.shape[1], 0, vol.shape[2])
+    prism = vol[:, r0:r1, c0:c1]
+    n_vox = prism.size
+    grain_f = float((prism > t2).sum() / n_vox)
+    pore_f = float((prism <= t1).sum() / n_vox)
+    fractions = {"grain": grain_f, "bond": 1.0 - grain_f - pore_f, "pore": pore_f}
+
+    seg = segment.segment(vol, segment.SegmentOptions(threshold=t2, specimen_mask=specimen_mask,
+                                                      h_voxels=h_voxels, min_voxels=min_voxels,
+                                                      keep_all_labels=keep_labels))
+    n = seg.n
+    if n == 0:
+        raise TwinError(f"no grain of at least {min_voxels} voxels lies wholly inside the specimen "
+                        f"(counts per step: {seg.counts})")
+    voxels = np.bincount(seg.labels.ravel(), minlength=n + 1)[1:].astype(float)
+    boxes = ndimage.find_objects(seg.labels)
+    extents = np.array([[s.stop - s.start for s in b] for b in boxes], float)
+    zz, yy, xx = np.nonzero(inside.any(axis=(1, 2)))[0], np.nonzero(inside.any(axis=(0, 2)))[0], \
+        np.nonzero(inside.any(axis=(0, 1)))[0]
+    window = np.array([zz[-1] - zz[0] + 1, yy[-1] - yy[0] + 1, xx[-1] - xx[0] + 1], float)
+    w = minus_sampling_weights(extents, window)
+    finite = np.isfinite(w)
+    volumes = voxels * voxel_um**3
+    d = np.cbrt(6.0 * volumes / np.pi)
+    wf, vf, df = w[finite], volumes[finite], d[finite]
+    mean_d = float((wf * df).sum() / wf.sum())
+    sd_d = float(math.sqrt((wf * (df - mean_d) ** 2).sum() / wf.sum()))
+    out = {
+        "voxel_size_um": float(voxel_um),
+        "shape_zyx": [int(s) for s in vol.shape],
+        "thresholds": [t1, t2],
+        "measuring_prism": {"rows": [int(r0), int(r1)], "cols": [int(c0), int(c1)], "slices": int(vol.shape[0])},
+        "volume_fractions": fractions,
+        "specimen_fractions": {"grain": float((vol[inside] > t2).mean()),
+                               "pore": float((vol[inside] <= t1).mean())},
+        "segmentation_counts": seg.counts,
+        "grains": {
+            "count": int(n),
+            "min_voxels": int(min_voxels),
+            "h_voxels": float(h_voxels),
+            "mean_volume_um3": float((wf * vf).sum() / wf.sum()),
+            "unweighted_mean_volume_um3": float(volumes.mean()),
+            "mean_equivalent_diameter_um": mean_d,
+            "equivalent_diameter_relative_sd": sd_d / mean_d,
+            "equivalent_diameter_um": d.tolist(),
+            "weights": [float(x) if np.isfinite(x) else None for x in w],
+        },
+        "definition": "fractions: voxels by the two thresholds in the measuring prism (the largest square "
+                      "inside the specimen in every slice, all slices); grains: wholly inside the specimen, "
+                      "at least min_voxels, weighted by the Miles-Lantuejoul minus-sampling weights "
+                      "(docs/twin.md)",
+    }
+    if keep_labels:
+        out["_labels"] = seg.all_labels
+        out["_window"] = (r0, r1, c0, c1)
+    return out
+
+
+def volume_sections(vol: np.ndarray, est: dict, step: int = 1, min_area_um2: float = 0.0) -> list[dict]:
+    """The real volume's slices measured as `vitrify analyze-image` measures images,
+    but with the grain ids of the 3D segmentation instead of a 2D watershed: one row
+    per slice (every ``step``-th), in the format of `analyze-image`'s "images"."""
+    labels = est.get("_labels")
+    if labels is None:
+        raise TwinError("volume_sections: the estimate was made without keep_labels")
+    t1, t2 = est["thresholds"]
+    r0, r1, c0, c1 = est["_window"]
+    px = est["voxel_size_um"]
+    rows = []
+    for z in range(0, vol.shape[0], step):
+        win = vol[z, r0:r1, c0:c1]
+        region = np.where(win > t2, REGION_GRAIN, np.where(win > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
+        lab = labels[z, r0:r1, c0:c1]
+        # Grain voxels whose 3D grain was too small to be labelled stay grain, with
+        # their own ids from a 2D labelling, so no grain pixel is left without a section.
+        grain = np.where(lab > 0, lab, 0).astype(np.int64)
+        loose = (region == REGION_GRAIN) & (grain == 0)
+        if loose.any():
+            from scipy import ndimage
+
+            extra, _ = ndimage.label(loose)
+            grain[loose] = extra[loose] + int(labels.max())
+        ids = np.where(region == REGION_GRAIN, grain - 1, -1).astype(np.int32)
+        _, dense = np.unique(ids, return_inverse=True)
+        dense = dense.reshape(ids.shape).astype(np.int32) - (1 if (ids < 0).any() else 0)
+        im = SectionImage(2, (z + 0.5) * px, float(px), (c0 * px, r0 * px), region, dense)
+        rows.append({"image": f"slice {z}", "thresholds": [t1, t2], "window_rows_cols": [r0, r1, c0, c1],
+                     "pixel_um": px, **section_statistics(im, min_area_um2)})
+    return rows
+
+
+def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
+              ct_volume: str = "", ct_library: str = "") -> dict:
+    """A complete spec whose element matches the estimate: the grain and bond
+    fractions, the mean grain volume (so the grains per volume), and for convex grains
+    the spread of sizes. The element holds about ``in_box`` grains.
+
+    The nominal size that gives the measured mean volume is found by making the
+    grains once at 100 um and scaling by the cube root of the volume ratio (volume
+    scales with size cubed for a fixed seed and shapes)."""
+    from .pipeline import grain_params
+    from .spec import validate
+
+    f = est["volume_fractions"]
+    g = est["grains"]
+    if source not in ("convex", "ct"):
+        raise TwinError(f"source: must be 'convex' or 'ct', got {source!r}")
+    if not 0.0 < f["grain"] < 1.0 or not 0.0 < f["bond"] < 1.0:
+        raise TwinError(f"fractions: grain and bond must lie in (0, 1), got {f}")
+    count = int(math.ceil(1.4 * in_box))
+    spec = {"seed": int(seed),
+            "grains": {"count": count, "size_um": 100.0, "volume_fraction": round(f["grain"], 4)},
+            "bond": {"volume_fraction": round(f["bond"], 4), "growth": {"alpha1_deg": [30.0, 60.0]}}}
+    if source == "convex":
+        spec["grains"].update({"shape": "mixed", "size_spread": round(min(1.0, g["equivalent_diameter_relative_sd"]), 4)})
+        s = validate(spec)
+        grains = native.make_grains(grain_params(s, native), s["seed"])
+    else:
+        if not ct_volume:
+            raise TwinError("source 'ct': the CT volume is needed")
+        spec["grains"].update({"source": "ct", "ct": {"volume": ct_volume, "voxel_size_um": est["voxel_size_um"],
+                                                      "library": ct_library}})
+        s = validate(spec)
+        from .grain_sources import library_grains
+
+        grains, _ = library_grains(s, native, extract=True)
+    v100 = float(np.mean([gr.volume for gr in grains]))
+    size = 100.0 * (g["mean_volume_um3"] / v100) ** (1.0 / 3.0)
+    spec["grains"]["size_um"] = round(size, 2)
+    box = (in_box * g["mean_volume_um3"] / f["grain"]) ** (1.0 / 3.0)
+    spec["element"] = {"size_um": round(box, 1)}
+    # The paper's right element: 155 um^3 tetrahedra at 91 um grains, the same cells per grain.
+    spec["mesh"] = {"max_tet_volume_um3": round(155.0 * (size / 91.0) ** 3, 1)}
+    return validate(copy.deepcopy(spec))
