@@ -208,3 +208,31 @@ def test_intervals_across_sections_cover_the_true_mean_95_percent_of_the_time():
         covered_mean += lo <= 0.4 <= hi
     assert 0.91 <= covered_pooled / 400 <= 0.975
     assert 0.91 <= covered_mean / 400 <= 0.975
+
+
+def test_gaps_equal_the_direct_nearest_foreign_pixel_search():
+    # Random disks and squares, plus one small section far from all others (its 24
+    # nearest outline pixels are all its own: the fallback path). The fast gaps must
+    # equal a brute-force search over every pair of outline pixels.
+    rng = np.random.default_rng(5)
+    gid = np.full((300, 300), -1, np.int32)
+    r, c = np.indices(gid.shape)
+    for k in range(40):
+        cr, cc, rad = rng.uniform(10, 140), rng.uniform(10, 290), rng.uniform(2, 9)
+        gid[(r - cr) ** 2 + (c - cc) ** 2 <= rad * rad] = k
+    gid[250:262, 140:152] = 40  # alone in the lower half
+    im = sc.SectionImage(2, 0.0, 1.0, (0.0, 0.0), np.where(gid >= 0, 1, 0).astype(np.uint8), gid)
+    s = sc.section_statistics(im)
+    secs, piece = sc.grain_sections(gid, 1.0)
+    pad = np.pad(piece, 1, constant_values=-1)
+    core = pad[1:-1, 1:-1]
+    edge = (core >= 0) & ((pad[:-2, 1:-1] != core) | (pad[2:, 1:-1] != core) |
+                          (pad[1:-1, :-2] != core) | (pad[1:-1, 2:] != core))
+    rr, cc = np.nonzero(edge)
+    xy = np.stack([cc + 0.5, rr + 0.5], axis=1)
+    owner = core[rr, cc]
+    dist = np.sqrt(((xy[:, None, :] - xy[None, :, :]) ** 2).sum(axis=2))
+    expected = [float(dist[owner == i][:, owner != i].min()) for i, sec in enumerate(secs) if not sec["touches"]]
+    assert s["gap_um"]["values"] == expected
+    alone = [i for i, sec in enumerate(secs) if sec["grain"] == 40][0]
+    assert max(expected) == pytest.approx(float(dist[owner == alone][:, owner != alone].min()))

@@ -21,7 +21,7 @@ def _ball(r):
     return x * x + y * y + z * z <= r * r
 
 
-def _synthetic(seed=0):
+def _synthetic(seed=0, pitch=PITCH, shell=2, bond_share=1.0):
     """Spheres of radius R (grey 200) with bond shells 2 voxels thick (120) on a
     lattice in pores (60), with noise of +-10; the lattice is shifted so that the
     first layer is cut by the z = 0 face. Returns the volume, the phase masks and the
@@ -29,20 +29,22 @@ def _synthetic(seed=0):
     grain = np.zeros(SHAPE, bool)
     bond = np.zeros(SHAPE, bool)
     inside = []
-    zc = [-3 + PITCH * k for k in range(4)]
+    zc = [-3 + pitch * k for k in range(SHAPE[0] // pitch + 2)]
     for z in zc:
-        for y in range(8, 64, PITCH):
-            for x in range(8, 64, PITCH):
-                for mask, r in ((bond, R + 2), (grain, R)):
+        for y in range(8, 64, pitch):
+            for x in range(8, 64, pitch):
+                for mask, r in ((bond, R + shell), (grain, R)):
                     z0, z1 = max(z - r, 0), min(z + r + 1, SHAPE[0])
                     if z1 <= z0:
                         continue
-                    zz, yy, xx = np.mgrid[z0:z1, y - r:y + r + 1, x - r:x + r + 1]
+                    zz, yy, xx = np.mgrid[z0:z1, max(y - r, 0):min(y + r + 1, 64), max(x - r, 0):min(x + r + 1, 64)]
                     mask[zz, yy, xx] |= (zz - z) ** 2 + (yy - y) ** 2 + (xx - x) ** 2 <= r * r
                 if R <= z < SHAPE[0] - R:
                     inside.append((z, y, x))
     bond &= ~grain
     rng = np.random.default_rng(seed)
+    if bond_share < 1.0:
+        bond &= rng.random(SHAPE) < bond_share
     vol = np.where(grain, 200, np.where(bond, 120, 60)) + rng.integers(-10, 11, SHAPE)
     return vol.astype(np.uint8), grain, bond, inside
 
@@ -109,15 +111,15 @@ def test_twin_spec_matches_fractions_and_mean_grain_volume():
     spec = twin.twin_spec(e, "convex", native, in_box=60, seed=4)
     assert spec["grains"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["grain"], abs=1e-4)
     assert spec["bond"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["bond"], abs=1e-4)
-    assert spec["grains"]["size_spread"] == 0.2 and spec["grains"]["count"] == 84
+    assert spec["grains"]["size_spread"] == 0.2 and spec["grains"]["count"] == 120
     from vitrify.pipeline import grain_params
 
     grains = native.make_grains(grain_params(spec, native), spec["seed"])
-    # size_um is rounded to 0.01 um: the mean volume matches to 3 x 0.01 / size.
+    # size_um is written to 6 digits: the mean volume matches to 3 x 5e-6.
     v = np.mean([g.volume for g in grains])
-    assert v == pytest.approx(e["grains"]["mean_volume_um3"], rel=3e-4)
+    assert v == pytest.approx(e["grains"]["mean_volume_um3"], rel=1.5e-5)
     box = spec["element"]["size_um"]
-    assert box**3 * e["volume_fractions"]["grain"] / v == pytest.approx(60, rel=2e-3)
+    assert box**3 * e["volume_fractions"]["grain"] / v == pytest.approx(60, rel=3e-5)
     with pytest.raises(twin.TwinError, match="source"):
         twin.twin_spec(e, "sand", native)
 
@@ -145,3 +147,38 @@ def test_twin_command_writes_estimate_specs_and_real_sections(tmp_path):
     assert check.returncode == 0, check.stderr
     bad = run_cli("twin", str(slices), "--voxel-um", "0", "-o", str(tmp_path / "bad"))
     assert bad.returncode == 2 and "voxel" in bad.stderr and not (tmp_path / "bad" / "estimate.json").exists()
+
+
+def test_digital_twin_script_end_to_end(tmp_path):
+    # The whole chain on the synthetic volume: estimate, a convex twin, its cuts, and
+    # both reports; the summary's numbers are those of the files it summarises.
+    import os
+    import subprocess
+    import sys
+
+    from PIL import Image
+
+    vol, grain, *_ = _synthetic(pitch=12, shell=1, bond_share=0.4)  # denser, less bond: bridges reach it
+    slices = tmp_path / "slices"
+    slices.mkdir()
+    for z in range(SHAPE[0]):
+        Image.fromarray(vol[z]).save(slices / f"s{z:03d}.png")
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, os.path.join(root, "scripts", "digital_twin.py"), "--volume", str(slices),
+                           "--voxel-um", "2", "--mask", "none", "--grains", "convex", "--in-box", "12",
+                           "--sections", "3", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    model = json.loads((out / "convex" / "sections" / "sections.json").read_text())
+    real = json.loads((out / "twin" / "real_3d_labels.json").read_text())
+    assert summary["means"]["convex twin"]["grain"]["mean"] == model["area_fractions"]["grain"]["mean"]
+    assert summary["means"]["real (3D labels)"]["grain"]["mean"] == pytest.approx(grain.mean(), abs=1e-15)
+    assert summary["min_section_area_um2"] == 36.0 and model["sections"][0]["statistics"]["min_section_area_um2"] == 36.0
+    assert real["images"][0]["min_section_area_um2"] == 36.0
+    for side in ("real_3d", "real_2d"):
+        page = (out / f"convex_vs_{side}.html").read_text()
+        assert "differ in" not in page  # same pixel size and detection limit on both sides
+        assert set(summary["ks_distance"][f"convex vs {side}"]) >= {"equivalent_diameter_um", "gap_um"}
+    report = json.loads((out / "convex" / "report.json").read_text())
+    assert report["grain_volume_fraction"] == pytest.approx(grain.mean(), abs=2e-4)

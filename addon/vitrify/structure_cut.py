@@ -175,6 +175,37 @@ def grain_sections(grain: np.ndarray, pixel_um: float) -> tuple[list[dict], np.n
     return out, piece
 
 
+def _gaps(xy: np.ndarray, owner: np.ndarray, inner: list[int], tree_type) -> list[float]:
+    """Each listed section's smallest distance from its outline pixels to those of
+    any other section (exact). One tree over all outline pixels, queried for the k
+    nearest of every outline pixel: a pixel whose k nearest include another
+    section's has its nearest foreign pixel among them; one whose k nearest are all
+    its own has none closer than its k-th. A section is settled when its best
+    foreign distance is at most the smallest such bound of its pixels; the rest are
+    queried against a tree without their own pixels (the direct method)."""
+    tree = tree_type(xy)
+    k = min(24, len(xy))
+    d, j = tree.query(xy, k=k)
+    d, j = d.reshape(len(xy), k), j.reshape(len(xy), k)
+    foreign = owner[j] != owner[:, None]
+    best = np.where(foreign, d, np.inf).min(axis=1)
+    bound = np.where(foreign.any(axis=1), np.inf, d[:, -1])
+    n = int(owner.max()) + 1
+    gap = np.full(n, np.inf)
+    np.minimum.at(gap, owner, best)
+    lower = np.full(n, np.inf)
+    np.minimum.at(lower, owner, bound)
+    out = []
+    for i in inner:
+        if gap[i] <= lower[i]:
+            out.append(float(gap[i]))
+        else:
+            mine = owner == i
+            dd, _ = tree_type(xy[~mine]).query(xy[mine], k=1)
+            out.append(float(dd.min()))
+    return out
+
+
 def section_statistics(im: SectionImage, min_area_um2: float = 0.0) -> dict:
     """Statistics of one section image:
 
@@ -220,10 +251,7 @@ def section_statistics(im: SectionImage, min_area_um2: float = 0.0) -> dict:
         r, c = np.nonzero(edge)
         xy = np.stack([c + 0.5, r + 0.5], axis=1) * im.pixel_um
         owner = core[r, c]
-        for i in inner:
-            mine = owner == i
-            d, _ = cKDTree(xy[~mine]).query(xy[mine], k=1)
-            gaps.append(float(d.min()))
+        gaps = _gaps(xy, owner, inner, cKDTree)
 
     contacts = None
     if im.bridge is not None:

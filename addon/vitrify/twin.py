@@ -201,7 +201,9 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
         raise TwinError(f"source: must be 'convex' or 'ct', got {source!r}")
     if not 0.0 < f["grain"] < 1.0 or not 0.0 < f["bond"] < 1.0:
         raise TwinError(f"fractions: grain and bond must lie in (0, 1), got {f}")
-    count = int(math.ceil(1.4 * in_box))
+    # Twice the grains the box holds: the packed cloud must cover the box at the
+    # fraction (1.4 times jammed below 0.516 on the shared stack's twin).
+    count = 2 * int(in_box)
     spec = {"seed": int(seed),
             "grains": {"count": count, "size_um": 100.0, "volume_fraction": round(f["grain"], 4)},
             "bond": {"volume_fraction": round(f["bond"], 4), "growth": {"alpha1_deg": [30.0, 60.0]}}}
@@ -220,9 +222,9 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
         grains, _ = library_grains(s, native, extract=True)
     v100 = float(np.mean([gr.volume for gr in grains]))
     size = 100.0 * (g["mean_volume_um3"] / v100) ** (1.0 / 3.0)
-    spec["grains"]["size_um"] = round(size, 2)
+    spec["grains"]["size_um"] = float(f"{size:.6g}")
     box = (in_box * g["mean_volume_um3"] / f["grain"]) ** (1.0 / 3.0)
-    spec["element"] = {"size_um": round(box, 1)}
+    spec["element"] = {"size_um": float(f"{box:.6g}")}
     # The paper's right element: 155 um^3 tetrahedra at 91 um grains, the same cells per grain.
     spec["mesh"] = {"max_tet_volume_um3": round(155.0 * (size / 91.0) ** 3, 1)}
     return validate(copy.deepcopy(spec))

@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""The digital twin of a real CT stack, end to end (issue 6, docs/twin.md): estimate
+the stack's composition and grain sizes, generate matching elements with convex and
+with CT grains, cut them, and compare the cuts with the real slices.
+
+    /usr/bin/python3 scripts/digital_twin.py [--volume SLICES] [--voxel-um 15] [--out DIR]
+        [--library DIR] [--grains convex|ct|both] [--in-box 90] [--sections 20] [--min-area-px 9]
+        [--real-2d REAL.json]
+
+Every step is a `vitrify` command, printed before it runs, so the chain can be re-run
+by hand. Into DIR it writes:
+- twin/ (vitrify twin): estimate.json, sizes.png, real_3d_labels.json, convex.toml, ct.toml;
+- real_2d.json (vitrify analyze-image of every slice, 2D watershed), unless --real-2d;
+- per grain source: the element (SOURCE/), its sections, and two reports,
+  SOURCE_vs_real_3d.html and SOURCE_vs_real_2d.html;
+- summary.json: the time of every step and the main numbers side by side.
+Model sections use the real pixel size and the same detection limit (--min-area-px
+pixels of area) as the real slices, so both are measured alike.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def vitrify(*args: str) -> float:
+    cmd = [sys.executable, "-m", "vitrify", *args]
+    print("$ vitrify " + " ".join(args), flush=True)
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "addon") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    t = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env)
+    return time.perf_counter() - t
+
+
+def main() -> int:
+    sys.path.insert(0, os.path.join(ROOT, "addon"))
+    from vitrify.presets import shared_data
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--volume", default=os.path.join(shared_data(), "ct-bonded-sand", "slices"))
+    ap.add_argument("--voxel-um", type=float, default=15.0)
+    ap.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask")
+    ap.add_argument("--out", default="twin-out")
+    ap.add_argument("--library", default="", help="grain library of the volume (else the cache)")
+    ap.add_argument("--grains", choices=("convex", "ct", "both"), default="both")
+    ap.add_argument("--in-box", type=int, default=90, help="grains in the twin's element")
+    ap.add_argument("--sections", type=int, default=20, help="random planes per element")
+    ap.add_argument("--min-area-px", type=float, default=9.0, help="detection limit, pixels of area")
+    ap.add_argument("--real-2d", default="", help="reuse this 'vitrify analyze-image' output")
+    args = ap.parse_args()
+
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    px = args.voxel_um
+    min_area = f"{args.min_area_px * px * px:g}"
+    times: dict[str, float] = {}
+    tw = os.path.join(out, "twin")
+    times["twin"] = vitrify("twin", args.volume, "--voxel-um", f"{px:g}", "--mask", args.mask, "--min-area-um2", min_area,
+                            "--grains", args.grains, "--in-box", str(args.in_box), *(("--library", args.library) if args.library else ()),
+                            "-o", tw)
+    real_2d = args.real_2d or os.path.join(out, "real_2d.json")
+    if not args.real_2d:
+        if os.path.isdir(args.volume):
+            times["analyze-image"] = vitrify("analyze-image", args.volume, "--pixel-um", f"{px:g}", "--mask", args.mask,
+                                             "--min-area-um2", min_area, "-o", real_2d)
+        else:
+            print(f"{args.volume} is not a folder of slices: no 2D analysis (give --real-2d)")
+            real_2d = ""
+    sources = ("convex", "ct") if args.grains == "both" else (args.grains,)
+    for src in sources:
+        el = os.path.join(out, src)
+        times[f"{src} generate"] = vitrify("generate", os.path.join(tw, f"{src}.toml"), "-o", el, "--quiet")
+        times[f"{src} section"] = vitrify("section", el, "--random", str(args.sections), "--pixel-um", f"{px:g}",
+                                          "--min-area-um2", min_area)
+        vitrify("compare", el, os.path.join(tw, "real_3d_labels.json"), "-o", os.path.join(out, f"{src}_vs_real_3d.html"))
+        if real_2d:
+            vitrify("compare", el, real_2d, "-o", os.path.join(out, f"{src}_vs_real_2d.html"))
+
+    def load(path):
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+
+    est = load(os.path.join(tw, "estimate.json"))
+    columns = {"real (3D labels)": load(os.path.join(tw, "real_3d_labels.json"))}
+    if real_2d:
+        columns["real (2D watershed)"] = load(real_2d)
+    for src in sources:
+        columns[f"{src} twin"] = load(os.path.join(out, src, "sections", "sections.json"))
+    keys = [("area_fractions", "grain"), ("area_fractions", "bond"), ("area_fractions", "pore"),
+            ("grains_per_mm2", None), ("equivalent_diameter_um", None), ("nearest_neighbour_um", None),
+            ("gap_um", None), ("bond_contacts", None)]
+    table = {}
+    for name, doc in columns.items():
+        row = {}
+        for k, sub in keys:
+            v = doc.get(k)
+            v = v.get(sub) if (sub and v) else v
+            if v:
+                row[k if sub is None else sub] = {"mean": v["mean"], "ci95": v["ci95"]}
+        table[name] = row
+    ks = {}
+    for src in sources:
+        for side in ("real_3d", "real_2d"):
+            f = os.path.join(out, f"{src}_vs_{side}_numbers.json")
+            if os.path.exists(f):
+                ks[f"{src} vs {side}"] = {d["quantity"]: d["ks_distance"] for d in load(f)["distributions"]}
+    summary = {"volume": args.volume, "voxel_size_um": px, "min_section_area_um2": float(min_area),
+               "estimate": {"volume_fractions": est["volume_fractions"],
+                            "mean_grain_volume_um3": est["grains"]["mean_volume_um3"],
+                            "mean_equivalent_diameter_um": est["grains"]["mean_equivalent_diameter_um"],
+                            "equivalent_diameter_relative_sd": est["grains"]["equivalent_diameter_relative_sd"]},
+               "seconds": times, "means": table, "ks_distance": ks}
+    with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as fh:
+        json.dump(summary, fh, indent=1)
+        fh.write("\n")
+    names = list(table)
+    print("\n" + "quantity".ljust(24) + "".join(n.rjust(22) for n in names))
+    for k, sub in keys:
+        label = sub or k
+        cells = [f"{table[n][label]['mean']:.4g}" if label in table[n] else "-" for n in names]
+        print(label.ljust(24) + "".join(c.rjust(22) for c in cells))
+    for pair, d in ks.items():
+        print(f"KS {pair}: " + ", ".join(f"{q} {v:.3f}" for q, v in d.items()))
+    print("seconds: " + ", ".join(f"{k} {v:.0f}" for k, v in times.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
