@@ -114,9 +114,7 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--pixel-um", type=float, default=0.5, metavar="P", help="pixel size, um (default: 0.5)")
     x.add_argument("--random", type=int, metavar="N", help="N random planes (axes and positions) instead")
     x.add_argument("--seed", type=int, default=1, metavar="S", help="seed of the random planes (default: 1)")
-    x.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
-                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
-                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
+    _min_area_option(x)
 
     ai = sub.add_parser(
         "analyze-image", parents=[common], help="measure real structure cuts (micrographs, CT slices)",
@@ -126,14 +124,7 @@ def _parser() -> argparse.ArgumentParser:
                     "per image and over all images to OUT (JSON, written complete or not at all).")
     ai.add_argument("images", nargs="+", metavar="IMAGE", help="grey images (PNG, TIFF, ...), or folders of them")
     ai.add_argument("--pixel-um", type=float, required=True, metavar="P", help="pixel size, um")
-    ai.add_argument("--thresholds", type=float, nargs=2, metavar=("PORE_BOND", "BOND_GRAIN"),
-                    help="grey thresholds (default: multi-level Otsu per image)")
-    ai.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
-    ai.add_argument("--h", type=float, default=2.0, metavar="PIXELS",
-                    help="saddle depth that splits touching grains, pixels (default: 2)")
-    ai.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
-                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
-                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
+    _phase_options(ai, "per image", "PIXELS")
     ai.add_argument("-o", "--output", required=True, metavar="OUT.json", help="statistics file")
 
     cp = sub.add_parser(
@@ -157,11 +148,7 @@ def _parser() -> argparse.ArgumentParser:
                     "matches the fractions and the mean grain volume.")
     tw.add_argument("volume", metavar="VOLUME")
     tw.add_argument("--voxel-um", type=float, required=True, metavar="V", help="voxel edge, um")
-    tw.add_argument("--thresholds", type=float, nargs=2, metavar=("PORE_BOND", "BOND_GRAIN"),
-                    help="grey thresholds (default: multi-level Otsu over the specimen)")
-    tw.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
-    tw.add_argument("--h", type=float, default=2.0, metavar="VOXELS",
-                    help="saddle depth that splits touching grains, voxels (default: 2)")
+    _phase_options(tw, "over the specimen", "VOXELS")
     tw.add_argument("--min-voxels", type=int, default=27, metavar="N",
                     help="smaller grains are noise (default: 27)")
     tw.add_argument("--grains", choices=("convex", "ct", "both"), default="both",
@@ -170,9 +157,6 @@ def _parser() -> argparse.ArgumentParser:
     tw.add_argument("--library", default="", metavar="DIR", help="grain library folder for the CT spec")
     tw.add_argument("--in-box", type=int, default=90, metavar="N", help="grains in the twin's element (default: 90)")
     tw.add_argument("--seed", type=int, default=1, metavar="N", help="seed of the specs (default: 1)")
-    tw.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
-                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
-                         "fractions): a detection limit, the same for model and real cuts (default: 0)")
     tw.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
     c = sub.add_parser(
@@ -189,6 +173,22 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("spec", nargs="?", metavar="SPEC.toml", help="specification file to check and expand")
     s.add_argument("--preset", metavar="NAME", help="print a preset instead: " + ", ".join(_preset_names()))
     return p
+
+
+def _min_area_option(p) -> None:
+    p.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
+                   help="leave grain sections smaller than A um^2 out of the statistics (not of the area "
+                        "fractions): a detection limit, the same for model and real cuts (default: 0)")
+
+
+def _phase_options(p, otsu_over: str, unit: str) -> None:
+    """The options of grey-value segmentation shared by analyze-image and twin."""
+    p.add_argument("--thresholds", type=float, nargs=2, metavar=("PORE_BOND", "BOND_GRAIN"),
+                   help=f"grey thresholds (default: multi-level Otsu {otsu_over})")
+    p.add_argument("--mask", choices=("auto", "none"), default="auto", help="specimen mask (default: auto)")
+    p.add_argument("--h", type=float, default=2.0, metavar=unit,
+                   help=f"saddle depth that splits touching grains, {unit.lower()} (default: 2)")
+    _min_area_option(p)
 
 
 def _preset_names() -> list[str]:

@@ -47,7 +47,7 @@ def read_grey(path: str) -> np.ndarray:
         raise ImageError(f"{path}: not an image PIL can read ({exc})") from None
 
 
-def _inner_square(mask: np.ndarray) -> tuple[int, int, int, int]:
+def inner_square(mask: np.ndarray) -> tuple[int, int, int, int]:
     """The largest square (rows r0:r1, cols c0:c1) wholly inside the mask, centred on
     the mask's centroid (shrunk until it fits)."""
     rows, cols = np.nonzero(mask)
@@ -75,37 +75,54 @@ def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
     return split_touching(grain, labels, n, h_pixels)[0] - 1  # labels from 1; -1 outside grains
 
 
-def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,
-            specimen_mask: str = "auto", h_pixels: float = 2.0, min_area_um2: float = 0.0) -> Analysis:
-    from skimage.filters import threshold_multiotsu
-
+def specimen_of(grey: np.ndarray, specimen_mask: str) -> np.ndarray:
+    """The specimen mask of an image (2D) or volume (3D): 'auto' as for CT volumes
+    (`segment.specimen`), or 'none' (everything)."""
     from .segment import specimen
 
-    if not pixel_um > 0:
-        raise ImageError(f"--pixel-um: must be > 0, got {pixel_um}")
-    grey = np.asarray(grey)
-    if grey.ndim != 2:
-        raise ImageError(f"image: must be one grey channel (2D), got shape {grey.shape}")
     if specimen_mask == "auto":
-        mask = specimen(grey[None])[0]
+        mask = specimen(grey[None])[0] if grey.ndim == 2 else specimen(grey)
     elif specimen_mask == "none":
         mask = np.ones(grey.shape, bool)
     else:
         raise ImageError(f"--mask: must be 'auto' or 'none', got {specimen_mask!r}")
     if not mask.any():
         raise ImageError("specimen mask: empty (an image of one grey value?)")
-    r0, r1, c0, c1 = _inner_square(mask) if specimen_mask == "auto" else (0, grey.shape[0], 0, grey.shape[1])
-    win = grey[r0:r1, c0:c1].astype(np.float64)
-    if thresholds is None:
-        values = grey[mask]
-        if len(np.unique(values)) < 3:
-            raise ImageError("thresholds: fewer than three grey values in the specimen; give --thresholds")
-        t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
-    else:
+    return mask
+
+
+def phase_thresholds(values: np.ndarray, thresholds=None) -> tuple[float, float]:
+    """(pore/bond, bond/grain) thresholds: given (checked), or multi-level Otsu with
+    three classes over the specimen's grey values."""
+    from skimage.filters import threshold_multiotsu
+
+    if thresholds is not None:
         t1, t2 = (float(t) for t in thresholds)
         if not t1 < t2:
             raise ImageError(f"--thresholds: the pore/bond threshold must be below the bond/grain one, got {t1} {t2}")
-    region = np.where(win > t2, REGION_GRAIN, np.where(win > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
+        return t1, t2
+    if len(np.unique(values)) < 3:
+        raise ImageError("thresholds: fewer than three grey values in the specimen; give --thresholds")
+    t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
+    return t1, t2
+
+
+def phases(grey: np.ndarray, t1: float, t2: float) -> np.ndarray:
+    """Region labels by grey value: grain above t2, bond above t1, pore at or below."""
+    return np.where(grey > t2, REGION_GRAIN, np.where(grey > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
+
+
+def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,
+            specimen_mask: str = "auto", h_pixels: float = 2.0, min_area_um2: float = 0.0) -> Analysis:
+    if not pixel_um > 0:
+        raise ImageError(f"--pixel-um: must be > 0, got {pixel_um}")
+    grey = np.asarray(grey)
+    if grey.ndim != 2:
+        raise ImageError(f"image: must be one grey channel (2D), got shape {grey.shape}")
+    mask = specimen_of(grey, specimen_mask)
+    r0, r1, c0, c1 = inner_square(mask) if specimen_mask == "auto" else (0, grey.shape[0], 0, grey.shape[1])
+    t1, t2 = phase_thresholds(grey[mask], thresholds)
+    region = phases(grey[r0:r1, c0:c1], t1, t2)
     grain = split_grains(region == REGION_GRAIN, h_pixels)
     im = SectionImage(-1, 0.0, float(pixel_um), (c0 * pixel_um, r0 * pixel_um), region, grain)
     return Analysis((t1, t2), (r0, r1, c0, c1), im, section_statistics(im, min_area_um2))

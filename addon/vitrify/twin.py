@@ -27,31 +27,13 @@ import math
 
 import numpy as np
 
-from .section import REGION_BOND, REGION_GRAIN, REGION_PORE
+from .image_analysis import ImageError, inner_square, phase_thresholds, phases, specimen_of
+from .section import REGION_GRAIN
 from .structure_cut import SectionImage, section_statistics
 
 
-class TwinError(ValueError):
+class TwinError(ImageError):
     """Input a twin cannot be estimated from (names the option and why)."""
-
-
-def thresholds_of(vol: np.ndarray, inside: np.ndarray, thresholds=None) -> tuple[float, float]:
-    """(pore/bond, bond/grain) thresholds: given, or multi-level Otsu over the specimen."""
-    from skimage.filters import threshold_multiotsu
-
-    if thresholds is not None:
-        t1, t2 = (float(t) for t in thresholds)
-        if not t1 < t2:
-            raise TwinError(f"thresholds: the pore/bond threshold must be below the bond/grain one, got {t1} {t2}")
-        return t1, t2
-    values = vol[inside]
-    # Every 7th specimen voxel: the histogram of 10^7 voxels is the same to a grey
-    # level, and a fixed stride keeps it deterministic.
-    values = values[::7] if values.size > 7_000_000 else values
-    if len(np.unique(values)) < 3:
-        raise TwinError("thresholds: fewer than three grey values in the specimen; give them")
-    t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
-    return t1, t2
 
 
 def minus_sampling_weights(extents: np.ndarray, window: np.ndarray) -> np.ndarray:
@@ -68,31 +50,26 @@ def minus_sampling_weights(extents: np.ndarray, window: np.ndarray) -> np.ndarra
 def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: str = "auto",
              h_voxels: float = 2.0, min_voxels: int = 27, keep_labels: bool = False) -> dict:
     """Composition and grain sizes of a CT volume (z, y, x): a JSON-able dict, and
-    with keep_labels the segmentation under "_labels" / "_region_inputs" for
-    ``volume_sections``."""
+    with keep_labels the segmentation's labels and the window under "_labels" and
+    "_window", for ``volume_sections``."""
     from scipy import ndimage
 
     from . import segment
-    from .image_analysis import _inner_square
 
     if not voxel_um > 0:
         raise TwinError(f"voxel size: must be > 0 um, got {voxel_um}")
     vol = np.asarray(vol)
     if vol.ndim != 3:
         raise TwinError(f"volume: must be 3D (z, y, x), got shape {vol.shape}")
-    if specimen_mask == "auto":
-        inside = segment.specimen(vol)
-    elif specimen_mask == "none":
-        inside = np.ones(vol.shape, bool)
-    else:
-        raise TwinError(f"specimen mask: must be 'auto' or 'none', got {specimen_mask!r}")
-    if not inside.any():
-        raise TwinError("specimen mask: empty (a volume of one grey value?)")
-    t1, t2 = thresholds_of(vol, inside, thresholds)
+    inside = specimen_of(vol, specimen_mask)
+    values = vol[inside]
+    # Every 7th specimen voxel: the histogram of 10^7 voxels is the same to a grey
+    # level, and a fixed stride keeps it deterministic.
+    t1, t2 = phase_thresholds(values[::7] if values.size > 7_000_000 else values, thresholds)
     everywhere = inside.all(axis=0)
     if not everywhere.any():
         raise TwinError("specimen mask: no column lies inside the specimen in every slice")
-    r0, r1, c0, c1 = _inner_square(everywhere) if specimen_mask == "auto" else (0, vol.shape[1], 0, vol.shape[2])
+    r0, r1, c0, c1 = inner_square(everywhere) if specimen_mask == "auto" else (0, vol.shape[1], 0, vol.shape[2])
     prism = vol[:, r0:r1, c0:c1]
     n_vox = prism.size
     grain_f = float((prism > t2).sum() / n_vox)
@@ -162,8 +139,7 @@ def volume_sections(vol: np.ndarray, est: dict, step: int = 1, min_area_um2: flo
     px = est["voxel_size_um"]
     rows = []
     for z in range(0, vol.shape[0], step):
-        win = vol[z, r0:r1, c0:c1]
-        region = np.where(win > t2, REGION_GRAIN, np.where(win > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
+        region = phases(vol[z, r0:r1, c0:c1], t1, t2)
         lab = labels[z, r0:r1, c0:c1]
         # Grain voxels whose 3D grain was too small to be labelled stay grain, with
         # their own ids from a 2D labelling, so no grain pixel is left without a section.
