@@ -13,7 +13,9 @@ by hand. Into DIR it writes:
 - real_2d.json (vitrify analyze-image of every slice, 2D watershed), unless --real-2d;
 - per grain source: the element (SOURCE/), its sections, and two reports,
   SOURCE_vs_real_3d.html and SOURCE_vs_real_2d.html;
-- summary.json: the time of every step and the main numbers side by side.
+- summary.json: the time of every step and the main numbers side by side;
+- cuts.png: a real slice (the measuring window, in three phases) beside a section of
+  each twin at the same scale, and diameters.png: the section diameters of all sides.
 Model sections use the real pixel size and the same detection limit (--min-area-px
 pixels of area) as the real slices, so both are measured alike.
 """
@@ -37,6 +39,60 @@ def vitrify(*args: str) -> float:
     t = time.perf_counter()
     subprocess.run(cmd, check=True, env=env)
     return time.perf_counter() - t
+
+
+def figures(out: str, volume: str, est: dict, sources, columns: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from PIL import Image
+
+    from vitrify import image_analysis as ia
+    from vitrify.structure_cut import GREY
+    from vitrify.volume import read_volume
+
+    vol = read_volume(volume, est["voxel_size_um"]).data
+    z = vol.shape[0] // 2
+    p = est["measuring_prism"]
+    region = ia.phases(vol[z, p["rows"][0]:p["rows"][1], p["cols"][0]:p["cols"][1]], *est["thresholds"])
+    lut = np.zeros(256, np.uint8)
+    for r, g in GREY.items():
+        lut[r] = g
+    px = est["voxel_size_um"]
+    panels = [(f"real slice {z} (window)", lut[region])]
+    for src in sources:
+        panels.append((f"{src} twin, section 0", np.asarray(Image.open(os.path.join(out, src, "sections",
+                                                                                    "section_00.png")))))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6), dpi=100)
+    side = max(max(img.shape) for _, img in panels) * px / 1000
+    for ax, (title, img) in zip(np.atleast_1d(axes), panels):
+        h, w = img.shape
+        ax.imshow(img, cmap="gray", vmin=0, vmax=255, extent=(0, w * px / 1000, 0, h * px / 1000),
+                  interpolation="nearest")
+        ax.set_xlim(0, side)
+        ax.set_ylim(0, side)
+        ax.set_facecolor("#cfdcec")  # outside the image (pores are white)
+        ax.set_title(title)
+        ax.set_xlabel("mm")
+    fig.suptitle(f"grains grey, bond black, pores white; {px:g} µm pixels, all at the same scale")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "cuts.png"))
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), dpi=100)
+    vals = {name: np.concatenate([np.asarray((r.get("statistics", r))["equivalent_diameter_um"]["values"], float)
+                                  for r in doc.get("images", doc.get("sections", []))]) for name, doc in columns.items()}
+    bins = np.histogram_bin_edges(np.concatenate(list(vals.values())), bins=30)
+    for name, v in vals.items():
+        ax.hist(v, bins=bins, density=True, histtype="step", lw=2, label=f"{name} (n = {len(v)})")
+    ax.set_xlabel("equivalent diameter of grain sections (µm)")
+    ax.set_ylabel("density")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "diameters.png"))
+    plt.close(fig)
 
 
 def main() -> int:
@@ -117,6 +173,7 @@ def main() -> int:
                             "mean_equivalent_diameter_um": est["grains"]["mean_equivalent_diameter_um"],
                             "equivalent_diameter_relative_sd": est["grains"]["equivalent_diameter_relative_sd"]},
                "seconds": times, "means": table, "ks_distance": ks}
+    figures(out, args.volume, est, sources, columns)
     with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as fh:
         json.dump(summary, fh, indent=1)
         fh.write("\n")

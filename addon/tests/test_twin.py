@@ -181,5 +181,6 @@ def test_digital_twin_script_end_to_end(tmp_path):
         page = (out / f"convex_vs_{side}.html").read_text()
         assert "differ in" not in page  # same pixel size and detection limit on both sides
         assert set(summary["ks_distance"][f"convex vs {side}"]) >= {"equivalent_diameter_um", "gap_um"}
+    assert (out / "cuts.png").is_file() and (out / "diameters.png").is_file()
     report = json.loads((out / "convex" / "report.json").read_text())
     assert report["grain_volume_fraction"] == pytest.approx(grain.mean(), abs=2e-4)
