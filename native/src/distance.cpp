@@ -286,6 +286,35 @@ double triangle_triangle_distance(const Vec3& a0, const Vec3& a1, const Vec3& a2
   return std::sqrt(best);
 }
 
+namespace {
+// True when every vertex of the triangle (q0, q1, q2) lies at least gap beyond the
+// plane of (p0, p1, p2), on one side: then so does all of it, and its distance to
+// the triangle in that plane is at least gap.
+bool beyond_plane(const Vec3& p0, const Vec3& p1, const Vec3& p2, const Vec3& q0, const Vec3& q1, const Vec3& q2,
+                  double gap) {
+  const Vec3 n = cross(p1 - p0, p2 - p0);
+  const double len = norm(n);
+  if (!(len > 0.0)) return false;  // degenerate: no plane
+  const double g = gap * len;      // compare unnormalised distances
+  const double d0 = dot(n, q0 - p0), d1 = dot(n, q1 - p0), d2 = dot(n, q2 - p0);
+  return (d0 >= g && d1 >= g && d2 >= g) || (d0 <= -g && d1 <= -g && d2 <= -g);
+}
+}  // namespace
+
+bool triangles_closer_than(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0, const Vec3& b1,
+                           const Vec3& b2, double gap) {
+  // Box distance is a lower bound of the triangle distance.
+  double box2 = 0.0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double g = std::max(std::min({b0[k], b1[k], b2[k]}) - std::max({a0[k], a1[k], a2[k]}),
+                              std::min({a0[k], a1[k], a2[k]}) - std::max({b0[k], b1[k], b2[k]}));
+    if (g > 0.0) box2 += g * g;
+  }
+  if (box2 >= gap * gap) return false;
+  if (beyond_plane(a0, a1, a2, b0, b1, b2, gap) || beyond_plane(b0, b1, b2, a0, a1, a2, gap)) return false;
+  return triangle_triangle_distance(a0, a1, a2, b0, b1, b2) < gap;
+}
+
 double mesh_surface_distance(const TriMesh& a, const TriMesh& b) {
   struct Box {
     Vec3 lo, hi;

@@ -91,8 +91,8 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
         const Triangle& s = (*a.triangles)[static_cast<std::size_t>(a.tree->order()[static_cast<std::size_t>(p)])];
         for (std::int32_t q = y.first; q < y.first + y.count; ++q) {
           const Triangle& t = (*b.triangles)[static_cast<std::size_t>(b.tree->order()[static_cast<std::size_t>(q)])];
-          if (triangle_triangle_distance(a.world[s[0]], a.world[s[1]], a.world[s[2]], b.world[t[0]], b.world[t[1]],
-                                         b.world[t[2]]) < gap)
+          if (triangles_closer_than(a.world[s[0]], a.world[s[1]], a.world[s[2]], b.world[t[0]], b.world[t[1]],
+                                    b.world[t[2]], gap))
             return false;
         }
       }

@@ -319,6 +319,42 @@ TEST(TriangleTriangleDistance, MatchesBruteForceOnRandomTriangles) {
   EXPECT_GT(n_positive, 15);
 }
 
+TEST(TrianglesCloserThan, AgreesWithTheDistanceOnRandomPairs) {
+  // The cheap rejections may only settle pairs that are at least gap apart: over
+  // random pairs at random offsets, with gaps around their distances, the answer
+  // is always that of the exact distance. Both rejections must fire often, or the
+  // test says nothing about them.
+  Rng rng(2024);
+  int closer = 0, far = 0, by_box = 0, by_plane = 0;
+  for (int iter = 0; iter < 200000; ++iter) {
+    const Tri a = random_triangle(rng, {});
+    const Tri b = random_triangle(rng, random_point(rng, -2.5, 2.5));
+    const double d = ttd(a, b);
+    const double gap = iter % 4 == 0 ? d : d * rng.uniform(0.5, 1.5) + rng.uniform(0.0, 0.05);
+    const bool expected = d < gap;
+    ASSERT_EQ(triangles_closer_than(a[0], a[1], a[2], b[0], b[1], b[2], gap), expected) << iter << " gap " << gap;
+    (expected ? closer : far) += 1;
+    double box2 = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double lo_a = std::min({a[0][k], a[1][k], a[2][k]}), hi_a = std::max({a[0][k], a[1][k], a[2][k]});
+      const double lo_b = std::min({b[0][k], b[1][k], b[2][k]}), hi_b = std::max({b[0][k], b[1][k], b[2][k]});
+      const double g = std::max(lo_b - hi_a, lo_a - hi_b);
+      if (g > 0) box2 += g * g;
+    }
+    if (box2 >= gap * gap) ++by_box;
+    else if (!expected) ++by_plane;  // settled by a plane or by the distance
+  }
+  EXPECT_GT(closer, 20000);
+  EXPECT_GT(far, 20000);
+  EXPECT_GT(by_box, 10000);
+  EXPECT_GT(by_plane, 10000);
+  // Exactly at the distance the answer is "not closer" (d < d is false).
+  const Tri a{Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0, 1, 0}};
+  const Tri b{Vec3{0, 0, 0.5}, Vec3{1, 0, 0.5}, Vec3{0, 1, 0.5}};
+  EXPECT_FALSE(triangles_closer_than(a[0], a[1], a[2], b[0], b[1], b[2], 0.5));
+  EXPECT_TRUE(triangles_closer_than(a[0], a[1], a[2], b[0], b[1], b[2], 0.5000001));
+}
+
 TEST(MeshSurfaceDistance, Boxes) {
   const TriMesh a = make_cube(1.0);
   EXPECT_NEAR(mesh_surface_distance(a, make_box({1.5, 0, 0}, {2.5, 1, 1})), 0.5, 1e-14);

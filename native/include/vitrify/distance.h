@@ -24,6 +24,14 @@ bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const V
 double triangle_triangle_distance(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
                                   const Vec3& b1, const Vec3& b2);
 
+// triangle_triangle_distance(a, b) < gap, answered without the distance for most
+// pairs: two cheap tests that can only prove the triangles at least gap apart (their
+// bounding boxes gap apart; or one triangle wholly beyond gap on one side of the
+// other's plane) settle far pairs; the others get the exact distance. The packer's
+// collision test of non-convex grains spends its time here (docs/ct.md).
+bool triangles_closer_than(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0, const Vec3& b1,
+                           const Vec3& b2, double gap);
+
 // Minimum distance between the surfaces of two meshes by brute force over all
 // triangle pairs (with a bounding-box cull). O(n*m): a reference for tests, not
 // for the packer.
