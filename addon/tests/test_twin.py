@@ -112,7 +112,6 @@ def test_twin_spec_matches_fractions_and_mean_grain_volume():
     assert spec["grains"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["grain"], abs=1e-4)
     assert spec["bond"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["bond"], abs=1e-4)
     assert spec["grains"]["size_spread"] == 0.2 and spec["grains"]["count"] == 120
-    assert spec["packing"]["min_gap_um"] == pytest.approx(spec["grains"]["size_um"] / 91.0, rel=1e-3)
     from vitrify.pipeline import grain_params
 
     grains = native.make_grains(grain_params(spec, native), spec["seed"])

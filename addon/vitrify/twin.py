@@ -201,10 +201,8 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
     spec["grains"]["size_um"] = float(f"{size:.6g}")
     box = (in_box * g["mean_volume_um3"] / f["grain"]) ** (1.0 / 3.0)
     spec["element"] = {"size_um": float(f"{box:.6g}")}
-    # Scaled from the paper's right element (91 um grains): 155 um^3 tetrahedra, the
-    # same cells per grain, and the default 1 um gap, the same gap per grain size
-    # (a fixed 1 um at 4x the size means 4x the path steps of every compaction move,
-    # and needle cells in the gaps).
+    # The paper's right element's cells per grain: 155 um^3 tetrahedra at 91 um. The
+    # gap between grains stays the default 1 um, not scaled: real grains touch, and a
+    # wider gap moves the gap distribution away from the real one (docs/twin.md).
     spec["mesh"] = {"max_tet_volume_um3": float(f"{155.0 * (size / 91.0) ** 3:.6g}")}
-    spec["packing"] = {"min_gap_um": float(f"{1.0 * size / 91.0:.4g}")}
     return validate(copy.deepcopy(spec))
