@@ -61,11 +61,12 @@ def figures(out: str, volume: str, est: dict, sources, columns: dict) -> None:
     for r, g in GREY.items():
         lut[r] = g
     px = est["voxel_size_um"]
-    panels = [(f"real slice {z} (window)", lut[region])]
-    for src in sources:
-        panels.append((f"{src} twin, section 0", np.asarray(Image.open(os.path.join(out, src, "sections",
-                                                                                    "section_00.png")))))
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6), dpi=100)
+    models = [(f"{src} twin, section 0", np.asarray(Image.open(os.path.join(out, src, "sections", "section_00.png"))))
+              for src in sources]
+    # The real slice cut to the size of the model sections: same scale, same field.
+    n = max((max(img.shape) for _, img in models), default=max(region.shape))
+    panels = [(f"real slice {z} (a {n * px / 1000:.2f} mm square of the window)", lut[region[:n, :n]])] + models
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.9), dpi=100)
     side = max(max(img.shape) for _, img in panels) * px / 1000
     for ax, (title, img) in zip(np.atleast_1d(axes), panels):
         h, w = img.shape
