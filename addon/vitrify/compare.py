@@ -143,11 +143,12 @@ difference of the two empirical distribution functions (0 identical, 1 disjoint)
 {imgs}
 </body></html>
 """
-    tmp = report + ".partial"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(page)
-    os.replace(tmp, report)
-    with open(os.path.join(out_dir, f"{stem}_numbers.json"), "w", encoding="utf-8") as fh:
-        json.dump(numbers, fh, indent=1)
-        fh.write("\n")
+    # The plots and the numbers first, the report last: a report on disk is complete.
+    if os.path.exists(report):
+        os.remove(report)
+    numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
+    for path, text in ((numbers_path, json.dumps(numbers, indent=1) + "\n"), (report, page)):
+        with open(path + ".partial", "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(path + ".partial", path)
     return numbers
