@@ -5,15 +5,17 @@ with CT grains, cut them, and compare the cuts with the real slices.
 
     /usr/bin/python3 scripts/digital_twin.py [--volume SLICES] [--voxel-um 15] [--out DIR]
         [--library DIR] [--grains convex|ct|both] [--in-box 90] [--sections 20] [--min-area-px 9]
-        [--real-2d REAL.json]
+        [--real-2d REAL.json] [--reuse]
 
 Every step is a `vitrify` command, printed before it runs, so the chain can be re-run
-by hand. Into DIR it writes:
+by hand; with --reuse the steps whose output is there are skipped. The real slices
+are analysed in 2D at the volume's thresholds (from the estimate). Into DIR it writes:
 - twin/ (vitrify twin): estimate.json, sizes.png, real_3d_labels.json, convex.toml, ct.toml;
 - real_2d.json (vitrify analyze-image of every slice, 2D watershed), unless --real-2d;
 - per grain source: the element (SOURCE/), its sections, and two reports,
   SOURCE_vs_real_3d.html and SOURCE_vs_real_2d.html;
-- summary.json: the time of every step and the main numbers side by side;
+- summary.json, written last (a failed step leaves none): the time of every step and
+  the main numbers side by side;
 - cuts.png: a real slice (the measuring window, in three phases) beside a section of
   each twin at the same scale, and diameters.png: the section diameters of all sides.
 Model sections use the real pixel size and the same detection limit (--min-area-px
@@ -32,12 +34,17 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+class StepFailed(Exception):
+    pass
+
+
 def vitrify(*args: str) -> float:
     cmd = [sys.executable, "-m", "vitrify", *args]
     print("$ vitrify " + " ".join(args), flush=True)
     env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "addon") + os.pathsep + os.environ.get("PYTHONPATH", ""))
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, env=env)
+    if subprocess.run(cmd, env=env).returncode != 0:
+        raise StepFailed("vitrify " + " ".join(args))
     return time.perf_counter() - t
 
 
@@ -111,31 +118,48 @@ def main() -> int:
     ap.add_argument("--sections", type=int, default=20, help="random planes per element")
     ap.add_argument("--min-area-px", type=float, default=9.0, help="detection limit, pixels of area")
     ap.add_argument("--real-2d", default="", help="reuse this 'vitrify analyze-image' output")
+    ap.add_argument("--reuse", action="store_true",
+                    help="skip the steps whose complete output is already in --out (the comparison is always redone)")
     args = ap.parse_args()
 
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     px = args.voxel_um
     min_area = f"{args.min_area_px * px * px:g}"
+    # summary.json marks a complete run: the old one goes before anything else.
+    if os.path.exists(os.path.join(out, "summary.json")):
+        os.remove(os.path.join(out, "summary.json"))
     times: dict[str, float] = {}
     tw = os.path.join(out, "twin")
-    times["twin"] = vitrify("twin", args.volume, "--voxel-um", f"{px:g}", "--mask", args.mask, "--min-area-um2", min_area,
-                            "--grains", args.grains, "--in-box", str(args.in_box), *(("--library", args.library) if args.library else ()),
-                            "-o", tw)
+
+    def done(path):  # --reuse: a step whose complete output exists is not run again
+        return args.reuse and os.path.exists(path)
+
+    if not done(os.path.join(tw, "estimate.json")):
+        times["twin"] = vitrify("twin", args.volume, "--voxel-um", f"{px:g}", "--mask", args.mask,
+                                "--min-area-um2", min_area, "--grains", args.grains, "--in-box", str(args.in_box),
+                                *(("--library", args.library) if args.library else ()), "-o", tw)
+    with open(os.path.join(tw, "estimate.json"), encoding="utf-8") as fh:
+        t1, t2 = json.load(fh)["thresholds"]
     real_2d = args.real_2d or os.path.join(out, "real_2d.json")
     if not args.real_2d:
-        if os.path.isdir(args.volume):
-            times["analyze-image"] = vitrify("analyze-image", args.volume, "--pixel-um", f"{px:g}", "--mask", args.mask,
-                                             "--min-area-um2", min_area, "-o", real_2d)
-        else:
+        if not os.path.isdir(args.volume):
             print(f"{args.volume} is not a folder of slices: no 2D analysis (give --real-2d)")
             real_2d = ""
+        elif not done(real_2d):
+            # The volume's thresholds, so that the 2D and the 3D measurements of the
+            # real slices differ only in how they find the grain sections.
+            times["analyze-image"] = vitrify("analyze-image", args.volume, "--pixel-um", f"{px:g}", "--mask", args.mask,
+                                             "--thresholds", f"{t1:g}", f"{t2:g}", "--min-area-um2", min_area,
+                                             "-o", real_2d)
     sources = ("convex", "ct") if args.grains == "both" else (args.grains,)
     for src in sources:
         el = os.path.join(out, src)
-        times[f"{src} generate"] = vitrify("generate", os.path.join(tw, f"{src}.toml"), "-o", el, "--quiet")
-        times[f"{src} section"] = vitrify("section", el, "--random", str(args.sections), "--pixel-um", f"{px:g}",
-                                          "--min-area-um2", min_area)
+        if not done(os.path.join(el, "report.json")):
+            times[f"{src} generate"] = vitrify("generate", os.path.join(tw, f"{src}.toml"), "-o", el, "--quiet")
+        if not done(os.path.join(el, "sections", "sections.json")):
+            times[f"{src} section"] = vitrify("section", el, "--random", str(args.sections), "--pixel-um", f"{px:g}",
+                                              "--min-area-um2", min_area)
         vitrify("compare", el, os.path.join(tw, "real_3d_labels.json"), "-o", os.path.join(out, f"{src}_vs_real_3d.html"))
         if real_2d:
             vitrify("compare", el, real_2d, "-o", os.path.join(out, f"{src}_vs_real_2d.html"))
@@ -191,4 +215,8 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except StepFailed as exc:
+        print(f"digital_twin: this step failed (its message is above), no summary written: {exc}", file=sys.stderr)
+        sys.exit(1)

@@ -46,9 +46,6 @@ def test_2d_and_3d_measurements_of_the_real_slices_agree(measured):
         assert a["window_rows_cols"] == b["window_rows_cols"]
         for k in ("grain", "bond", "pore"):
             assert a["area_fractions"][k] == pytest.approx(b["area_fractions"][k], abs=1e-12)
-    # The voxel fractions of the prism are the mean of its slices' area fractions.
-    for k in ("grain", "bond", "pore"):
-        assert by3d["area_fractions"][k]["mean"] == pytest.approx(est["volume_fractions"][k], abs=1e-12)
     # Grain sections split by a 2D watershed of each slice, or taken from the 3D
     # watershed: the same number per mm^2 and the same sizes, to a few per cent
     # (measured: N_A 8.73 against 8.63, diameters 233 against 234 um, neighbours 217

@@ -136,6 +136,8 @@ def test_statistics_of_disks_on_a_square_lattice():
     im2 = sc.SectionImage(2, 0.0, p, (0.0, 0.0), np.where(specked >= 0, 1, 0).astype(np.uint8), specked)
     raw = sc.section_statistics(im2)
     assert raw["sections"] == n * n + 4 and raw["nearest_neighbour_um"]["mean"] < a
+    assert raw["grains_per_mm2"] > s["grains_per_mm2"] and raw["gap_um"]["mean"] < s["gap_um"]["mean"]
+    assert raw["section_area_um2"]["mean"] < s["section_area_um2"]["mean"]
     lim = sc.section_statistics(im2, min_area_um2=1.0)  # specks 0.04 um^2, disks 28 um^2
     assert lim["area_fractions"] == raw["area_fractions"] and lim["min_section_area_um2"] == 1.0
     for key in ("sections", "grains_per_mm2", "section_area_um2", "nearest_neighbour_um", "gap_um"):
@@ -192,7 +194,7 @@ def test_intervals_across_sections_cover_the_true_mean_95_percent_of_the_time():
     # with 20 sections runs slightly low). Intervals that took the values as
     # independent would cover only about 71 %.
     rng = np.random.default_rng(7)
-    covered_pooled = covered_mean = 0
+    covered_pooled = covered_mean = covered_naive = 0
     for _ in range(400):
         rows = []
         for _ in range(20):
@@ -204,10 +206,14 @@ def test_intervals_across_sections_cover_the_true_mean_95_percent_of_the_time():
         s = sc.over_sections(rows)
         lo, hi = s["gap_um"]["ci95"]
         covered_pooled += lo <= 10.0 <= hi
+        v = np.concatenate([r["gap_um"]["values"] for r in rows])
+        half = 1.96 * v.std(ddof=1) / np.sqrt(len(v))
+        covered_naive += v.mean() - half <= 10.0 <= v.mean() + half
         lo, hi = s["area_fractions"]["grain"]["ci95"]
         covered_mean += lo <= 0.4 <= hi
     assert 0.91 <= covered_pooled / 400 <= 0.975
     assert 0.91 <= covered_mean / 400 <= 0.975
+    assert covered_naive / 400 < 0.8
 
 
 def test_gaps_equal_the_direct_nearest_foreign_pixel_search():
@@ -234,5 +240,19 @@ def test_gaps_equal_the_direct_nearest_foreign_pixel_search():
     dist = np.sqrt(((xy[:, None, :] - xy[None, :, :]) ** 2).sum(axis=2))
     expected = [float(dist[owner == i][:, owner != i].min()) for i, sec in enumerate(secs) if not sec["touches"]]
     assert s["gap_um"]["values"] == expected
-    alone = [i for i, sec in enumerate(secs) if sec["grain"] == 40][0]
-    assert max(expected) == pytest.approx(float(dist[owner == alone][:, owner != alone].min()))
+    # Both paths run: most sections are settled by the shared tree, the lone square
+    # (and a few isolated small disks) by the fallback's tree without their pixels.
+    from scipy.spatial import cKDTree
+
+    built = []
+
+    class Counting(cKDTree):
+        def __init__(self, data):
+            built.append(len(data))
+            super().__init__(data)
+
+    inner = [i for i, sec in enumerate(secs) if not sec["touches"]]
+    assert sc._gaps(xy, owner, inner, Counting) == expected
+    alone = next(i for i, sec in enumerate(secs) if sec["grain"] == 40)
+    assert built[0] == len(xy) and 2 <= len(built) <= len(inner) // 2
+    assert len(xy) - int((owner == alone).sum()) in built[1:]

@@ -63,9 +63,44 @@ def test_fractions_grains_and_weights_of_a_known_volume():
     assert g["mean_volume_um3"] == pytest.approx(v, rel=1e-12)
     assert g["mean_equivalent_diameter_um"] == pytest.approx(np.cbrt(6 * v / np.pi), rel=1e-12)
     assert g["equivalent_diameter_relative_sd"] == pytest.approx(0.0, abs=1e-12)
+    # Without a specimen mask only the faces' voxels exclude a grain: W = L - 2.
     h = 2 * R + 1
-    expected_w = (40 / (40 - h)) * (64 / (64 - h)) ** 2
+    expected_w = (38 / (38 - h + 1)) * (62 / (62 - h + 1)) ** 2
     assert g["weights"] == pytest.approx([expected_w] * 32, rel=1e-12)
+
+
+def test_weights_count_the_placements_at_which_segment_keeps_a_grain():
+    # The weights' denominators against the exclusion rule itself: one ball slid
+    # across a box-shaped specimen (air around it in x and y, none in z), counting the
+    # positions at which the segmentation keeps it. Along every axis the count must
+    # be the W - h + 1 of the weight, W the specimen's extent less the margin.
+    from vitrify import segment
+
+    shape, lo, hi, r = (30, 40, 40), 5, 35, 3  # the ball's extent is 2r + 1 = 7
+    kept = []
+    for axis in range(3):
+        n = 0
+        span = shape[axis] if axis == 0 else hi - lo
+        for c in range(-r, span + r):
+            vol = np.full(shape, 10, np.uint8)
+            vol[:, lo:hi, lo:hi] = 60
+            centre = [15, 20, 20]
+            centre[axis] = c if axis == 0 else lo + c
+            z, y, x = (np.indices(shape) - np.array(centre)[:, None, None, None])
+            vol[(z * z + y * y + x * x <= r * r)] = 200
+            vol[:, :lo, :] = vol[:, hi:, :] = 10  # air stays air
+            vol[:, :, :lo] = vol[:, :, hi:] = 10
+            seg = segment.segment(vol, segment.SegmentOptions(threshold=100, min_voxels=1))
+            n += seg.n
+        kept.append(n)
+    e_vol = np.full(shape, 10, np.uint8)
+    e_vol[:, lo:hi, lo:hi] = 60
+    e_vol[((np.indices(shape) - np.array([15, 20, 20])[:, None, None, None]) ** 2).sum(axis=0) <= r * r] = 200
+    e = twin.estimate(e_vol, 1.0, thresholds=(30, 100), min_voxels=1)
+    (w,) = e["grains"]["weights"]
+    windows = [shape[0] - 4, hi - lo - 4, hi - lo - 4]  # margin 2 on both sides
+    assert kept == [W - 7 + 1 for W in windows]
+    assert w == pytest.approx(np.prod([W / k for W, k in zip(windows, kept)]), rel=1e-12)
 
 
 def test_minus_sampling_weights_undo_the_loss_of_large_grains():
@@ -133,6 +168,8 @@ def test_twin_command_writes_estimate_specs_and_real_sections(tmp_path):
     for z in range(SHAPE[0]):
         Image.fromarray(vol[z]).save(slices / f"s{z:03d}.png")
     out = tmp_path / "twin"
+    out.mkdir()
+    (out / "ct.toml").write_text("# from an earlier run with --grains both\n")
     proc = run_cli("twin", str(slices), "--voxel-um", "2", "--mask", "none", "--grains", "convex",
                    "--in-box", "40", "-o", str(out))
     assert proc.returncode == 0, proc.stderr
@@ -145,6 +182,8 @@ def test_twin_command_writes_estimate_specs_and_real_sections(tmp_path):
     assert not (out / "ct.toml").exists()
     check = run_cli("spec", str(out / "convex.toml"))
     assert check.returncode == 0, check.stderr
+    nan = run_cli("twin", str(slices), "--voxel-um", "2", "--min-area-um2", "nan", "-o", str(tmp_path / "bad"))
+    assert nan.returncode == 2 and "--min-area-um2" in nan.stderr
     bad = run_cli("twin", str(slices), "--voxel-um", "0", "-o", str(tmp_path / "bad"))
     assert bad.returncode == 2 and "voxel" in bad.stderr and not (tmp_path / "bad" / "estimate.json").exists()
 
@@ -181,5 +220,21 @@ def test_digital_twin_script_end_to_end(tmp_path):
         assert "differ in" not in page  # same pixel size and detection limit on both sides
         assert set(summary["ks_distance"][f"convex vs {side}"]) >= {"equivalent_diameter_um", "gap_um"}
     assert (out / "cuts.png").is_file() and (out / "diameters.png").is_file()
+    # The 2D analysis ran at the volume's thresholds.
+    est = json.loads((out / "twin" / "estimate.json").read_text())
+    real_2d = json.loads((out / "real_2d.json").read_text())
+    assert all(r["thresholds"] == est["thresholds"] for r in real_2d["images"])
+    # --reuse redoes only the comparison, to the same numbers.
+    again = subprocess.run([sys.executable, os.path.join(root, "scripts", "digital_twin.py"), "--volume", str(slices),
+                            "--voxel-um", "2", "--mask", "none", "--grains", "convex", "--in-box", "12",
+                            "--sections", "3", "--out", str(out), "--reuse"], capture_output=True, text=True)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "$ vitrify generate" not in again.stdout and "$ vitrify compare" in again.stdout
+    assert json.loads((out / "summary.json").read_text())["means"] == summary["means"]
+    # A failing step: a clear message, and no summary left that would look current.
+    bad = subprocess.run([sys.executable, os.path.join(root, "scripts", "digital_twin.py"), "--volume",
+                          str(tmp_path / "missing"), "--voxel-um", "2", "--out", str(out)], capture_output=True, text=True)
+    assert bad.returncode == 1 and "no summary written" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (out / "summary.json").exists()
     report = json.loads((out / "convex" / "report.json").read_text())
     assert report["grain_volume_fraction"] == pytest.approx(grain.mean(), abs=2e-4)

@@ -500,9 +500,11 @@ def _twin(args) -> int:
         with open(os.path.join(staging, "estimate.json"), "w", encoding="utf-8") as fh:
             json.dump(public, fh, indent=1)
             fh.write("\n")
-        # estimate.json goes last: its presence marks a complete set.
-        if os.path.exists(os.path.join(args.output, "estimate.json")):
-            os.remove(os.path.join(args.output, "estimate.json"))
+        # The old set goes first (estimate.json first of all, and specs of a source
+        # not written now); estimate.json comes last: its presence marks a complete set.
+        for name in ("estimate.json", "sizes.png", "real_3d_labels.json", "convex.toml", "ct.toml"):
+            if os.path.exists(os.path.join(args.output, name)):
+                os.remove(os.path.join(args.output, name))
         for name in sorted(os.listdir(staging), key=lambda n: n == "estimate.json"):
             os.replace(os.path.join(staging, name), os.path.join(args.output, name))
     finally:
@@ -553,7 +555,7 @@ def main(argv: list[str] | None = None) -> int:
     from .spec import SpecError
 
     try:
-        if getattr(args, "min_area_um2", 0.0) < 0:
+        if not getattr(args, "min_area_um2", 0.0) >= 0:  # also refuses nan
             raise _Invalid(f"--min-area-um2: must be >= 0, got {args.min_area_um2}")
         if args.command == "generate":
             return _generate(args)

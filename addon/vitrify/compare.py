@@ -75,6 +75,12 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
     out_dir = os.path.dirname(os.path.abspath(report))
     os.makedirs(out_dir, exist_ok=True)
     stem = os.path.splitext(os.path.basename(report))[0]
+    # An old report goes first: its plots are about to be overwritten, and a report
+    # on disk must describe the plots beside it (the new one is written last).
+    numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
+    for old in (report, numbers_path):
+        if os.path.exists(old):
+            os.remove(old)
     from .structure_cut import over_sections
 
     ms, rs = over_sections(model), over_sections(real)
@@ -144,9 +150,6 @@ difference of the two empirical distribution functions (0 identical, 1 disjoint)
 </body></html>
 """
     # The plots and the numbers first, the report last: a report on disk is complete.
-    if os.path.exists(report):
-        os.remove(report)
-    numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
     for path, text in ((numbers_path, json.dumps(numbers, indent=1) + "\n"), (report, page)):
         with open(path + ".partial", "w", encoding="utf-8") as fh:
             fh.write(text)

@@ -11,9 +11,9 @@ Choices and assumptions (docs/twin.md):
   (touching grains split by the watershed, h in voxels). Specks below ``min_voxels``
   are noise. Grains cut by the volume border or the specimen edge are dropped, which
   under-counts large grains; each kept grain is weighted by the Miles-Lantuejoul
-  minus-sampling weight prod_a L_a / (L_a - h_a) (L_a: the specimen's extent along
-  axis a, h_a: the grain's), the inverse chance that a grain of its extent lies
-  wholly inside.
+  minus-sampling weight prod_a W_a / (W_a - h_a + 1): W_a is the specimen's extent
+  along axis a less the exclusion margin on both sides, h_a the grain's extent, in
+  voxels, so the denominator counts the placements at which it would be kept.
 - **Sizes** are volume-equivalent diameters; the twin matches the weighted mean grain
   volume (the number of grains per volume then follows from the grain fraction) and
   the spread of their diameters.
@@ -88,8 +88,16 @@ def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: s
     extents = np.array([[s.stop - s.start for s in b] for b in boxes], float)
     zz, yy, xx = np.nonzero(inside.any(axis=(1, 2)))[0], np.nonzero(inside.any(axis=(0, 2)))[0], \
         np.nonzero(inside.any(axis=(0, 1)))[0]
-    window = np.array([zz[-1] - zz[0] + 1, yy[-1] - yy[0] + 1, xx[-1] - xx[0] + 1], float)
-    w = minus_sampling_weights(extents, window)
+    extent = np.array([zz[-1] - zz[0] + 1, yy[-1] - yy[0] + 1, xx[-1] - xx[0] + 1], float)
+    # Where a grain is kept (segment.segment): clear of the volume's faces, and with
+    # the specimen mask at least edge_margin_voxels inside the specimen, the faces
+    # included (the erosion sees outside the array as outside). A grain of h voxels
+    # then has W - h + 1 kept placements along an axis of W = L - 2 margin voxels;
+    # in voxel-centre lengths that is the window W less the extent h - 1.
+    opts = segment.SegmentOptions()
+    margin = opts.edge_margin_voxels if (specimen_mask == "auto" and opts.edge_margin_voxels > 0
+                                         and not inside.all()) else 1
+    w = minus_sampling_weights(extents - 1.0, extent - 2.0 * margin)
     finite = np.isfinite(w)
     volumes = voxels * voxel_um**3
     d = np.cbrt(6.0 * volumes / np.pi)

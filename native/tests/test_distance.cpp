@@ -341,8 +341,23 @@ TEST(TrianglesCloserThan, AgreesWithTheDistanceOnRandomPairs) {
       const double g = std::max(lo_b - hi_a, lo_a - hi_b);
       if (g > 0) box2 += g * g;
     }
+    // Which cheap test settles the pair, computed here independently (normalised
+    // plane distances): counted only when it applies, so that a rejection that never
+    // fired would fail the counts below.
+    const auto beyond = [gap](const Tri& p, const Tri& q) {
+      const Vec3 n = cross(p[1] - p[0], p[2] - p[0]);
+      const double len = norm(n);
+      if (len == 0.0) return false;
+      const Vec3 u = n / len;
+      double lo = 1e300, hi = -1e300;
+      for (const Vec3& v : q) {
+        lo = std::min(lo, dot(u, v - p[0]));
+        hi = std::max(hi, dot(u, v - p[0]));
+      }
+      return lo >= gap || hi <= -gap;
+    };
     if (box2 >= gap * gap) ++by_box;
-    else if (!expected) ++by_plane;  // settled by a plane or by the distance
+    else if (beyond(a, b) || beyond(b, a)) ++by_plane;
   }
   EXPECT_GT(closer, 20000);
   EXPECT_GT(far, 20000);
