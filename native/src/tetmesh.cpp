@@ -344,14 +344,43 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const Progres
 
 TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
   TetMesh mesh = tetrahedralize(element_plc(element), options, progress);
-  // TetGen gives a region without a seed the next free attribute. Every grain piece
-  // has a seed (element_plc), so such a region is a pore pocket closed off by a
-  // non-convex grain and a box face: pore. (A grain piece that lost its seed would
-  // become pore too, and the volume check below refuses that.)
+  // TetGen gives a region without a seed the next free attribute. Such a region is
+  // a pore pocket closed off by a non-convex grain and a box face, or a piece of a
+  // grain whose seed went to another piece (two pieces of a cut grain that touch at
+  // a vertex are one piece for element_plc). A region lies wholly inside one grain or
+  // outside all, so the centre of its largest tetrahedron says which: the grain whose
+  // winding number there is 1, else pore. The volume check below still holds every
+  // grain region to its clipped volume.
   std::int32_t max_id = -1;
   for (const ElementGrain& g : element.grains) max_id = std::max(max_id, g.id);
+  std::map<std::int32_t, std::size_t> largest;  // unseeded attribute -> its largest tetrahedron
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const std::int32_t a = mesh.grain[t];
+    if (a <= max_id) continue;
+    auto it = largest.find(a);
+    if (it == largest.end()) largest.emplace(a, t);
+    else if (mesh.volume(t) > mesh.volume(it->second)) it->second = t;
+  }
+  std::map<std::int32_t, std::int32_t> label;
+  for (const auto& [a, t] : largest) {
+    const Vec3 c = mesh.centroid(t);
+    std::int32_t owner = -1;
+    for (const ElementGrain& g : element.grains) {
+      Vec3 lo = g.mesh.vertices.front(), hi = lo;
+      for (const Vec3& v : g.mesh.vertices) {
+        lo = cwise_min(lo, v);
+        hi = cwise_max(hi, v);
+      }
+      if (c.x < lo.x || c.y < lo.y || c.z < lo.z || c.x > hi.x || c.y > hi.y || c.z > hi.z) continue;
+      if (winding_number(g.mesh, c) > 0.5) {
+        owner = g.id;
+        break;
+      }
+    }
+    label[a] = owner;
+  }
   for (std::int32_t& g : mesh.grain)
-    if (g > max_id) g = -1;
+    if (g > max_id) g = label[g];
   // The region attributes must be exactly one per grain in the box plus the pore
   // space, and each grain region must have its grain's volume: a seed outside its
   // grain, or a leaking region, would break one of the two.

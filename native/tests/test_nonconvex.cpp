@@ -334,6 +334,48 @@ TEST(NonConvexMesh, GrainCutIntoTwoPiecesGetsOneRegionSeedEach) {
   EXPECT_NEAR(grain, 3600.0, 1e-6);
 }
 
+TEST(NonConvexMesh, GrainPiecesTouchingAtAVertexKeepTheirGrain) {
+  // Two cubes of one grain that share a corner vertex are one piece to
+  // connected_pieces, so only one gets a region seed; TetGen numbers the other as an
+  // unseeded region. It lies inside the grain, so it must come out as grain (not as
+  // pore, which the volume check would refuse).
+  TriMesh a = make_box({0, 0, 0}, {4, 4, 4});
+  const TriMesh b = make_box({4, 4, 4}, {8, 8, 8});
+  std::int32_t corner_a = -1;
+  for (std::size_t v = 0; v < a.vertices.size(); ++v)
+    if (a.vertices[v] == Vec3{4, 4, 4}) corner_a = static_cast<std::int32_t>(v);
+  ASSERT_GE(corner_a, 0);
+  std::vector<std::int32_t> index(b.vertices.size());
+  for (std::size_t v = 0; v < b.vertices.size(); ++v) {
+    if (b.vertices[v] == Vec3{4, 4, 4}) {
+      index[v] = corner_a;
+    } else {
+      index[v] = static_cast<std::int32_t>(a.vertices.size());
+      a.vertices.push_back(b.vertices[v]);
+    }
+  }
+  for (const Triangle& t : b.triangles) a.triangles.push_back({index[t[0]], index[t[1]], index[t[2]]});
+  ASSERT_EQ(connected_pieces(a).size(), 1u);
+  Element e;
+  e.box = {{-2, -2, -2}, {10, 10, 10}};
+  ElementGrain g;
+  g.id = 0;
+  g.mesh = a;
+  g.face_tags.assign(a.triangles.size(), -1);
+  g.volume = 128.0;
+  e.grains.push_back(g);
+  e.grain_volume = 128.0;
+  e.grain_fraction = 128.0 / 1728.0;
+  MeshOptions mo;
+  mo.max_tet_volume = 2.0;
+  mo.worker = VITRIFY_TETGEN_WORKER;
+  const TetMesh mesh = mesh_element(e, mo);  // throws if a cube went to the pore
+  double grain = 0, pore = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) (mesh.grain[t] == 0 ? grain : pore) += mesh.volume(t);
+  EXPECT_NEAR(grain, 128.0, 1e-9);
+  EXPECT_NEAR(pore, 1728.0 - 128.0, 1e-9);
+}
+
 TEST(NonConvexMesh, PorePocketClosedByABoxFaceIsPore) {
   // A cup whose rim the box's top face cuts: the cavity is a pore pocket closed off by
   // the grain and the face, a region without a seed, which TetGen numbers beyond the
