@@ -110,8 +110,7 @@ def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: s
         "thresholds": [t1, t2],
         "measuring_prism": {"rows": [int(r0), int(r1)], "cols": [int(c0), int(c1)], "slices": int(vol.shape[0])},
         "volume_fractions": fractions,
-        "specimen_fractions": {"grain": float((vol[inside] > t2).mean()),
-                               "pore": float((vol[inside] <= t1).mean())},
+        "specimen_fractions": {"grain": float((values > t2).mean()), "pore": float((values <= t1).mean())},
         "segmentation_counts": seg.counts,
         "grains": {
             "count": int(n),
@@ -145,19 +144,20 @@ def volume_sections(vol: np.ndarray, est: dict, step: int = 1, min_area_um2: flo
     t1, t2 = est["thresholds"]
     r0, r1, c0, c1 = est["_window"]
     px = est["voxel_size_um"]
+    first_loose_id = int(labels.max()) + 1  # 2D ids of unlabelled grain pixels start here
     rows = []
     for z in range(0, vol.shape[0], step):
         region = phases(vol[z, r0:r1, c0:c1], t1, t2)
         lab = labels[z, r0:r1, c0:c1]
         # Grain voxels whose 3D grain was too small to be labelled stay grain, with
         # their own ids from a 2D labelling, so no grain pixel is left without a section.
-        grain = np.where(lab > 0, lab, 0).astype(np.int64)
+        grain = lab.astype(np.int64)  # 0 where no 3D grain
         loose = (region == REGION_GRAIN) & (grain == 0)
         if loose.any():
             from scipy import ndimage
 
             extra, _ = ndimage.label(loose)
-            grain[loose] = extra[loose] + int(labels.max())
+            grain[loose] = extra[loose] + (first_loose_id - 1)
         ids = np.where(region == REGION_GRAIN, grain - 1, -1).astype(np.int32)
         _, dense = np.unique(ids, return_inverse=True)
         dense = dense.reshape(ids.shape).astype(np.int32) - (1 if (ids < 0).any() else 0)

@@ -258,6 +258,14 @@ def _plane_position(data, s, margin: float = 0.0) -> float:
     return lo + min(max(s.section_position, margin), 1 - margin) * (hi - lo)
 
 
+def _element_or_report(op, context):
+    """The active element, or None after telling the user there is none."""
+    coll = _active_element(context)
+    if coll is None:
+        op.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
+    return coll
+
+
 class VITRIFY_OT_cut(bpy.types.Operator):
     """Cut the element open by the section plane, with closed caps coloured by region"""
 
@@ -269,9 +277,8 @@ class VITRIFY_OT_cut(bpy.types.Operator):
         from ..section import SectionError
         from .cutaway import make_cutaway
 
-        coll = _active_element(context)
+        coll = _element_or_report(self, context)
         if coll is None:
-            self.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
             return {"CANCELLED"}
         s = context.scene.vitrify
         try:
@@ -299,9 +306,8 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
         from .. import structure_cut as sc
         from ..section import SectionError
 
-        coll = _active_element(context)
+        coll = _element_or_report(self, context)
         if coll is None:
-            self.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
             return {"CANCELLED"}
         s = context.scene.vitrify
         try:
