@@ -11,9 +11,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "vitrify/collision.h"
+#include "geometry/collision.h"
+#include "vitrify/geometry/vec.h"
 #include "vitrify/random.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 namespace {

@@ -5,12 +5,12 @@
 #include <memory>
 #include <string>
 
-#include "vitrify/bounding_sphere.h"
-#include "vitrify/clip.h"
+#include "bond/grain_scene.h"
 #include "vitrify/element.h"
-#include "vitrify/grain_scene.h"
+#include "vitrify/geometry/bounding_sphere.h"
+#include "vitrify/geometry/clip.h"
+#include "vitrify/geometry/hull.h"
 #include "vitrify/grains.h"
-#include "vitrify/hull.h"
 #include "vitrify/packing.h"
 #include "vitrify/random.h"
 

@@ -10,16 +10,16 @@
 #include <cstring>
 
 #include "vitrify/bond.h"
-#include "vitrify/bounding_sphere.h"
-#include "vitrify/distance.h"
 #include "vitrify/element.h"
+#include "vitrify/geometry/bounding_sphere.h"
+#include "vitrify/geometry/decimate.h"
+#include "vitrify/geometry/distance.h"
+#include "vitrify/geometry/hull.h"
+#include "vitrify/geometry/mesh_repair.h"
+#include "vitrify/geometry/trimesh.h"
 #include "vitrify/grains.h"
-#include "vitrify/decimate.h"
-#include "vitrify/mesh_repair.h"
-#include "vitrify/hull.h"
 #include "vitrify/packing.h"
 #include "vitrify/tetmesh.h"
-#include "vitrify/trimesh.h"
 
 namespace py = pybind11;
 using namespace vitrify;

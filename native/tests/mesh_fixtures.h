@@ -9,7 +9,7 @@
 #include <cmath>
 #include <string>
 
-#include "vitrify/trimesh.h"
+#include "vitrify/geometry/trimesh.h"
 
 namespace vitrify::testing {
 

@@ -3,10 +3,10 @@
 #include <cmath>
 #include <numeric>
 
+#include "bond/grain_scene.h"
 #include "mesh_fixtures.h"
 #include "vitrify/bond.h"
 #include "vitrify/element.h"
-#include "vitrify/grain_scene.h"
 #include "vitrify/packing.h"
 #include "vitrify/tetmesh.h"
 

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "vitrify/bounding_sphere.h"
+#include "vitrify/geometry/bounding_sphere.h"
+#include "vitrify/geometry/vec.h"
 #include "vitrify/random.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 namespace {

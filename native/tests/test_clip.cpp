@@ -4,9 +4,9 @@
 #include <set>
 
 #include "mesh_fixtures.h"
-#include "vitrify/clip.h"
+#include "vitrify/geometry/clip.h"
+#include "vitrify/geometry/hull.h"
 #include "vitrify/grains.h"
-#include "vitrify/hull.h"
 #include "vitrify/random.h"
 
 namespace vitrify {

@@ -7,10 +7,10 @@
 #include <thread>
 #include <vector>
 
+#include "geometry/collision.h"
 #include "mesh_fixtures.h"
-#include "vitrify/collision.h"
+#include "vitrify/geometry/vec.h"
 #include "vitrify/random.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "exact_integer.h"
 #include "mesh_fixtures.h"
-#include "vitrify/distance.h"
+#include "vitrify/geometry/distance.h"
 #include "vitrify/random.h"
 
 namespace vitrify {

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
 #include "mesh_fixtures.h"
-#include "vitrify/clip.h"
 #include "vitrify/element.h"
+#include "vitrify/geometry/clip.h"
 #include "vitrify/packing.h"
 
 namespace vitrify {

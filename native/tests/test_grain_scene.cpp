@@ -2,8 +2,8 @@
 
 #include <cmath>
 
+#include "bond/grain_scene.h"
 #include "mesh_fixtures.h"
-#include "vitrify/grain_scene.h"
 #include "vitrify/grains.h"
 #include "vitrify/random.h"
 

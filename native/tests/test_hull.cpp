@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "mesh_fixtures.h"
-#include "vitrify/hull.h"
+#include "vitrify/geometry/hull.h"
 #include "vitrify/random.h"
 
 namespace vitrify {

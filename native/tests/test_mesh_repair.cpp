@@ -4,8 +4,8 @@
 #include <algorithm>
 
 #include "mesh_fixtures.h"
-#include "vitrify/mesh_repair.h"
-#include "vitrify/trimesh.h"
+#include "vitrify/geometry/mesh_repair.h"
+#include "vitrify/geometry/trimesh.h"
 
 namespace vitrify {
 namespace {

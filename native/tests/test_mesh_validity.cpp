@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "mesh_fixtures.h"
-#include "vitrify/distance.h"
+#include "vitrify/geometry/distance.h"
+#include "vitrify/geometry/trimesh.h"
 #include "vitrify/random.h"
-#include "vitrify/trimesh.h"
 
 namespace vitrify {
 namespace {

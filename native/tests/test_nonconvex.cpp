@@ -9,15 +9,15 @@
 #include <cmath>
 #include <set>
 
+#include "bond/grain_scene.h"
+#include "geometry/collision.h"
+#include "geometry/mesh_collision.h"
 #include "mesh_fixtures.h"
 #include "vitrify/bond.h"
-#include "vitrify/collision.h"
-#include "vitrify/distance.h"
 #include "vitrify/element.h"
-#include "vitrify/grain_scene.h"
+#include "vitrify/geometry/distance.h"
+#include "vitrify/geometry/hull.h"
 #include "vitrify/grains.h"
-#include "vitrify/hull.h"
-#include "vitrify/mesh_collision.h"
 #include "vitrify/packing.h"
 #include "vitrify/random.h"
 #include "vitrify/tetmesh.h"

@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "mesh_fixtures.h"
-#include "vitrify/distance.h"
 #include "vitrify/element.h"
+#include "vitrify/geometry/distance.h"
 #include "vitrify/packing.h"
 
 namespace vitrify {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "exact_integer.h"
-#include "vitrify/predicates.h"
+#include "geometry/predicates.h"
 #include "vitrify/random.h"
 
 namespace vitrify {

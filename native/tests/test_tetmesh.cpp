@@ -4,12 +4,12 @@
 #include <map>
 #include <set>
 
+#include "mesh/face_triangulation.h"
 #include "mesh_fixtures.h"
-#include "vitrify/clip.h"
 #include "vitrify/element.h"
+#include "vitrify/geometry/clip.h"
 #include "vitrify/packing.h"
 #include "vitrify/tetmesh.h"
-#include "../src/face_triangulation.h"
 
 namespace vitrify {
 namespace {

@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "mesh_fixtures.h"
+#include "vitrify/geometry/trimesh.h"
 #include "vitrify/random.h"
-#include "vitrify/trimesh.h"
 
 namespace vitrify {
 namespace {

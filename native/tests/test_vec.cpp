@@ -2,8 +2,8 @@
 
 #include <cmath>
 
+#include "vitrify/geometry/vec.h"
 #include "vitrify/random.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 namespace {

@@ -12,7 +12,7 @@
 #include <exception>
 #include <string>
 
-#include "../src/tetgen_io.h"
+#include "mesh/tetgen_io.h"
 
 using namespace vitrify;
 using namespace vitrify::tetgen_io;

@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "vitrify/element.h"
+#include "vitrify/geometry/vec.h"
 #include "vitrify/grains.h"
 #include "vitrify/progress.h"
 #include "vitrify/tetmesh.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 

@@ -5,8 +5,8 @@
 
 #include <vector>
 
+#include "vitrify/geometry/vec.h"
 #include "vitrify/grains.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 

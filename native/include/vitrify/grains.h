@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "vitrify/bounding_sphere.h"
+#include "vitrify/geometry/bounding_sphere.h"
+#include "vitrify/geometry/trimesh.h"
 #include "vitrify/progress.h"
-#include "vitrify/trimesh.h"
 
 namespace vitrify {
 

@@ -14,9 +14,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "vitrify/geometry/vec.h"
 #include "vitrify/grains.h"
 #include "vitrify/progress.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 

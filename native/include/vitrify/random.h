@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <initializer_list>
 
-#include "vitrify/vec.h"
+#include "vitrify/geometry/vec.h"
 
 namespace vitrify {
 

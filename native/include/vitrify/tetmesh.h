@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "vitrify/element.h"
+#include "vitrify/geometry/vec.h"
 #include "vitrify/progress.h"
-#include "vitrify/vec.h"
 
 namespace vitrify {
 

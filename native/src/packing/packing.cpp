@@ -1,0 +1,316 @@
+// Stage 2: scaling or compaction to the prescribed grain fraction, then relaxation
+// (paper, section 2). The lattice is in lattice.cpp, the arrangement's state and
+// constraint checks in arrangement.cpp.
+#include "vitrify/packing.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <string>
+
+#include "packing/arrangement.h"
+#include "vitrify/geometry/clip.h"
+#include "vitrify/random.h"
+
+namespace vitrify {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string fmt(double x, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+void validate(const std::vector<Grain>& grains, const PackingParams& p) {
+  if (grains.empty()) throw std::invalid_argument("packing: no grains");
+  const Vec3 s = p.box.size();
+  if (!(s.x > 0 && s.y > 0 && s.z > 0)) throw std::invalid_argument("packing: box must have positive size");
+  if (!(p.target_fraction > 0 && p.target_fraction < 1))
+    throw std::invalid_argument("packing: target fraction must be in (0, 1)");
+  if (!(p.min_gap > 0)) throw std::invalid_argument("packing: min_gap must be > 0");
+  if (p.plane_axis < 0 || p.plane_axis > 2) throw std::invalid_argument("packing: plane_axis must be 0, 1 or 2");
+  if (p.relax_sweeps < 0) throw std::invalid_argument("packing: relax_sweeps must be >= 0");
+  if (p.max_compaction_sweeps < 1) throw std::invalid_argument("packing: max_compaction_sweeps must be >= 1");
+}
+
+std::vector<TriMesh> posed_meshes(const std::vector<Grain>& grains, const std::vector<Pose>& poses) {
+  std::vector<TriMesh> out;
+  out.reserve(grains.size());
+  for (std::size_t i = 0; i < grains.size(); ++i) out.push_back(grains[i].mesh.transformed(poses[i]));
+  return out;
+}
+
+double fraction_in(const std::vector<TriMesh>& world, const Aabb& box) {
+  double v = 0;
+  for (const TriMesh& m : world) v += volume_inside_box(m, box);
+  return v / box.volume();
+}
+
+}  // namespace
+
+double box_fraction(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box) {
+  return fraction_in(posed_meshes(grains, poses), box);
+}
+
+std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const std::vector<Pose>& poses,
+                                       const Aabb& box) {
+  const std::vector<TriMesh> world = posed_meshes(grains, poses);
+  std::array<double, 8> f{};
+  const Vec3 c = box.center();
+  for (int o = 0; o < 8; ++o) {
+    const Aabb oct{{o & 1 ? c.x : box.lo.x, o & 2 ? c.y : box.lo.y, o & 4 ? c.z : box.lo.z},
+                   {o & 1 ? box.hi.x : c.x, o & 2 ? box.hi.y : c.y, o & 4 ? box.hi.z : c.z}};
+    f[static_cast<std::size_t>(o)] = fraction_in(world, oct);
+  }
+  return f;
+}
+
+Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                    const ProgressCallback& progress) {
+  validate(grains, params);
+  const std::size_t n = grains.size();
+  const Aabb& box = params.box;
+  const double vbox = box.volume();
+  const double target = params.target_fraction;
+  const double tol = params.fraction_tolerance;
+  const double gap = params.min_gap;
+  const bool plane = params.toward == CompactionTarget::Plane;
+  Packing result;
+  PackingStats& st = result.stats;
+  Progress report(progress, "packing");
+
+  double total_volume = 0, mean_size = 0;
+  for (const Grain& g : grains) { total_volume += g.volume; mean_size += g.size; }
+  mean_size /= static_cast<double>(n);
+  if (total_volume < target * vbox)
+    throw UnreachableFraction("grain volume fraction " + fmt(target, 3) + " cannot be reached: all " +
+                                  std::to_string(n) + " grains together fill only " +
+                                  fmt(total_volume / vbox, 3) + " of the box",
+                              total_volume / vbox);
+
+  // --- 1. Initial arrangement: HCP of spheres of the largest bounding radius plus
+  // half the gap (so that neighbours start at least `gap` apart), each grain centred
+  // on its site by its bounding sphere, in a random orientation.
+  auto t0 = Clock::now();
+  st.lattice_radius = Arrangement::max_radius(grains) + 0.5 * gap;
+  const std::vector<Vec3> sites =
+      hcp_sites(static_cast<int>(n), st.lattice_radius, box.size(), plane ? params.plane_axis : -1);
+  const Vec3 centre = box.center();
+  std::vector<Mat3> orientation(n);
+  for (std::size_t i = 0; i < n; ++i) orientation[i] = Rng(seed, Stream::Packing, i).rotation();
+  auto lattice_poses = [&](double scale) {
+    std::vector<Pose> poses(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      poses[i].rotation = orientation[i];
+      poses[i].translation = centre + sites[i] * scale - orientation[i] * grains[i].bounding_sphere.center;
+    }
+    return poses;
+  };
+  auto lattice_fraction = [&](double scale) { return box_fraction(grains, lattice_poses(scale), box); };
+
+  // --- 2a. Too dense: scale the lattice (equivalently, increase the sphere radius)
+  // until the fraction is met; bisection on the continuous function f(scale).
+  const double initial = lattice_fraction(1.0);
+  if (initial > target + tol) {
+    double lo = 1.0, hi = 2.0;
+    while (lattice_fraction(hi) > target) {
+      hi *= 2.0;
+      if (hi > 1e6)
+        throw UnreachableFraction("grain volume fraction " + fmt(target, 3) +
+                                      " cannot be reached: the grains nearest the box centre alone exceed it",
+                                  lattice_fraction(hi));
+    }
+    for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const double f = lattice_fraction(mid);
+      if (std::abs(f - target) <= 0.1 * tol) { lo = hi = mid; break; }
+      (f > target ? lo : hi) = mid;
+    }
+    st.lattice_scale = 0.5 * (lo + hi);
+  }
+  Arrangement arr(grains, params);
+  {
+    const std::vector<Pose> poses = lattice_poses(st.lattice_scale);
+    for (std::size_t i = 0; i < n; ++i) arr.place(i, poses[i]);
+  }
+  double fraction = arr.total_inside() / vbox;
+  st.initial_fraction = initial;
+  st.lattice_seconds = seconds_since(t0);
+
+  Arrangement::Candidate cand, scratch;
+
+  // --- 2b. Too sparse: compaction. Each sweep visits grains nearest the target first
+  // (they make room for the ones behind). A move is a translation toward the centre
+  // point (or along the normal toward the plane), combined with a small random
+  // rotation; blocked moves are retried sideways and as a pure rotation. A move is
+  // kept if its whole path keeps the gap to every grain and the grain ends clear of
+  // the box faces (Arrangement::clear_of_faces). Step lengths adapt per grain and
+  // grow with the distance to the target, so the number of sweeps barely grows with
+  // the grain count. The move that reaches the target is bisected so that the
+  // fraction meets it to `tol`.
+  t0 = Clock::now();
+  if (fraction < target - tol) {
+    const auto axis = static_cast<std::size_t>(params.plane_axis);
+    auto offset_to_target = [&](std::size_t i) {
+      const Vec3 d = centre - arr.pose(i).translation;  // translation = centroid (local origin)
+      if (!plane) return d;
+      Vec3 only{};
+      only[axis] = d[axis];
+      return only;
+    };
+    // Step lengths: halved on a blocked move, grown by half on success. The floor
+    // matters most: much below 3 % of the grain size grains creep in tiny steps and
+    // the packing densifies slowly and jams early; much above, the last gaps cannot
+    // be closed (measured in docs/packing.md).
+    std::vector<double> step(n, 0.25 * mean_size);
+    const double min_step = 0.03 * mean_size;
+    std::vector<double> history;  // fraction after each sweep
+    const double f0 = fraction;
+    double best = fraction;
+    bool reached = false;
+    std::vector<std::size_t> order(n);
+    std::vector<double> dist(n);
+    for (int sweep = 0; sweep < params.max_compaction_sweeps && !reached; ++sweep) {
+      ++st.compaction_sweeps;
+      for (std::size_t i = 0; i < n; ++i) dist[i] = norm(offset_to_target(i));
+      std::iota(order.begin(), order.end(), std::size_t{0});
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return dist[a] < dist[b]; });
+      for (std::size_t i : order) {
+        const Vec3 off = offset_to_target(i);
+        const double d = norm(off);
+        if (d < min_step) continue;
+        Rng rng(seed, Stream::Compaction, static_cast<std::uint64_t>(sweep), i);
+        const Vec3 u = off / d;
+        const double r_bs = grains[i].bounding_sphere.radius;
+        for (int attempt = 0; attempt < 4; ++attempt) {
+          // Attempt 0 goes straight for the target; 1-2 slide sideways (up to 90
+          // degrees off the line, never away from the target); 3 only rotates.
+          // The rotation's largest surface displacement matches the translation.
+          const double s = attempt == 3 ? 0.0 : std::min(step[i], d);
+          const Vec3 dir = attempt == 0 ? u : rng.unit_vector_within(u, kPi / 2.0);
+          const Vec3 move = dir * s;
+          const Vec3 rot_axis = rng.unit_vector();
+          const double max_angle = attempt == 3 ? 0.25 : std::min(std::max(s, 0.1 * mean_size) / r_bs, 0.25);
+          const double angle = params.rotations ? rng.uniform(-1.0, 1.0) * max_angle : 0.0;
+          if (attempt == 3 && angle == 0.0) break;
+          auto pose_at = [&](double lambda) {
+            Pose p = arr.pose(i);
+            p.rotation = rotation_about_axis(rot_axis, angle * lambda) * p.rotation;
+            p.translation = p.translation + move * lambda;
+            return p;
+          };
+          ++st.compaction_moves_tried;
+          arr.make_candidate(i, pose_at(1.0), cand);
+          if (!arr.separated(i, cand)) {
+            step[i] = std::max(0.5 * step[i], min_step);
+            continue;
+          }
+          double vin = arr.volume_in_box(i, cand);
+          double f_new = fraction + (vin - arr.inside(i)) / vbox;
+          if (f_new > target + tol) {
+            // Overshoot: bisect the move so the fraction lands on the target.
+            double lo = 0.0, hi = 1.0;
+            for (int it = 0; it < 100; ++it) {
+              const double mid = 0.5 * (lo + hi);
+              arr.make_candidate(i, pose_at(mid), cand);
+              vin = arr.volume_in_box(i, cand);
+              f_new = fraction + (vin - arr.inside(i)) / vbox;
+              if (std::abs(f_new - target) <= tol) break;
+              (f_new < target ? lo : hi) = mid;
+            }
+            if (std::abs(f_new - target) > tol || !arr.separated(i, cand)) continue;
+          }
+          if (!arr.clear_of_faces(i, cand) || !arr.path_separated(i, cand, rot_axis, angle, scratch)) continue;
+          arr.commit(i, cand, vin);
+          fraction = f_new;
+          best = std::max(best, fraction);
+          ++st.compaction_moves_accepted;
+          step[i] = std::min(1.5 * step[i], std::max(0.5 * mean_size, 0.25 * d));
+          break;
+        }
+        if (fraction >= target - tol) { reached = true; break; }
+      }
+      report.report(std::clamp((fraction - f0) / (target - f0), 0.0, 1.0) * (params.relax ? 0.7 : 1.0));
+      history.push_back(fraction);
+      // Jammed: at the rate of the last 50 sweeps the target would not be reached
+      // within the sweeps left (or there is no progress at all).
+      constexpr std::size_t kWindow = 50;
+      if (!reached && history.size() > kWindow) {
+        const double rate = (fraction - history[history.size() - 1 - kWindow]) / kWindow;
+        const double left = params.max_compaction_sweeps - sweep - 1.0;
+        if (!(rate > 0) || (target - fraction) / rate > left) break;
+      }
+    }
+    if (!reached)
+      throw UnreachableFraction("grain volume fraction " + fmt(target, 3) + " could not be reached: compaction " +
+                                    "jammed at " + fmt(best, 4) + " after " +
+                                    std::to_string(st.compaction_sweeps) + " sweeps",
+                                best);
+  }
+  st.compaction_seconds = seconds_since(t0);
+  const Vec3 quarter = box.size() * 0.25;
+  const Aabb core{centre - quarter, centre + quarter};
+  st.octants_before_relax = octant_fractions(grains, arr.poses(), box);
+  st.core_fraction_before_relax = box_fraction(grains, arr.poses(), core);
+
+  // --- 3. Relaxation: random translations, or a rotation followed by a translation,
+  // of the grains wholly inside the box (with the gap to its faces); grains cut by a
+  // box plane stay fixed. Moves keep the grain that far inside, so the fraction is
+  // unchanged exactly.
+  t0 = Clock::now();
+  if (params.relax && params.relax_sweeps > 0) {
+    const Aabb inner{box.lo + Vec3{gap, gap, gap}, box.hi - Vec3{gap, gap, gap}};
+    auto inside_inner = [&](const std::vector<Vec3>& w) {
+      return std::all_of(w.begin(), w.end(), [&](const Vec3& p) { return inner.contains(p); });
+    };
+    std::vector<std::size_t> movable;
+    for (std::size_t i = 0; i < n; ++i)
+      if (inside_inner(arr.world(i))) movable.push_back(i);
+    st.relaxed_grains = static_cast<int>(movable.size());
+    std::vector<double> step(n, 0.25 * mean_size);
+    const double min_step = 0.02 * mean_size, max_step = 0.5 * mean_size;
+    for (int sweep = 0; sweep < params.relax_sweeps; ++sweep) {
+      ++st.relax_sweeps;
+      for (std::size_t i : movable) {
+        Rng rng(seed, Stream::Relaxation, static_cast<std::uint64_t>(sweep), i);
+        Pose p = arr.pose(i);
+        Vec3 rot_axis{1, 0, 0};
+        double angle = 0.0;
+        if (params.rotations && rng.bernoulli(0.5)) {
+          rot_axis = rng.unit_vector();
+          angle = rng.uniform(-1.0, 1.0) * std::min(step[i] / grains[i].bounding_sphere.radius, 0.25);
+          p.rotation = rotation_about_axis(rot_axis, angle) * p.rotation;
+        }
+        p.translation += rng.unit_vector() * (step[i] * rng.uniform());
+        ++st.relax_moves_tried;
+        arr.make_candidate(i, p, cand);
+        if (inside_inner(cand.world) && arr.separated(i, cand) && arr.path_separated(i, cand, rot_axis, angle, scratch)) {
+          arr.commit(i, cand, grains[i].volume);
+          ++st.relax_moves_accepted;
+          step[i] = std::min(1.5 * step[i], max_step);
+        } else {
+          step[i] = std::max(0.5 * step[i], min_step);
+        }
+      }
+      report.report((params.relax ? 0.7 : 1.0) + 0.3 * (sweep + 1.0) / params.relax_sweeps);
+    }
+  }
+  st.relaxation_seconds = seconds_since(t0);
+  st.octants = octant_fractions(grains, arr.poses(), box);
+  st.core_fraction = box_fraction(grains, arr.poses(), core);
+  st.fraction = arr.total_inside() / vbox;
+  for (std::size_t i = 0; i < n; ++i) {
+    arr.make_candidate(i, arr.pose(i), cand);
+    st.face_clearance_violations += !arr.clear_of_faces(i, cand);
+  }
+  result.poses = arr.poses();
+  report.report(1.0);
+  return result;
+}
+
+}  // namespace vitrify
