@@ -17,7 +17,8 @@ SMALL_SPEC_PATH = os.path.join(ROOT, "addon", "tests", "data", "small.toml")
 @pytest.fixture(scope="session")
 def small_dir(tmp_path_factory):
     """The small element generated once, as 'vitrify generate' writes it."""
-    from vitrify import outputs, pipeline, spec
+    from vitrify.io import outputs
+    from vitrify import pipeline, spec
 
     out = tmp_path_factory.mktemp("small")
     outputs.write_outputs(pipeline.run(spec.load(SMALL_SPEC_PATH)), str(out))
@@ -29,7 +30,7 @@ def counts():
 
 
 def build_from(directory):
-    from vitrify import scene_data
+    from vitrify.pipeline import scene_data
     from vitrify.blender import scene
 
     coll = scene.build_element(scene_data.from_directory(directory))
@@ -82,7 +83,8 @@ def test_every_spec_field_is_a_property_with_limits(addon):
 
 
 def test_presets_and_toml_round_trip(addon, tmp_path):
-    from vitrify import presets, spec
+    from vitrify.spec import presets
+    from vitrify import spec
     from vitrify.blender.props import spec_from_props
 
     s = bpy.context.scene.vitrify
@@ -134,7 +136,7 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
 
 
 def test_section_image_button_makes_the_image_and_its_statistics(addon, tmp_path):
-    from vitrify import structure_cut as sc
+    from vitrify.analysis import sections as sc
     from vitrify.blender.operators import _active_element, element_data
 
     s = bpy.context.scene.vitrify
@@ -188,7 +190,7 @@ def test_renders_write_pngs_of_the_requested_size(addon, small_dir, tmp_path, en
     from vitrify.blender import cutaway, render
 
     coll = build_from(small_dir)
-    from vitrify import scene_data
+    from vitrify.pipeline import scene_data
 
     cutaway.make_cutaway(coll, scene_data.from_directory(small_dir), "y", 50.0, "below")
     for fn, name in ((render.render_cutaway, "cutaway.png"), (render.render_section, "section.png")):
@@ -231,7 +233,7 @@ def test_invalid_spec_leaves_the_scene_unchanged_and_reports(addon):
 
 
 def test_cancelled_run_leaves_the_scene_as_it_was(addon, monkeypatch):
-    from vitrify import jobs
+    from vitrify.pipeline import jobs
 
     original = jobs.Job._progress
 
@@ -286,7 +288,7 @@ def test_native_mismatch_gives_a_message_not_a_traceback(monkeypatch):
 def test_preview_grains_from_a_mesh_folder(addon, tmp_path):
     from vitrify import native
     from vitrify.blender.props import prop_name
-    from vitrify.plyio import ply_bytes
+    from vitrify.io.ply import ply_bytes
 
     nat = native.load()
     v, t = nat.platonic_solid("icosahedron")
@@ -312,7 +314,7 @@ def test_preview_grains_from_a_mesh_folder(addon, tmp_path):
 def test_generate_with_non_convex_grains_from_a_mesh_folder(addon, tmp_path):
     from vitrify import native
     from vitrify.blender.props import prop_name
-    from vitrify.plyio import ply_bytes
+    from vitrify.io.ply import ply_bytes
 
     nat = native.load()
     v, t = nat.platonic_solid("icosahedron")

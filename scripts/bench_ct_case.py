@@ -23,7 +23,10 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
-from vitrify import grain_sources, outputs, pipeline, presets, spec  # noqa: E402
+from vitrify.pipeline import grain_sources
+from vitrify.io import outputs
+from vitrify import pipeline, spec
+from vitrify.spec import presets  # noqa: E402
 
 
 def main() -> int:

@@ -12,7 +12,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "addon"))
-from vitrify import jobs, spec  # noqa: E402
+from vitrify.pipeline import jobs
+from vitrify import spec  # noqa: E402
 
 
 def main():

@@ -16,7 +16,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
-from vitrify.grain_files import GrainFileError, load_grain_mesh  # noqa: E402
+from vitrify.io.grain_files import GrainFileError, load_grain_mesh  # noqa: E402
 
 
 def sweep(directory):

@@ -56,9 +56,9 @@ def figures(out: str, volume: str, est: dict, sources, columns: dict) -> None:
     import numpy as np
     from PIL import Image
 
-    from vitrify import image_analysis as ia
-    from vitrify.structure_cut import GREY
-    from vitrify.volume import read_volume
+    from vitrify.analysis import images as ia
+    from vitrify.analysis.sections import GREY
+    from vitrify.ct.volume import read_volume
 
     vol = read_volume(volume, est["voxel_size_um"]).data
     z = vol.shape[0] // 2
@@ -105,7 +105,7 @@ def figures(out: str, volume: str, est: dict, sources, columns: dict) -> None:
 
 def main() -> int:
     sys.path.insert(0, os.path.join(ROOT, "addon"))
-    from vitrify.presets import shared_data
+    from vitrify.spec.presets import shared_data
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--volume", default=os.path.join(shared_data(), "ct-bonded-sand", "slices"))

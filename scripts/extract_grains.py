@@ -19,7 +19,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
-from vitrify import grain_library, segment, volume  # noqa: E402
+from vitrify.ct import grain_library, segment, volume  # noqa: E402
 
 
 def main():

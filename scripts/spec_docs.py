@@ -20,7 +20,7 @@ def allowed(f: spec.Field) -> str:
         return " \\| ".join(f"`{c}`" for c in f.choices)
     if f.kind == "bool":
         return "`true` \\| `false`"
-    rng = spec._describe_range(f)  # noqa: SLF001 - same wording as the error messages
+    rng = spec.describe_range(f)  # the same wording as the error messages
     if f.kind == "range":
         return f"`[min, max]`, each {rng}, min <= max"
     if f.kind == "size":
@@ -47,7 +47,7 @@ def render() -> str:
         "|---|---|---|---|---|",
     ]
     for key, f in spec.fields():
-        default = spec._toml_value(f.default)  # noqa: SLF001
+        default = spec.toml_value(f.default)
         lines.append(f"| `{key}` | `{default}` | {f.unit or ''} | {allowed(f)} | {f.doc} |")
     lines += ["", "Cross-field rules: `packing.min_gap_um` must be below a quarter of `grains.size_um` and at",
               "least a thousandth of it; `bond.volume_fraction` must be below the pore fraction",

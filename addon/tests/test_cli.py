@@ -6,7 +6,7 @@ import pytest
 
 from conftest import SMALL_SPEC, run_cli
 from vitrify import native
-from vitrify.plyio import read_ply
+from vitrify.io.ply import read_ply
 
 
 def test_paper_case_outputs(paper_run):

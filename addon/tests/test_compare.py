@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 from conftest import run_cli
-from vitrify.compare import ks_distance
+from vitrify.analysis.compare import ks_distance
 
 
 def test_ks_distance_against_hand_computed_values():

@@ -9,7 +9,9 @@ import os
 import numpy as np
 import pytest
 
-from vitrify import grain_library, native, segment, volume
+from vitrify import native
+from vitrify.ct import grain_library, segment, volume
+from vitrify.io.staging import STAGING_PREFIX
 
 VOXEL = 2.0  # um
 
@@ -89,7 +91,7 @@ def test_library_grains_are_valid_and_keep_their_volume(phantom, tmp_path):
         assert os.path.exists(os.path.join(folder, e["file"]))
         for key in ("volume_um3", "bounding_sphere", "principal_axes", "voxels"):
             assert key in e
-    assert not [f for f in os.listdir(tmp_path) if f.startswith(".grain-library-")]
+    assert not [f for f in os.listdir(tmp_path) if f.startswith(STAGING_PREFIX)]
 
 
 def test_volume_readers_round_trip(tmp_path, phantom):

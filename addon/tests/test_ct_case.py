@@ -13,7 +13,10 @@ import numpy as np
 import pytest
 
 from overlap import overlapping_pairs, posed, winding_number
-from vitrify import grain_sources, native, outputs, pipeline, presets, spec
+from vitrify.pipeline import grain_sources
+from vitrify import native, pipeline, spec
+from vitrify.io import outputs
+from vitrify.spec import presets
 
 SLICES = os.path.join(presets.shared_data(), "ct-bonded-sand", "slices")
 needs_data = pytest.mark.skipif(not os.path.isdir(SLICES), reason=f"shared data not found at {SLICES} "

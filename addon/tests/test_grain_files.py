@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vitrify import native
-from vitrify.grain_files import GrainFileError, load_grain_mesh
+from vitrify.io.grain_files import GrainFileError, load_grain_mesh
 
 # The shared real data lives beside the project (../shared/data, its README); a
 # checkout without it cannot run the sweep, and says so rather than passing.

@@ -8,8 +8,9 @@ import os
 import numpy as np
 import pytest
 
-from vitrify import grain_sources, native, pipeline, spec
-from vitrify.plyio import ply_bytes
+from vitrify.pipeline import grain_sources
+from vitrify import native, pipeline, spec
+from vitrify.io.ply import ply_bytes
 from vitrify.spec import SpecError
 
 

@@ -4,7 +4,7 @@ touching pair split, and the statistics on a synthetic image with known answers.
 import numpy as np
 import pytest
 
-from vitrify import image_analysis as ia
+from vitrify.analysis import images as ia
 
 DISKS = [((40, 40), 15), ((40, 150), 15), ((150, 40), 15), ((110, 110), 12),
          ((160, 130), 16), ((160, 160), 16)]  # the last two overlap: a touching pair

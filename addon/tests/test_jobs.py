@@ -5,7 +5,8 @@ import time
 
 import pytest
 
-from vitrify import jobs, native, spec
+from vitrify.pipeline import jobs
+from vitrify import native, spec
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +75,7 @@ def test_errors_reach_the_caller(small_spec):
 def test_cancel_after_the_native_stages_still_cancels(small_spec, tmp_path, monkeypatch):
     """A cancel while the files are written (no progress callback there) is honoured:
     no scene data, a Cancelled error."""
-    from vitrify import outputs
+    from vitrify.io import outputs
 
     job = jobs.Job(small_spec, str(tmp_path / "out"))
     real = outputs.write_outputs

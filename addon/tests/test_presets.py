@@ -1,6 +1,7 @@
 import pytest
 
-from vitrify import presets, spec
+from vitrify.spec import presets
+from vitrify import spec
 
 
 def test_presets_validate_and_the_first_is_the_default():

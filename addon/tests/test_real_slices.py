@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from vitrify import presets
+from vitrify.spec import presets
 
 SLICES = os.path.join(presets.shared_data(), "ct-bonded-sand", "slices")
 pytestmark = pytest.mark.skipif(not os.path.isdir(SLICES), reason=f"shared data not found at {SLICES} "

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from conftest import SMALL_SPEC, run_cli
-from vitrify import scene_data
+from vitrify.pipeline import scene_data
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_incomplete_directory_is_a_clear_error(tmp_path, small_dir):
 
 
 def test_vtu_reader_refuses_other_files(tmp_path):
-    from vitrify.vtu import read_vtu
+    from vitrify.io.vtu import read_vtu
 
     p = tmp_path / "x.vtu"
     p.write_text('<?xml version="1.0"?><VTKFile type="UnstructuredGrid"></VTKFile>')

@@ -4,7 +4,8 @@ oriented surfaces; enclosed volumes and cap areas of box-shaped regions."""
 import numpy as np
 import pytest
 
-from vitrify import native, section
+from vitrify import native
+from vitrify.analysis import plane_cut as section
 
 
 def grid_mesh(n=6, size=6.0):

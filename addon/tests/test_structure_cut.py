@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 
 from conftest import run_cli
-from vitrify import structure_cut as sc
-from vitrify.section import SectionError, tet_regions
-from vitrify.vtu import read_vtu
+from vitrify.analysis import sections as sc
+from vitrify.analysis.plane_cut import SectionError, tet_regions
+from vitrify.io.vtu import read_vtu
 
 
 def kuhn_grid(n):

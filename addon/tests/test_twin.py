@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from vitrify import twin
+from vitrify.analysis import twin
 from vitrify.native import load
-from vitrify.structure_cut import over_sections
+from vitrify.analysis.sections import over_sections
 
 R = 5          # sphere radius, voxels
 PITCH = 16     # lattice spacing, voxels
@@ -74,7 +74,7 @@ def test_weights_count_the_placements_at_which_segment_keeps_a_grain():
     # across a box-shaped specimen (air around it in x and y, none in z), counting the
     # positions at which the segmentation keeps it. Along every axis the count must
     # be the W - h + 1 of the weight, W the specimen's extent less the margin.
-    from vitrify import segment
+    from vitrify.ct import segment
 
     shape, lo, hi, r = (30, 40, 40), 5, 35, 3  # the ball's extent is 2r + 1 = 7
     kept = []
@@ -147,7 +147,7 @@ def test_twin_spec_matches_fractions_and_mean_grain_volume():
     assert spec["grains"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["grain"], abs=1e-4)
     assert spec["bond"]["volume_fraction"] == pytest.approx(e["volume_fractions"]["bond"], abs=1e-4)
     assert spec["grains"]["size_spread"] == 0.2 and spec["grains"]["count"] == 120
-    from vitrify.pipeline import grain_params
+    from vitrify.pipeline.params import grain_params
 
     grains = native.make_grains(grain_params(spec, native), spec["seed"])
     # size_um is written to 6 digits: the mean volume matches to 3 x 5e-6.

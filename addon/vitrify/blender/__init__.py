@@ -26,7 +26,7 @@ def _check_native() -> str:
         nat = native.load()
     except native.NativeModuleError as exc:
         return str(exc)
-    from ..pipeline import tetgen_worker
+    from ..pipeline.params import tetgen_worker
 
     worker = tetgen_worker(nat)
     if not os.path.exists(worker):

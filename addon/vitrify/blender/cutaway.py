@@ -9,7 +9,7 @@ import json
 import bpy
 import numpy as np
 
-from .. import section
+from ..analysis import plane_cut as section
 from . import materials
 from .scene import mesh_object, remove_data
 

@@ -122,7 +122,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
 
     def _start(self, context):
         global _job
-        from ..jobs import Job
+        from ..pipeline.jobs import Job
         from ..spec import SpecError
         from .props import spec_from_props
 
@@ -238,7 +238,7 @@ def forget_all() -> None:
 
 def element_data(coll):
     """The scene data of an element: from this session, or read from its directory."""
-    from ..scene_data import from_directory
+    from ..pipeline.scene_data import from_directory
 
     data = _data.get(coll.get("vitrify_uid", ""))
     if data is None:
@@ -274,7 +274,7 @@ class VITRIFY_OT_cut(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from ..section import SectionError
+        from ..analysis.plane_cut import SectionError
         from .cutaway import make_cutaway
 
         coll = _element_or_report(self, context)
@@ -303,8 +303,8 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
         import os
         import tempfile
 
-        from .. import structure_cut as sc
-        from ..section import SectionError
+        from ..analysis import sections as sc
+        from ..analysis.plane_cut import SectionError
 
         coll = _element_or_report(self, context)
         if coll is None:
@@ -420,6 +420,7 @@ class VITRIFY_OT_save_spec(bpy.types.Operator):
     bl_label = "Save"
 
     def execute(self, context):
+        from ..io.staging import write_atomic
         from ..spec import SpecError, to_toml
         from .props import spec_from_props
 
@@ -429,11 +430,7 @@ class VITRIFY_OT_save_spec(bpy.types.Operator):
             self.report({"ERROR"}, "Vitrify: choose a spec file first")
             return {"CANCELLED"}
         try:
-            text = to_toml(spec_from_props(s))
-            tmp = path + ".partial"
-            with open(tmp, "w", encoding="utf-8") as fh:
-                fh.write(text)
-            os.replace(tmp, path)
+            write_atomic(path, to_toml(spec_from_props(s)))
         except (SpecError, OSError) as exc:
             self.report({"ERROR"}, f"Vitrify: {exc}")
             return {"CANCELLED"}
@@ -451,8 +448,8 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
     limit: bpy.props.IntProperty(name="At most", default=25, min=1, max=400)
 
     def execute(self, context):
-        from ..grain_files import GrainFileError
-        from ..grain_sources import preview
+        from ..io.grain_files import GrainFileError
+        from ..pipeline.grain_sources import preview
         from ..spec import SpecError
         from .props import spec_from_props
         from .scene import mesh_object

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import bpy
 
-from .. import presets
+from ..spec import presets
 from ..spec import SpecError, fields, validate
 
 PREFIX = "s_"  # property names: s_grains__count for grains.count

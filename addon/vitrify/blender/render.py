@@ -14,6 +14,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
+from ..io.staging import atomic_path
 from . import materials
 from .cutaway import cutaway_of
 
@@ -157,13 +158,9 @@ def _section_info(coll):
 
 
 def _render(scene, coll, path):
-    tmp = path + ".partial.png"
-    scene.render.filepath = tmp
-    with _only(scene, coll):
+    with atomic_path(path) as tmp, _only(scene, coll):
+        scene.render.filepath = tmp
         bpy.ops.render.render(write_still=True)
-    if not os.path.exists(tmp):
-        raise RuntimeError(f"Blender did not write {tmp}")
-    os.replace(tmp, path)
 
 
 def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,

@@ -18,8 +18,9 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 
 import bpy  # noqa: E402
 
-from vitrify import scene_data  # noqa: E402
+from vitrify.pipeline import scene_data  # noqa: E402
 from vitrify.blender import cutaway, render, scene  # noqa: E402
+from vitrify.io.staging import atomic_path  # noqa: E402
 
 
 def main(argv):
@@ -51,10 +52,8 @@ def main(argv):
     times["section.png"] = render.render_section(coll, os.path.join(a.dir, "section.png"), a.engine,
                                                  tuple(a.resolution), a.samples)
     t = time.perf_counter()
-    blend = os.path.join(a.dir, "element.blend")
-    tmp = os.path.join(a.dir, ".element.partial.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=tmp, check_existing=False, compress=True, copy=True)
-    os.replace(tmp, blend)
+    with atomic_path(os.path.join(a.dir, "element.blend")) as tmp:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, check_existing=False, compress=True, copy=True)
     times["save"] = time.perf_counter() - t
     print("vitrify-render: " + json.dumps(times), flush=True)
 

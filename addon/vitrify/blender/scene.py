@@ -59,7 +59,7 @@ def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
 
 def visible_bond(data):
     """The bond cells' boundary minus the faces against grain cells."""
-    from .. import section
+    from ..analysis import plane_cut as section
 
     t = data.tets
     b = section.boundary(t.points, t.tets, t.neighbours, t.region, t.bridge_id, section.REGION_BOND)

@@ -20,8 +20,8 @@ import json
 import os
 from typing import Callable
 
-from .grain_files import SUFFIXES, GrainFileError, load_grain_mesh
-from .spec import SpecError
+from ..io.grain_files import SUFFIXES, GrainFileError, load_grain_mesh
+from ..spec import SpecError
 
 ProgressFn = Callable[[str, float], bool]
 
@@ -44,7 +44,7 @@ def library_files(meshes) -> list[str]:
             except (OSError, ValueError, KeyError, TypeError) as exc:
                 raise SpecError("grains.meshes", f"{index}: not a grain library index ({exc})") from None
         else:
-            from .volume import _natural
+            from ..ct.volume import _natural
 
             files = [os.path.join(meshes, f) for f in sorted(os.listdir(meshes), key=_natural)
                      if os.path.splitext(f)[1].lower() in SUFFIXES]
@@ -100,7 +100,7 @@ def ct_library(ct: dict, progress: ProgressFn | None = None, extract: bool = Tru
     """The grain library of a CT volume: reused when its index records the same
     extraction, else extracted (read, segment, surfaces) and written. Returns the
     folder and a summary (counts per step, whether it was reused)."""
-    from . import grain_library, segment, volume
+    from ..ct import grain_library, segment, volume
 
     opts = extraction_options(ct)
     folder = library_folder(ct)
@@ -116,7 +116,7 @@ def ct_library(ct: dict, progress: ProgressFn | None = None, extract: bool = Tru
 
     def report(stage, f):
         if progress is not None and progress(stage, f) is False:
-            from .native import load
+            from ..native import load
 
             raise load().Cancelled("cancelled by the caller")
 
@@ -187,7 +187,7 @@ def preview(spec: dict, native, limit: int = 25) -> list[dict]:
     s = copy.deepcopy(spec)
     s["grains"]["count"] = min(s["grains"]["count"], limit)
     if s["grains"]["source"] == "convex":
-        from .pipeline import grain_params
+        from .params import grain_params
 
         grains, files = native.make_grains(grain_params(s, native), s["seed"]), None
     else:

@@ -16,8 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 
-class VolumeError(ValueError):
+
+class VolumeError(InputError):
     """A volume that cannot be read; the message names the path and the reason."""
 
 

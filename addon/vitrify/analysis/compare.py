@@ -15,6 +15,9 @@ import os
 
 import numpy as np
 
+from ..errors import InputError
+from ..io.staging import write_atomic
+
 DISTRIBUTIONS = [("equivalent_diameter_um", "equivalent diameter of grain sections (µm)"),
                  ("section_area_um2", "grain section area (µm²)"),
                  ("nearest_neighbour_um", "nearest-neighbour distance of section centroids (µm)"),
@@ -22,7 +25,7 @@ DISTRIBUTIONS = [("equivalent_diameter_um", "equivalent diameter of grain sectio
                  ("bond_contacts", "bond contacts per grain section")]
 
 
-class CompareError(ValueError):
+class CompareError(InputError):
     """An input that is not a statistics file of the expected kind."""
 
 
@@ -81,7 +84,7 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
     for old in (report, numbers_path):
         if os.path.exists(old):
             os.remove(old)
-    from .structure_cut import over_sections
+    from .sections import over_sections
 
     ms, rs = over_sections(model), over_sections(real)
     # Measured alike? Pixel size and detection limit shape the small sections, so a
@@ -151,7 +154,5 @@ difference of the two empirical distribution functions (0 identical, 1 disjoint)
 """
     # The plots and the numbers first, the report last: a report on disk is complete.
     for path, text in ((numbers_path, json.dumps(numbers, indent=1) + "\n"), (report, page)):
-        with open(path + ".partial", "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(path + ".partial", path)
+        write_atomic(path, text)
     return numbers

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .section import tet_regions
+from ..analysis.plane_cut import tet_regions
 
 
 @dataclass
@@ -74,8 +74,8 @@ def tet_neighbours(tets: np.ndarray) -> np.ndarray:
 
 
 def from_result(result) -> SceneData:
-    from .meshes import element_arrays
-    from .native import load
+    from ..io.element_arrays import element_arrays
+    from ..native import load
 
     nat = load()
     a = element_arrays(result.element)
@@ -98,8 +98,8 @@ FILES = ("report.json", "grains.json", "grains.ply", "bridges.ply", "bond.ply", 
 def from_directory(path: str) -> SceneData:
     """Read a complete ``vitrify generate`` output directory. A directory without
     ``report.json`` is not a complete run (outputs.py writes it last)."""
-    from .plyio import read_ply
-    from .vtu import read_vtu
+    from ..io.ply import read_ply
+    from ..io.vtu import read_vtu
 
     if not os.path.isdir(path):
         raise FileNotFoundError(f"{path}: no such directory (run 'vitrify generate -o {path}' first)")

@@ -54,8 +54,8 @@ class Job:
 
     def _run(self) -> None:
         from . import scene_data
-        from .outputs import write_outputs
-        from .pipeline import run
+        from ..io.outputs import write_outputs
+        from .run import run
 
         try:
             result = run(self.spec, progress=self._progress, threads=self.threads)
@@ -85,6 +85,6 @@ class Job:
 
 
 def _cancelled():
-    from .native import load
+    from ..native import load
 
     return load().Cancelled("cancelled by the caller")

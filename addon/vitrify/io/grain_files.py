@@ -16,10 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+
 SUFFIXES = (".stl", ".obj", ".ply")
 
 
-class GrainFileError(ValueError):
+class GrainFileError(InputError):
     """A grain file that cannot be read or is not a valid grain; ``reasons`` lists why."""
 
     def __init__(self, path: str, reasons: list[str]):
@@ -195,7 +197,7 @@ def _summarised(errors: list[str]) -> list[str]:
 
 def load_grain_mesh(path: str, max_hole_edges: int = 8) -> GrainMesh:
     """Read, repair and check one grain file; GrainFileError if it is not a grain."""
-    from .native import load
+    from ..native import load
 
     if not os.path.isfile(path):
         _fail(path, "no such file")

@@ -27,9 +27,9 @@ import math
 
 import numpy as np
 
-from .image_analysis import ImageError, inner_square, phase_thresholds, phases, specimen_of
-from .section import REGION_GRAIN
-from .structure_cut import SectionImage, section_statistics
+from .images import ImageError, inner_square, phase_thresholds, phases, specimen_of
+from .plane_cut import REGION_GRAIN
+from .sections import SectionImage, section_statistics
 
 
 class TwinError(ImageError):
@@ -54,7 +54,7 @@ def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: s
     "_window", for ``volume_sections``."""
     from scipy import ndimage
 
-    from . import segment
+    from ..ct import segment
 
     if not voxel_um > 0:
         raise TwinError(f"voxel size: must be > 0 um, got {voxel_um}")
@@ -176,8 +176,8 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
     The nominal size that gives the measured mean volume is found by making the
     grains once at 100 um and scaling by the cube root of the volume ratio (volume
     scales with size cubed for a fixed seed and shapes)."""
-    from .pipeline import grain_params
-    from .spec import validate
+    from ..pipeline.params import grain_params
+    from ..spec import validate
 
     f = est["volume_fractions"]
     g = est["grains"]
@@ -201,7 +201,7 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
         spec["grains"].update({"source": "ct", "ct": {"volume": ct_volume, "voxel_size_um": est["voxel_size_um"],
                                                       "library": ct_library}})
         s = validate(spec)
-        from .grain_sources import library_grains
+        from ..pipeline.grain_sources import library_grains
 
         grains, _ = library_grains(s, native, extract=True)
     v100 = float(np.mean([gr.volume for gr in grains]))
@@ -214,3 +214,49 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
     # wider gap moves the gap distribution away from the real one (docs/twin.md).
     spec["mesh"] = {"max_tet_volume_um3": float(f"{155.0 * (size / 91.0) ** 3:.6g}")}
     return validate(copy.deepcopy(spec))
+
+
+TWIN_FILES = ("estimate.json", "sizes.png", "real_3d_labels.json", "convex.toml", "ct.toml")
+
+
+def write_twin(out_dir: str, est: dict, labels_doc: dict, specs: dict[str, dict]) -> None:
+    """Write a twin's files into ``out_dir`` as one staged set, estimate.json last; the
+    files of an older twin that this one does not rewrite (the spec of a grain source
+    not asked for now) go too, so every file beside estimate.json is of this run."""
+    from ..io.staging import StagedSet
+    from ..spec import to_toml
+
+    with StagedSet(out_dir, "estimate.json", replaces=TWIN_FILES) as staged:
+        size_plot(est, staged.path("sizes.png"))
+        staged.write_json("real_3d_labels.json", labels_doc)
+        for source, sp in specs.items():
+            staged.write_text(f"{source}.toml", to_toml(sp))
+        staged.write_json("estimate.json", est)
+        staged.commit()
+
+
+def size_plot(est: dict, path: str) -> None:
+    """Histogram of the grains' volume-equivalent diameters, plain and minus-sampling
+    weighted, with the weighted mean."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = est["grains"]
+    d = np.asarray(g["equivalent_diameter_um"], float)
+    w = np.array([np.nan if x is None else x for x in g["weights"]], float)
+    ok = np.isfinite(w)
+    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
+    bins = np.histogram_bin_edges(d, bins=30)
+    ax.hist(d, bins=bins, density=True, alpha=0.5, color="#999999", label=f"grains wholly inside (n = {len(d)})")
+    ax.hist(d[ok], bins=bins, weights=w[ok], density=True, histtype="step", lw=2, color="#3a7ec0",
+            label="minus-sampling weighted")
+    ax.axvline(g["mean_equivalent_diameter_um"], color="#3a7ec0", ls="--", lw=1)
+    ax.set_xlabel("volume-equivalent diameter (µm)")
+    ax.set_ylabel("density (number)")
+    ax.set_title(f"grain sizes at {est['voxel_size_um']:g} µm voxels")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

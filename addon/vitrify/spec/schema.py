@@ -16,8 +16,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..errors import InputError
 
-class SpecError(ValueError):
+
+class SpecError(InputError):
     """Invalid specification. ``key`` is the dotted path of the offending key."""
 
     def __init__(self, key: str, message: str):
@@ -163,7 +165,7 @@ def _num(x: float) -> str:
     return str(x) if isinstance(x, int) else f"{x:g}"
 
 
-def _describe_range(f: Field) -> str:
+def describe_range(f: Field) -> str:
     lo = "" if f.minimum is None else (f"> {_num(f.minimum)}" if f.exclusive_minimum else f">= {_num(f.minimum)}")
     hi = "" if f.maximum is None else (f"< {_num(f.maximum)}" if f.exclusive_maximum else f"<= {_num(f.maximum)}")
     return " and ".join(p for p in (lo, hi) if p)
@@ -189,7 +191,7 @@ def _number(key: str, f: Field, v: Any) -> float:
         raise SpecError(key, f"expected a number, got {_type_name(v)} {v!r}")
     x = float(v)
     if not _in_range(f, x):
-        raise SpecError(key, f"must be {_describe_range(f)} (got {v!r})")
+        raise SpecError(key, f"must be {describe_range(f)} (got {v!r})")
     return x
 
 
@@ -202,7 +204,7 @@ def _check(key: str, f: Field, v: Any) -> Any:
         if isinstance(v, bool) or not isinstance(v, int):
             raise SpecError(key, f"expected an integer, got {_type_name(v)} {v!r}")
         if not _in_range(f, v):
-            raise SpecError(key, f"must be {_describe_range(f)} (got {v!r})")
+            raise SpecError(key, f"must be {describe_range(f)} (got {v!r})")
         return v
     if f.kind == "float":
         return _number(key, f, v)
@@ -355,7 +357,7 @@ def resolve_paths(spec: dict, base: str) -> dict:
     return spec
 
 
-def _toml_value(v: Any) -> str:
+def toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -365,7 +367,7 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
@@ -379,7 +381,7 @@ def to_toml(spec: dict, comments: bool = True) -> str:
         if table and scalars:
             lines.append(f"\n[{table}]")
         for key, f in scalars:
-            line = f"{key} = {_toml_value(values[key])}"
+            line = f"{key} = {toml_value(values[key])}"
             if comments:
                 unit = f" [{f.unit}]" if f.unit else ""
                 line = f"{line:<33} # {f.doc}{unit}"

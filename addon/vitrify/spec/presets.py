@@ -44,14 +44,14 @@ def shared_data() -> str:
     given = os.environ.get("VITRIFY_SHARED_DATA")
     if given:
         return os.path.abspath(os.path.expanduser(given))
-    project = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
+    project = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__)))))
     return os.path.normpath(os.path.join(project, "..", "shared", "data"))
 
 
 def preset(name: str) -> dict:
     """The complete, validated spec of a preset, its paths made absolute against
     ``shared_data()``."""
-    from .spec import resolve_paths, validate
+    from . import resolve_paths, validate
 
     if name not in PRESETS:
         raise KeyError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}")

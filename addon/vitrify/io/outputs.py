@@ -1,22 +1,19 @@
 """Writes a run's files (grains.ply, grains.json, element.vtu, bridges.ply, bond.ply,
-report.json). Everything is first
-written to a staging directory inside
-the output directory and then moved into place; ``report.json`` is removed first and
-moved last, so a directory with a ``report.json`` always holds a complete, consistent
-set of outputs, and a failed run leaves the previous outputs untouched.
+report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
+first and moved in last, so a directory with a ``report.json`` always holds a
+complete, consistent set of outputs, and a failed run leaves the previous outputs
+untouched.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 import time
 
-from . import __version__
-from .meshes import element_arrays
-from .plyio import ply_bytes
+from .. import __version__
+from .element_arrays import element_arrays
+from .ply import ply_bytes
+from .staging import StagedSet
 from .vtu import vtu_bytes
 
 REPORT = "report.json"
@@ -47,7 +44,7 @@ def element_vtu(result) -> bytes:
 
 def bridges_ply(result) -> bytes:
     """Every bridge's surface of revolution (eqs. 15-16) with its per-face bridge_id."""
-    from .native import load
+    from ..native import load
 
     v, t, ids = load().bridge_surfaces(result.bond.bridges, 30)
     return ply_bytes(v, t, {"bridge_id": ids}, f"Vitrify {__version__}: bond bridge surfaces in micrometres")
@@ -55,7 +52,7 @@ def bridges_ply(result) -> bytes:
 
 def bond_ply(result) -> bytes:
     """The boundary of the bond cells, oriented out of the bond, per-face bridge_id."""
-    from .native import load
+    from ..native import load
 
     v, t, ids = load().bond_surface(result.mesh, result.bond.cell_bridge)
     return ply_bytes(v, t, {"bridge_id": ids}, f"Vitrify {__version__}: surface of the bond cells in micrometres")
@@ -88,35 +85,17 @@ def grains_json(result) -> dict:
 
 
 def write_outputs(result, out_dir: str) -> dict[str, str]:
-    """Write grains.ply and report.json for a pipeline Result; returns their paths."""
+    """Write a pipeline Result's files into ``out_dir``, ``report.json`` last
+    (``staging.StagedSet``); returns their paths."""
     t0 = time.perf_counter()
-    os.makedirs(out_dir, exist_ok=True)
-    staging = tempfile.mkdtemp(prefix=".vitrify-partial-", dir=out_dir)
-    try:
-        files = {
-            "grains.ply": element_grains_ply(result.element),
-            "grains.json": (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"),
-            "element.vtu": element_vtu(result),
-            "bridges.ply": bridges_ply(result),
-            "bond.ply": bond_ply(result),
-        }
-        for name, data in files.items():
-            with open(os.path.join(staging, name), "wb") as fh:
-                fh.write(data)
+    with StagedSet(out_dir, REPORT) as staged:
+        staged.write_bytes("grains.ply", element_grains_ply(result.element))
+        staged.write_bytes("grains.json", (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"))
+        staged.write_bytes("element.vtu", element_vtu(result))
+        staged.write_bytes("bridges.ply", bridges_ply(result))
+        staged.write_bytes("bond.ply", bond_ply(result))
         report = result.report()
         report["timings_s"]["write"] = time.perf_counter() - t0
         report["timings_s"]["total"] = sum(v for k, v in report["timings_s"].items() if "." not in k and k != "total")
-        with open(os.path.join(staging, REPORT), "w", encoding="utf-8") as fh:
-            json.dump(report, fh, indent=2)
-            fh.write("\n")
-        # Commit: invalidate the old set, move the new files, mark complete last.
-        final = os.path.join(out_dir, REPORT)
-        if os.path.exists(final):
-            os.remove(final)
-        paths = {}
-        for name in list(files) + [REPORT]:
-            os.replace(os.path.join(staging, name), os.path.join(out_dir, name))
-            paths[name] = os.path.join(out_dir, name)
-        return paths
-    finally:
-        shutil.rmtree(staging)
+        staged.write_json(REPORT, report, indent=2)
+        return staged.commit()

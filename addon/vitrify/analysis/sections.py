@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .section import AXES, REGION_BOND, REGION_GRAIN, REGION_PORE, SectionError, _plane
+from .plane_cut import AXES, REGION_BOND, REGION_GRAIN, REGION_PORE, SectionError, plane_off_vertices
 
 # The label image's grey values: grains grey, bond black, pores white (as the paper's
 # structure cuts and `vitrify render`'s section.png).
@@ -61,7 +61,7 @@ def section_image(points: np.ndarray, tets: np.ndarray, region: np.ndarray, grai
         raise SectionError(f"section.pixel_um: must be > 0, got {pixel_um!r}")
     points = np.asarray(points, np.float64)
     tets = np.asarray(tets, np.int64)
-    c = _plane(points, axis, float(position))
+    c = plane_off_vertices(points, axis, float(position))
     u_ax, v_ax = [k for k in range(3) if k != axis]
     lo, hi = points.min(axis=0), points.max(axis=0)
     cols = int(np.floor((hi[u_ax] - lo[u_ax]) / pixel_um))
@@ -71,7 +71,7 @@ def section_image(points: np.ndarray, tets: np.ndarray, region: np.ndarray, grai
     if rows * cols > 64_000_000:
         raise SectionError(f"section.pixel_um: {pixel_um:g} um gives {rows} x {cols} pixels, more than 64 million")
 
-    above = points[:, axis] > c  # no point lies on the plane (_plane)
+    above = points[:, axis] > c  # no point lies on the plane (plane_off_vertices)
     n_above = above[tets].sum(axis=1)
     crossing = np.nonzero((n_above > 0) & (n_above < 4))[0]
     # The six edges of each crossing tet; those with ends on both sides are cut.
@@ -331,3 +331,42 @@ def over_sections(rows: list[dict]) -> dict:
         if s is not None:
             out[key] = s
     return out
+
+
+SECTIONS_DEFINITION = (
+    "pixels take the label of the tetrahedron section their centre lies in; by the Delesse principle the mean "
+    "area fractions estimate the volume fractions; ci95: mean +- 1.96 standard errors over the sections (normal "
+    "approximation; for the distributions the pooled mean with the sections as clusters, docs/sections.md)")
+
+
+def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: list[tuple[int, float]],
+                   pixel_um: float, min_area_um2: float = 0.0) -> dict:
+    """Cut the element by each plane (axis, position) and write, per plane,
+    section_NN.png (grey labels) and section_NN_ids.png (16-bit grain id + 1), and
+    last sections.json (the statistics per plane and over all planes), as one staged
+    set in folder ``out``; returns the sections.json document."""
+    from PIL import Image
+
+    from ..errors import InputError
+    from ..io.staging import StagedSet
+
+    if int(np.max(grain_id, initial=-1)) >= 65535:
+        raise InputError("grain ids above 65534 do not fit the 16-bit id images")
+    with StagedSet(out, "sections.json") as staged:
+        rows = []
+        for k, (axis, pos) in enumerate(planes):
+            im = section_image(points, tets, region, grain_id, axis, pos, pixel_um, bridge_id)
+            name = f"section_{k:02d}"
+            Image.fromarray(im.grey()).save(staged.path(name + ".png"))
+            Image.fromarray((im.grain + 1).astype(np.uint16)).save(staged.path(name + "_ids.png"))
+            rows.append({"image": name + ".png", "ids": name + "_ids.png", "axis": "xyz"[axis],
+                         "position_um": im.position, "pixel_um": im.pixel_um,
+                         "pixels": [int(im.region.shape[0]), int(im.region.shape[1])],
+                         "area_fractions": im.area_fractions(),
+                         "statistics": {k: v for k, v in section_statistics(im, min_area_um2).items()
+                                        if k != "area_fractions"}})
+        summary = over_sections([dict(r["statistics"], area_fractions=r["area_fractions"]) for r in rows])
+        doc = {"sections": rows, **summary, "definition": SECTIONS_DEFINITION}
+        staged.write_json("sections.json", doc, indent=2)
+        staged.commit()
+    return doc

@@ -45,7 +45,7 @@ def grain_surface(mask: np.ndarray, voxel_size_um: float, target_faces: int = 10
     from scipy import ndimage
     from skimage.measure import marching_cubes
 
-    from .native import load
+    from ..native import load
 
     nat = load()
     padded = np.pad(mask.astype(np.float32), 2)
@@ -123,7 +123,7 @@ def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 
     listed in ``rejected`` as (label, reason); without that list it is an error."""
     from scipy import ndimage
 
-    from .native import load
+    from ..native import load
 
     nat = load()
     n = int(labels.max())
@@ -159,8 +159,9 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
     import shutil
     import tempfile
 
-    from .native import load
-    from .plyio import ply_bytes
+    from ..io.ply import ply_bytes
+    from ..io.staging import STAGING_PREFIX, replace_folder
+    from ..native import load
 
     nat = load()
     if os.path.exists(folder):
@@ -172,7 +173,7 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
             raise FileExistsError(f"{folder}: exists and is not a grain library; choose a new folder")
     parent = os.path.dirname(os.path.abspath(folder))
     os.makedirs(parent, exist_ok=True)
-    staging = tempfile.mkdtemp(prefix=".grain-library-", dir=parent)
+    staging = tempfile.mkdtemp(prefix=STAGING_PREFIX + "library-", dir=parent)
     try:
         index = []
         for g in grains:
@@ -192,13 +193,7 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
         with open(os.path.join(staging, "index.json"), "w", encoding="utf-8") as fh:
             json.dump({"source": source, "voxel_size_um": voxel_size_um, **(extra or {}), "grains": index}, fh,
                       indent=1)
-        old = None
-        if os.path.exists(folder):
-            old = tempfile.mkdtemp(prefix=".grain-library-old-", dir=parent)
-            os.replace(folder, os.path.join(old, "library"))
-        os.replace(staging, folder)
-        if old is not None:
-            shutil.rmtree(old)
+        replace_folder(staging, folder)
     except BaseException:
         if os.path.isdir(staging):
             shutil.rmtree(staging)

@@ -18,11 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
+
 REGION_PORE, REGION_GRAIN, REGION_BOND = 0, 1, 2
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
-class SectionError(ValueError):
+class SectionError(InputError):
     """An invalid section plane (names the field and what is allowed)."""
 
 
@@ -61,7 +63,10 @@ def tet_regions(grain_id: np.ndarray, bridge_id: np.ndarray) -> np.ndarray:
     return np.where(grain_id >= 0, REGION_GRAIN, np.where(bridge_id >= 0, REGION_BOND, REGION_PORE)).astype(np.int32)
 
 
-def _plane(points: np.ndarray, axis: int, position: float) -> float:
+def plane_off_vertices(points: np.ndarray, axis: int, position: float) -> float:
+    """The plane position to cut at: ``position`` (inside the element, else
+    SectionError), moved by at most a few 1e-9 of the element's span until no mesh
+    point lies on it, so every tetrahedron is on one side or properly crossed."""
     lo, hi = points[:, axis].min(), points[:, axis].max()
     if not lo < position < hi:
         raise SectionError(f"section.position: must lie inside the element along {'xyz'[axis]} "
@@ -114,11 +119,11 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
     neighbours = np.asarray(neighbours, dtype=np.int64)
     region = np.asarray(region, dtype=np.int32)
     label = np.asarray(label, dtype=np.int32)
-    c = _plane(points, axis, float(position))
+    c = plane_off_vertices(points, axis, float(position))
     f = points[:, axis] - c
     if not keep_positive:
         f = -f
-    pos = f > 0  # kept side; no point lies on the plane (_plane)
+    pos = f > 0  # kept side; no point lies on the plane (plane_off_vertices)
 
     in_regions = np.isin(region, regions)
     n_pos = pos[tets].sum(axis=1)

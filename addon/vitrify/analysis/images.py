@@ -19,11 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .section import REGION_BOND, REGION_GRAIN, REGION_PORE
-from .structure_cut import SectionImage, section_statistics
+from ..errors import InputError
+from .plane_cut import REGION_BOND, REGION_GRAIN, REGION_PORE
+from .sections import SectionImage, section_statistics
 
 
-class ImageError(ValueError):
+class ImageError(InputError):
     """An image that cannot be analysed (names the file or option and why)."""
 
 
@@ -67,7 +68,7 @@ def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
     for CT volumes (`segment.split_touching`)."""
     from scipy import ndimage
 
-    from .segment import split_touching
+    from ..ct.segment import split_touching
 
     labels, n = ndimage.label(grain)
     if n == 0:
@@ -78,7 +79,7 @@ def split_grains(grain: np.ndarray, h_pixels: float) -> np.ndarray:
 def specimen_of(grey: np.ndarray, specimen_mask: str) -> np.ndarray:
     """The specimen mask of an image (2D) or volume (3D): 'auto' as for CT volumes
     (`segment.specimen`), or 'none' (everything)."""
-    from .segment import specimen
+    from ..ct.segment import specimen
 
     if specimen_mask == "auto":
         mask = specimen(grey[None])[0] if grey.ndim == 2 else specimen(grey)

@@ -1,0 +1,68 @@
+"""The ``vitrify`` command: one module per subcommand, each with its arguments
+(``add_parser``) and its run function (``run``).
+
+Exit status: 0 on success, 2 on invalid input (any ``InputError``: a bad spec, option
+or file, an unreachable fraction), 1 on any other failure, 130 when interrupted.
+Errors are one line on stderr, without a traceback (``--debug`` shows it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from ..errors import InputError
+from . import analyze_image, check_mesh, compare, generate, render, section, spec, twin
+from .common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_INVALID, Parser
+
+# In the order of `vitrify --help`.
+COMMANDS = {"generate": generate, "render": render, "section": section, "analyze-image": analyze_image,
+            "compare": compare, "twin": twin, "check-mesh": check_mesh, "spec": spec}
+
+
+def parser() -> argparse.ArgumentParser:
+    p = Parser(
+        prog="vitrify",
+        description="Model volumetric structure elements of vitrified CBN grinding wheels "
+                    "(grains, packing, box cut, tetrahedral mesh, bond bridges) and render figures of them. "
+                    "Lengths are in micrometres.")
+    p.add_argument("--version", action="version", version=f"vitrify {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    # Also accepted after the command; SUPPRESS keeps it from resetting the value
+    # given before the command.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for module in COMMANDS.values():
+        module.add_parser(sub, [common])
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ..native import NativeModuleError
+
+    args = parser().parse_args(argv)
+    if args.command is None:
+        parser().print_help(sys.stderr)
+        return EXIT_INVALID
+    try:
+        return COMMANDS[args.command].run(args)
+    except InputError as exc:
+        return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
+    except NativeModuleError as exc:
+        return _fail(args, str(exc), EXIT_FAILURE)
+    except KeyboardInterrupt:
+        return _fail(args, "interrupted", EXIT_INTERRUPTED)
+    except Exception as exc:  # an internal failure: report it, exit 1
+        return _fail(args, f"error: {type(exc).__name__}: {exc}", EXIT_FAILURE)
+
+
+def _fail(args, message: str, code: int) -> int:
+    if getattr(args, "debug", False):
+        import traceback
+
+        traceback.print_exc()
+    print(f"vitrify: {message}", file=sys.stderr)
+    return code

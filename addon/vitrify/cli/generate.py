@@ -1,0 +1,50 @@
+"""``vitrify generate``: a structure element from a spec, its files written."""
+
+from __future__ import annotations
+
+import sys
+
+from ..errors import InputError
+from .common import EXIT_OK, Progress, check_output_dir, load_spec, preset_names
+
+HELP = "generate a structure element"
+
+
+def add_parser(sub, parents) -> None:
+    g = sub.add_parser(
+        "generate", parents=parents, help=HELP,
+        description="Generate a structure element from SPEC (TOML; the paper's first element, "
+                    "Fig. 16 left, when omitted) and write DIR/element.vtu, DIR/grains.ply, "
+                    "DIR/bridges.ply, DIR/bond.ply, DIR/grains.json (every grain and its pose) and "
+                    "DIR/report.json. "
+                    "DIR/report.json is written last: its presence marks a complete run.")
+    g.add_argument("spec", nargs="?", metavar="SPEC.toml",
+                   help="specification file (default: the built-in paper case; see 'vitrify spec')")
+    g.add_argument("--preset", metavar="NAME",
+                   help="start from a preset instead of a spec file: " + ", ".join(preset_names()))
+    g.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (created if needed)")
+    g.add_argument("--seed", type=int, metavar="N", help="override the spec's seed")
+    g.add_argument("--threads", type=int, default=0, metavar="N",
+                   help="worker threads (0 = all cores); results do not depend on it")
+    g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+
+def run(args) -> int:
+    from ..io.outputs import write_outputs
+    from ..pipeline.run import run as run_pipeline
+
+    spec = load_spec(args.spec, args.seed, args.preset)
+    if args.threads < 0:
+        raise InputError("--threads must be >= 0")
+    check_output_dir(args.output)
+    result = run_pipeline(spec, progress=Progress(sys.stderr, args.quiet), threads=args.threads)
+    paths = write_outputs(result, args.output)
+    if not args.quiet:
+        r = result.report()
+        print(f"grains: {r['grains_in_box']} of {r['grains_created']} in the element, "
+              f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
+        print(f"bond: {r['bridges']} bridges, bond volume fraction {r['bond_volume_fraction']:.4f} in "
+              f"{len(r['bond_iterations'])} iterations, pores {r['pore_volume_fraction']:.4f}; "
+              f"{r['tetrahedra']} tetrahedra", file=sys.stderr)
+        print(f"wrote {', '.join(paths.values())}", file=sys.stderr)
+    return EXIT_OK

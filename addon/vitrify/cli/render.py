@@ -1,0 +1,85 @@
+"""``vitrify render``: figures of a generated element, made by Blender in the
+background (``blender -b`` runs ``blender/render_main.py``)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+from ..errors import InputError
+from .common import EXIT_OK
+
+HELP = "render figures of a generated element with Blender"
+
+
+def add_parser(sub, parents) -> None:
+    r = sub.add_parser(
+        "render", parents=parents, help=HELP,
+        description="Build the element of DIR (the output of 'vitrify generate') in Blender "
+                    "(blender -b), cut it open and write DIR/cutaway.png (3D), DIR/section.png "
+                    "(2D cut: grains grey, bond black, pores white, scale bar in um) and "
+                    "DIR/element.blend. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
+    r.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
+    r.add_argument("--engine", choices=("cycles", "workbench"), default="cycles",
+                   help="Cycles on the CPU (denoising off) or Workbench (default: cycles)")
+    r.add_argument("--resolution", type=int, nargs=2, default=(1280, 960), metavar=("W", "H"),
+                   help="image size in pixels (default: 1280 960)")
+    r.add_argument("--samples", type=int, default=32, metavar="N", help="Cycles samples (default: 32)")
+    r.add_argument("--axis", choices=("x", "y", "z"), default="y", help="normal of the section plane (default: y)")
+    r.add_argument("--position", type=float, metavar="UM",
+                   help="position of the section plane along the axis, um (default: the middle)")
+    r.add_argument("--keep", choices=("below", "above"), default="below",
+                   help="which side of the plane to keep (default: below)")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+
+def run(args) -> int:
+    from ..pipeline.scene_data import FILES
+
+    w, h = args.resolution
+    if not (16 <= w <= 16384 and 16 <= h <= 16384):
+        raise InputError(f"--resolution: width and height must be in [16, 16384], got {w} {h}")
+    if not 1 <= args.samples <= 65536:
+        raise InputError(f"--samples: must be in [1, 65536], got {args.samples}")
+    if not os.path.isdir(args.dir):
+        raise InputError(f"{args.dir}: no such directory (run 'vitrify generate -o {args.dir}' first)")
+    missing = [f for f in FILES if not os.path.exists(os.path.join(args.dir, f))]
+    if missing:
+        raise InputError(f"{args.dir}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
+    if args.position is not None:
+        with open(os.path.join(args.dir, "report.json"), encoding="utf-8") as fh:
+            size = json.load(fh)["spec"]["element"]["size_um"]
+        size = size if isinstance(size, list) else [size] * 3
+        extent = size["xyz".index(args.axis)]
+        if not 0 < args.position < extent:
+            raise InputError(f"--position: must lie inside the element along {args.axis} (0 < position < "
+                             f"{extent:g} um), got {args.position:g}")
+    blender = os.environ.get("VITRIFY_BLENDER") or shutil.which("blender")
+    if not blender:
+        raise RuntimeError("Blender not found: install it (./setup does) or set VITRIFY_BLENDER")
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    script = os.path.join(package, "blender", "render_main.py")
+    cmd = [blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python", script, "--",
+           os.path.abspath(args.dir), "--engine", args.engine, "--resolution", str(w), str(h),
+           "--samples", str(args.samples), "--axis", args.axis, "--keep", args.keep]
+    if args.position is not None:
+        cmd += ["--position", repr(args.position)]
+    if not args.quiet:
+        print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError("Blender did not finish rendering within 4 hours (killed)") from None
+    result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]
+    if proc.returncode != 0 or not result:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        raise RuntimeError(f"Blender failed (exit {proc.returncode}):\n{tail}")
+    if not args.quiet:
+        times = json.loads(result[-1][len("vitrify-render: "):])
+        print("vitrify: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), file=sys.stderr)
+        print(f"wrote {', '.join(os.path.join(args.dir, f) for f in ('cutaway.png', 'section.png', 'element.blend'))}",
+              file=sys.stderr)
+    return EXIT_OK

@@ -1,0 +1,130 @@
+"""Outputs that appear complete or not at all.
+
+Two forms, used by every writer in Vitrify:
+
+- ``StagedSet``: a set of files written into a hidden staging folder inside the
+  output folder and committed by renames: the old set's marker file is removed
+  first, the other files are moved in, the new marker is moved in last. A folder
+  with a marker therefore always holds a complete, consistent set; a failure before
+  the commit leaves the old set untouched; a failure during it leaves no marker.
+- ``atomic_path`` / ``write_atomic``: one file written under a hidden temporary name
+  beside its destination and renamed over it, so a reader never sees half a file.
+
+Renames within one folder are atomic on POSIX file systems (``os.replace``). After a
+``kill -9`` a hidden staging folder or temporary file may remain; it never carries a
+marker or the destination's name, so it is never mistaken for output.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import shutil
+import tempfile
+from contextlib import contextmanager
+from typing import Iterable, Iterator
+
+STAGING_PREFIX = ".vitrify-partial-"
+
+
+class StagedSet:
+    """Files staged in ``out_dir`` (created if needed) and committed with ``marker``
+    last. Use as a context manager: the staging folder is removed on exit, committed
+    or not.
+
+    ``replaces`` names files of an older set that go at the commit even when this set
+    does not rewrite them (so no stale file stays beside the new marker)."""
+
+    def __init__(self, out_dir: str, marker: str, replaces: Iterable[str] = ()):
+        self.out_dir, self.marker = out_dir, marker
+        self.replaces = list(replaces)
+        os.makedirs(out_dir, exist_ok=True)
+        self.staging = tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out_dir)
+        self.names: list[str] = []
+
+    def path(self, name: str) -> str:
+        """Where to write ``name`` (a plain file name) before the commit."""
+        if os.sep in name or name in ("", ".", ".."):
+            raise ValueError(f"a staged file is a plain file name, got {name!r}")
+        if name not in self.names:
+            self.names.append(name)
+        return os.path.join(self.staging, name)
+
+    def write_bytes(self, name: str, data: bytes) -> None:
+        with open(self.path(name), "wb") as fh:
+            fh.write(data)
+
+    def write_text(self, name: str, text: str) -> None:
+        with open(self.path(name), "w", encoding="utf-8") as fh:
+            fh.write(text)
+
+    def write_json(self, name: str, doc, indent: int = 1) -> None:
+        self.write_text(name, json.dumps(doc, indent=indent) + "\n")
+
+    def commit(self) -> dict[str, str]:
+        """Move the staged files into place, the marker last; returns name -> path."""
+        if self.marker not in self.names or not os.path.exists(os.path.join(self.staging, self.marker)):
+            raise RuntimeError(f"{self.marker} was not written: nothing is committed")
+        final = os.path.join(self.out_dir, self.marker)
+        if os.path.exists(final):
+            os.remove(final)
+        for name in self.replaces:
+            old = os.path.join(self.out_dir, name)
+            if name not in self.names and os.path.isfile(old):
+                os.remove(old)
+        paths = {}
+        for name in [n for n in self.names if n != self.marker] + [self.marker]:
+            paths[name] = os.path.join(self.out_dir, name)
+            os.replace(os.path.join(self.staging, name), paths[name])
+        return paths
+
+    def close(self) -> None:
+        shutil.rmtree(self.staging, ignore_errors=True)
+
+    def __enter__(self) -> "StagedSet":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+@contextmanager
+def atomic_path(path: str) -> Iterator[str]:
+    """A temporary path beside ``path`` (hidden, same extension, for writers that go
+    by it) to write to; renamed onto ``path`` when the block ends without an error,
+    removed when it raises."""
+    folder, base = os.path.split(os.path.abspath(path))
+    stem, ext = os.path.splitext(base)
+    # Not mkstemp: its file is private (0600); the writer creates this one, so the
+    # result has the permissions any new file gets.
+    tmp = os.path.join(folder, f".{stem}.{os.getpid()}-{secrets.token_hex(4)}.partial{ext}")
+    try:
+        yield tmp
+        if not os.path.exists(tmp):
+            raise RuntimeError(f"nothing was written to {tmp}")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def write_atomic(path: str, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` so that ``path`` is the old file or the new one,
+    never a part of either."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+
+
+def replace_folder(staged: str, folder: str) -> None:
+    """Put the finished folder ``staged`` at ``folder``, replacing an older one: the
+    old one is renamed aside first, so ``folder`` is always the old or the new whole."""
+    parent = os.path.dirname(os.path.abspath(folder))
+    old = None
+    if os.path.exists(folder):
+        old = tempfile.mkdtemp(prefix=STAGING_PREFIX + "old-", dir=parent)
+        os.replace(folder, os.path.join(old, "previous"))
+    os.replace(staged, folder)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

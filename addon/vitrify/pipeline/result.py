@@ -1,0 +1,113 @@
+"""The result of a run: every stage's native output and the report built from them
+(``report.json``; its keys are documented in docs/pipeline.md)."""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass, field
+from typing import Any
+
+from .. import __version__
+
+
+@dataclass
+class Result:
+    spec: dict
+    grains: Any          # native GrainList, all grains created
+    packing: Any         # native Packing (poses and statistics)
+    element: Any         # native Element (box-cut grains)
+    mesh: Any            # native TetMesh of the element
+    bond: Any            # native BondResult
+    timings_s: dict = field(default_factory=dict)
+    grain_source: dict = field(default_factory=lambda: {"source": "convex"})  # library, files drawn
+
+    def region_volumes(self) -> dict:
+        """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""
+        import numpy as np
+
+        p, t = self.mesh.points, self.mesh.tets
+        a = p[t[:, 0]]
+        vol = np.abs(np.einsum("ij,ij->i", p[t[:, 1]] - a, np.cross(p[t[:, 2]] - a, p[t[:, 3]] - a))) / 6.0
+        grain = self.mesh.grain >= 0
+        bond = self.bond.cell_bridge >= 0
+        return {"grain": float(vol[grain].sum()), "bond": float(vol[bond].sum()),
+                "pore": float(vol[~grain & ~bond].sum()), "total": float(vol.sum())}
+
+    def report(self) -> dict:
+        st = self.packing.stats
+        octants = list(st["octants"])
+        in_box = self.element.grains
+        sizes = [g.size for g in self.grains]
+        lo, hi = self.element.box
+        vbox = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
+        volumes = self.region_volumes()
+        per_grain = {g.id: 0 for g in in_box}
+        for b in self.bond.bridges:
+            per_grain[b.grain_i] += 1
+            per_grain[b.grain_j] += 1
+        histogram: dict[str, int] = {}
+        for n in sorted(per_grain.values()):
+            histogram[str(n)] = histogram.get(str(n), 0) + 1
+        return {
+            "version": __version__,
+            "spec": self.spec,
+            "seed": self.spec["seed"],
+            "grains_created": len(self.grains),
+            "grains_in_box": len(in_box),
+            "grains_cut_by_box": sum(1 for g in in_box if g.cut),
+            "grain_volume_fraction": self.element.grain_fraction,
+            "octant_grain_fractions": octants,
+            "octant_index": "ix + 2*iy + 4*iz, where i = 0 for the lower and 1 for the upper half",
+            "octant_spread": max(octants) - min(octants),
+            "octant_grain_fractions_before_relaxation": list(st["octants_before_relax"]),
+            "core_grain_fraction": st["core_fraction"],
+            "core_grain_fraction_before_relaxation": st["core_fraction_before_relax"],
+            "core_definition": "central box of half the element's edges (1/8 of its volume)",
+            "grains": {
+                "nominal_size_um": self.spec["grains"]["size_um"],
+                "mean_sieve_size_um": statistics.fmean(sizes),
+                "sieve_size_spread": statistics.pstdev(sizes) / statistics.fmean(sizes),
+                "mean_volume_um3": statistics.fmean(g.volume for g in self.grains),
+                "max_bounding_radius_um": max(g.bounding_sphere[1] for g in self.grains),
+                "size_definition": "nominal size = upper sieve aperture of the FEPA / ISO 6106 grit "
+                                   "class; a grain's sieve size is the side of the smallest square "
+                                   "opening it passes through",
+                "non_convex": sum(1 for g in self.grains if not g.convex),
+                **self.grain_source,
+            },
+            "packing": {
+                "initial_fraction": st["initial_fraction"],
+                "lattice_radius_um": st["lattice_radius_um"],
+                "lattice_scale": st["lattice_scale"],
+                "fraction_before_cut": st["fraction"],
+                "compaction_sweeps": st["compaction_sweeps"],
+                "compaction_moves_accepted": st["compaction_moves_accepted"],
+                "compaction_moves_tried": st["compaction_moves_tried"],
+                "relaxed_grains": st["relaxed_grains"],
+                "relax_sweeps": st["relax_sweeps"],
+                "relax_moves_accepted": st["relax_moves_accepted"],
+                "relax_moves_tried": st["relax_moves_tried"],
+                "face_clearance_violations": st["face_clearance_violations"],
+            },
+            "tetrahedra": self.mesh.num_tets,
+            "mesh_grain_region_error": self.mesh.grain_region_error,
+            "bond_volume_fraction": volumes["bond"] / vbox,
+            "pore_volume_fraction": volumes["pore"] / vbox,
+            "bridges": len(self.bond.bridges),
+            "bridges_per_grain": histogram,
+            "bond_iterations": [{"factor": f, "bond_volume_fraction": v} for f, v in self.bond.iterations],
+            "bond_converged": self.bond.converged,
+            "bond": {
+                "cells_in_several_bridges": self.bond.cells_in_several_bridges,
+                "mean_end_circle_radius_um": (statistics.fmean([(b.ri + b.rj) / 2 for b in self.bond.bridges])
+                                              if len(self.bond.bridges) else 0.0),
+            },
+            "timings_s": _with_total(self.timings_s),
+        }
+
+
+def _with_total(timings: dict) -> dict:
+    """Stage times and their sum (sub-stage keys, with a dot, are parts of a stage)."""
+    out = dict(timings)
+    out["total"] = sum(v for k, v in timings.items() if "." not in k and k != "total")
+    return out
