@@ -137,7 +137,7 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
 
 def test_section_image_button_makes_the_image_and_its_statistics(addon, tmp_path):
     from vitrify.analysis import sections as sc
-    from vitrify.blender.operators import _active_element, element_data
+    from vitrify.blender.session import active_element, element_data
 
     s = bpy.context.scene.vitrify
     s.preset = "quick"
@@ -147,7 +147,7 @@ def test_section_image_button_makes_the_image_and_its_statistics(addon, tmp_path
     assert bpy.ops.vitrify.section_image() == {"FINISHED"}
     img = bpy.data.images["Vitrify section"]
     assert tuple(img.size) == (100, 100)  # the quick preset's 100 um at 1 um pixels
-    coll = _active_element(bpy.context)
+    coll = active_element(bpy.context)
     st = json.loads(coll["vitrify_section_stats"])
     t = element_data(coll).tets
     ref = sc.section_statistics(sc.section_image(t.points, t.tets, t.region, t.grain_id, "z", 50.0, 1.0, t.bridge_id))

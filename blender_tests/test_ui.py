@@ -23,8 +23,9 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     r = json.loads(out.read_text())
     assert r["errors"] == [], r["errors"]
     assert r["generate_invoke"] == ["RUNNING_MODAL"]  # returned at once: the run is in the worker thread
-    assert "mesh" in r["generate_stages"]  # the other stages take milliseconds for this element
-    assert r["generate_fractions"] > 3  # the panel saw the percent move
+    # The progress the run reported (recorded by the job, whatever the machine's speed).
+    assert {"grains", "packing", "mesh", "bond"} <= set(r["generate_stages"]), r["generate_stages"]
+    assert r["generate_fractions"] > 3
     assert r["generate_error"] is None
     assert r["after_generate"][0] == r["before_generate"][0] + 4  # Grains, Bond bridges, Bond, Box
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]

@@ -41,16 +41,16 @@ def counts():
 
 
 def job():
-    from vitrify.blender.operators import running_job
+    from vitrify.blender.session import running_job
 
     return running_job()
 
 
 class Scenario:
-    """generate: a modal run to the end; cancel: a modal run cancelled in the mesh stage."""
+    """generate: a modal run to the end; cancel: a modal run cancelled while it runs."""
 
     def __init__(self):
-        self.steps = [self.start_generate, self.wait_generate, self.start_cancel, self.wait_mesh, self.wait_cancelled]
+        self.steps = [self.start_generate, self.wait_generate, self.start_cancel, self.wait_running, self.wait_cancelled]
         self.i = 0
         self.seen = []
 
@@ -93,8 +93,9 @@ class Scenario:
         if not j.done or j.data is None and j.error is None:
             return False
         if any(c.name.startswith("Vitrify element") for c in bpy.data.collections):
-            results["generate_stages"] = sorted({s for s, _ in self.seen})
-            results["generate_fractions"] = len({round(f, 2) for _, f in self.seen})
+            results["generate_stages"] = sorted({s for s, _ in j.reported})
+            results["generate_fractions"] = len({f for _, f in j.reported})
+            results["panel_polls"] = len(self.seen)
             results["after_generate"] = counts()
             results["generate_error"] = repr(j.error) if j.error else None
             results["collections"] = sorted(c.name for c in bpy.data.collections)
@@ -106,15 +107,19 @@ class Scenario:
         results["cancel_invoke"] = self.invoke()
         return True
 
-    def wait_mesh(self):
+    def wait_running(self):
+        """Cancel at the first event-loop turn that finds the run going, in whatever
+        stage that is (the run takes seconds, a turn 50 ms); that each stage stops on
+        a cancel is tested without the event loop (addon/tests/test_jobs.py)."""
         j = job()
-        if j.stage == "mesh" and 0 < j.fraction:
+        if not j.done:
             win, area = view3d()
             self.t_cancel = time.perf_counter()
+            results["cancel_stage"] = j.stage
             with bpy.context.temp_override(window=win, area=area):
                 results["cancel_op"] = sorted(bpy.ops.vitrify.cancel())
             return True
-        return j.done  # (finished before the mesh stage: the test fails on the missing keys)
+        return True  # finished before any turn saw it: the test fails on the missing keys
 
     def wait_cancelled(self):
         j = job()

@@ -16,7 +16,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from .. import native
-from . import operators, panel, props
+from . import operators, panel, props, session
 
 native_status: str = ""  # empty when the native module loaded
 
@@ -44,8 +44,8 @@ def _check_native() -> str:
 def _on_load_pre(*_args):
     """Another file is loaded: stop a run (its result belongs to the old file) and drop
     the cached element data."""
-    operators.stop_job()
-    operators.forget_all()
+    session.stop_job()
+    session.forget_all()
 
 
 def register():
@@ -60,7 +60,7 @@ def register():
 
 
 def unregister():
-    operators.stop_job()  # a modal run must not outlive its operator class
+    session.stop_job()  # a modal run must not outlive its operator class
     if _on_load_pre in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_on_load_pre)
     for cls in reversed(operators.classes + panel.classes):

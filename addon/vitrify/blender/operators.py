@@ -1,10 +1,11 @@
 """Operators: Generate (a modal operator running the pipeline in a worker thread;
 synchronous under ``blender -b``, which has no event loop), Cancel, Cut, Uncut,
-Render, and spec Load/Save.
+Section image, Render, Preview grains, and spec Load/Save. The state they share (the
+running job, the elements' data) lives in ``session``.
 
-All ``bpy`` calls stay on the main thread: the worker (vitrify.jobs) only runs the
-native pipeline, writes the files and prepares arrays; the scene is built when it is
-done, so a cancelled or failed run leaves the scene as it was.
+All ``bpy`` calls stay on the main thread: the worker (``pipeline.jobs``) only runs
+the native pipeline, writes the files and prepares arrays; the scene is built when it
+is done, so a cancelled or failed run leaves the scene as it was.
 """
 
 from __future__ import annotations
@@ -16,25 +17,8 @@ import time
 import bpy
 
 from .. import native
-
-# The running job (at most one), read by the panel for stage and percent.
-_job = None
-# Scene data of elements built in this session, by the element's uid (the cutaway
-# needs the tetrahedra); cleared when another file is loaded. After reopening a file
-# the data are read from the element's output directory.
-_data: dict[str, object] = {}
-
-
-def running_job():
-    return _job
-
-
-def stop_job(wait: bool = True) -> None:
-    """Cancel the running job (add-on disabled, another file loaded) and wait for it."""
-    if _job is not None and not _job.done:
-        _job.cancel()
-        if wait:
-            _job.wait(10.0)
+from . import session
+from .session import active_element, element_data, report_error
 
 
 def _output_dir(settings) -> str:
@@ -82,7 +66,6 @@ def _save_recovery_copy() -> str:
 
 def _finish(operator, context, job) -> set:
     """Turn a finished job into the scene (main thread), or a report."""
-    from ..spec import SpecError
     from .scene import build_element
 
     if job.cancelled or job.error is not None:
@@ -90,19 +73,17 @@ def _finish(operator, context, job) -> set:
         err = job.error
         if job.cancelled or isinstance(err, native.load().Cancelled):
             operator.report({"WARNING"}, "Vitrify: cancelled; the scene is unchanged")
-        elif isinstance(err, SpecError):
-            operator.report({"ERROR"}, f"Vitrify: invalid input: {err}")
         else:
-            operator.report({"ERROR"}, f"Vitrify failed: {type(err).__name__}: {err}")
+            report_error(operator, "", err)
         return {"CANCELLED"}
     try:
         coll = build_element(job.data, scene=context.scene)
     except Exception as exc:
-        operator.report({"ERROR"}, f"Vitrify: building the scene failed: {type(exc).__name__}: {exc}")
+        report_error(operator, "building the scene failed", exc)
         return {"CANCELLED"}
     if job.out_dir:
         coll["vitrify_output_dir"] = _stored_path(job.out_dir)
-    remember(coll, job.data)
+    session.remember(coll, job.data)
     r = job.data.report
     operator.report({"INFO"}, f"Vitrify: {r['grains_in_box']} grains, grain {r['grain_volume_fraction']:.4f}, "
                               f"bond {r['bond_volume_fraction']:.4f} in {len(r['bond_iterations'])} iterations, "
@@ -121,19 +102,22 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     _timer = None
 
     def _start(self, context):
-        global _job
+        from ..errors import InputError
         from ..pipeline.jobs import Job
-        from ..spec import SpecError
         from .props import spec_from_props
 
-        if _job is not None and not _job.done:
+        job = session.running_job()
+        if job is not None and not job.done:
             self.report({"ERROR"}, "Vitrify: a run is already in progress")
             return None
         try:
             native.load()
             spec = spec_from_props(context.scene.vitrify)
-        except (native.NativeModuleError, SpecError) as exc:
-            self.report({"ERROR"}, f"Vitrify: invalid input: {exc}" if isinstance(exc, SpecError) else str(exc))
+        except native.NativeModuleError as exc:
+            self.report({"ERROR"}, str(exc))
+            return None
+        except InputError as exc:
+            report_error(self, "", exc)
             return None
         try:
             if not bpy.app.background and bpy.data.is_dirty:
@@ -142,8 +126,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         except (OSError, RuntimeError) as exc:
             self.report({"ERROR"}, f"Vitrify: cannot start: {exc} (check the Output directory, or save first)")
             return None
-        _job = Job(spec, out_dir)
-        return _job
+        return session.start_job(Job(spec, out_dir))
 
     def execute(self, context):
         job = self._start(context)
@@ -167,7 +150,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
-        job = _job
+        job = session.running_job()
         if event.type == "ESC":
             job.cancel()
         if event.type != "TIMER":
@@ -195,7 +178,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     def cancel(self, context):
         """Blender ends the modal operator (another file loaded, Blender quitting):
         stop the run and clear the timer, the progress and the status text."""
-        stop_job(wait=False)
+        session.stop_job(wait=False)
         self._cleanup(context)
 
 
@@ -206,48 +189,11 @@ class VITRIFY_OT_cancel(bpy.types.Operator):
     bl_label = "Cancel"
 
     def execute(self, context):
-        if _job is None or _job.done:
+        job = session.running_job()
+        if job is None or job.done:
             return {"CANCELLED"}
-        _job.cancel()
+        job.cancel()
         return {"FINISHED"}
-
-
-def _active_element(context):
-    from .scene import elements
-
-    els = elements(context.scene)
-    name = context.scene.vitrify_active
-    for c in els:
-        if c.name == name:
-            return c
-    return els[-1] if els else None
-
-
-def remember(coll, data) -> None:
-    """Keep an element's scene data for this session, under a uid stored on it."""
-    import uuid
-
-    uid = coll.get("vitrify_uid") or uuid.uuid4().hex
-    coll["vitrify_uid"] = uid
-    _data[uid] = data
-
-
-def forget_all() -> None:
-    _data.clear()
-
-
-def element_data(coll):
-    """The scene data of an element: from this session, or read from its directory."""
-    from ..pipeline.scene_data import from_directory
-
-    data = _data.get(coll.get("vitrify_uid", ""))
-    if data is None:
-        path = bpy.path.abspath(coll.get("vitrify_output_dir", ""))
-        if not path:
-            raise FileNotFoundError(f"{coll.name}: no output directory recorded; generate the element again")
-        data = from_directory(path)  # raises FileNotFoundError naming what is missing
-        remember(coll, data)
-    return data
 
 
 def _plane_position(data, s, margin: float = 0.0) -> float:
@@ -260,7 +206,7 @@ def _plane_position(data, s, margin: float = 0.0) -> float:
 
 def _element_or_report(op, context):
     """The active element, or None after telling the user there is none."""
-    coll = _active_element(context)
+    coll = active_element(context)
     if coll is None:
         op.report({"ERROR"}, "Vitrify: no element in the scene; generate one first")
     return coll
@@ -285,7 +231,7 @@ class VITRIFY_OT_cut(bpy.types.Operator):
             data = element_data(coll)
             make_cutaway(coll, data, s.section_axis, _plane_position(data, s), s.section_keep)
         except (SectionError, OSError, ValueError, KeyError) as exc:  # bad plane, missing or damaged files
-            self.report({"ERROR"}, f"Vitrify: cannot cut {coll.name}: {type(exc).__name__}: {exc}")
+            report_error(self, f"cannot cut {coll.name}", exc)
             return {"CANCELLED"}
         return {"FINISHED"}
 
@@ -318,7 +264,7 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
                                   _plane_position(data, s, margin=1e-6), s.section_pixel_um, t.bridge_id)
             stats = sc.section_statistics(im)
         except (SectionError, OSError, ValueError, KeyError) as exc:
-            self.report({"ERROR"}, f"Vitrify: no section image of {coll.name}: {type(exc).__name__}: {exc}")
+            report_error(self, f"no section image of {coll.name}", exc)
             return {"CANCELLED"}
         out = bpy.path.abspath(coll.get("vitrify_output_dir", "")) or tempfile.mkdtemp(prefix="vitrify-section-")
         folder = os.path.join(out, "sections")
@@ -358,7 +304,7 @@ class VITRIFY_OT_uncut(bpy.types.Operator):
     def execute(self, context):
         from .cutaway import remove_cutaway
 
-        coll = _active_element(context)
+        coll = active_element(context)
         if coll is None:
             return {"CANCELLED"}
         remove_cutaway(coll)
@@ -374,7 +320,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
     def execute(self, context):
         from .render import preserved_render_settings, render_cutaway, render_section
 
-        coll = _active_element(context)
+        coll = active_element(context)
         if coll is None or not any("vitrify_cutaway" in c for c in coll.children):
             self.report({"ERROR"}, "Vitrify: cut an element open first")
             return {"CANCELLED"}
@@ -386,7 +332,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
                 t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples)
                 t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples)
         except (OSError, RuntimeError, ValueError) as exc:
-            self.report({"ERROR"}, f"Vitrify: rendering failed: {type(exc).__name__}: {exc}")
+            report_error(self, "rendering failed", exc)
             return {"CANCELLED"}
         self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t1:.1f} s) and section.png ({t2:.1f} s) to {out}")
         return {"FINISHED"}
@@ -407,7 +353,7 @@ class VITRIFY_OT_load_spec(bpy.types.Operator):
         try:
             props_from_spec(s, load(path))
         except (SpecError, OSError) as exc:
-            self.report({"ERROR"}, f"Vitrify: {path}: {exc}")
+            report_error(self, path, exc)
             return {"CANCELLED"}
         s.preset = "custom"
         return {"FINISHED"}
@@ -432,7 +378,7 @@ class VITRIFY_OT_save_spec(bpy.types.Operator):
         try:
             write_atomic(path, to_toml(spec_from_props(s)))
         except (SpecError, OSError) as exc:
-            self.report({"ERROR"}, f"Vitrify: {exc}")
+            report_error(self, path, exc)
             return {"CANCELLED"}
         return {"FINISHED"}
 
@@ -448,17 +394,16 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
     limit: bpy.props.IntProperty(name="At most", default=25, min=1, max=400)
 
     def execute(self, context):
-        from ..io.grain_files import GrainFileError
+        from ..errors import InputError
         from ..pipeline.grain_sources import preview
-        from ..spec import SpecError
         from .props import spec_from_props
         from .scene import mesh_object
 
         try:
             nat = native.load()
             grains = preview(spec_from_props(context.scene.vitrify), nat, self.limit)
-        except (native.NativeModuleError, SpecError, GrainFileError) as exc:
-            self.report({"ERROR"}, f"Vitrify: {exc}")
+        except (native.NativeModuleError, InputError) as exc:
+            report_error(self, "no preview", exc)
             return {"CANCELLED"}
         name = "Vitrify grain preview"
         old = bpy.data.collections.get(name)

@@ -30,7 +30,7 @@ class VITRIFY_PT_main(bpy.types.Panel):
 
     def draw(self, context):
         from . import native_status
-        from .operators import running_job
+        from .session import running_job
 
         layout = self.layout
         if native_status:
@@ -85,10 +85,10 @@ class VITRIFY_PT_report(bpy.types.Panel):
     bl_parent_id = "VITRIFY_PT_main"
 
     def draw(self, context):
-        from .operators import _active_element
+        from .session import active_element
         from .scene import element_report
 
-        coll = _active_element(context)
+        coll = active_element(context)
         col = self.layout.column(align=True)
         if coll is None:
             col.label(text="No element yet")
@@ -126,9 +126,9 @@ class VITRIFY_PT_cut(bpy.types.Panel):
         row = col.row(align=True)
         row.prop(s, "section_pixel_um")
         row.operator("vitrify.section_image", icon="IMAGE_DATA")
-        from .operators import _active_element
+        from .session import active_element
 
-        coll = _active_element(context)
+        coll = active_element(context)
         if coll is not None and "vitrify_section_stats" in coll:
             import json
 

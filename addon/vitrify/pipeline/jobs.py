@@ -20,6 +20,9 @@ class Job:
     def __init__(self, spec: dict, out_dir: str | None = None, threads: int = 0):
         self.spec, self.out_dir, self.threads = spec, out_dir, threads
         self.stage, self.fraction = "start", 0.0
+        # Every progress value the run reported, at 1 % resolution: what a progress bar
+        # could have shown, recorded by the job itself (not sampled by a poller).
+        self.reported: list[tuple[str, float]] = []
         self.data = None
         self.error: BaseException | None = None
         self.done = False
@@ -50,6 +53,9 @@ class Job:
 
     def _progress(self, stage: str, fraction: float) -> bool:
         self.stage, self.fraction = stage, fraction
+        step = (stage, round(fraction, 2))
+        if not self.reported or self.reported[-1] != step:
+            self.reported.append(step)
         return not self._cancel.is_set()
 
     def _run(self) -> None:

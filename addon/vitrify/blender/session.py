@@ -1,0 +1,91 @@
+"""The state of a Blender session, in one place: the running job (at most one), the
+scene data of the elements built in this session (the cutaway and the section image
+need the tetrahedra) and which element is active. The operators change it, the panel
+reads it, the load handler clears it; nothing else holds state.
+
+Also the one place where an operator turns an exception into what the user reads:
+invalid input (``errors.InputError``) as such, anything else as a failure.
+"""
+
+from __future__ import annotations
+
+import uuid
+
+import bpy
+
+from ..errors import InputError
+
+_job = None
+# Scene data of elements built in this session, by the element's uid; cleared when
+# another file is loaded. After reopening a file the data are read from the element's
+# output directory.
+_data: dict[str, object] = {}
+
+
+def running_job():
+    """The job started last (running or finished), or None."""
+    return _job
+
+
+def start_job(job):
+    """Make ``job`` the session's job; refused (None) while another one runs."""
+    global _job
+    if _job is not None and not _job.done:
+        return None
+    _job = job
+    return job
+
+
+def stop_job(wait: bool = True) -> None:
+    """Cancel the running job (add-on disabled, another file loaded) and wait for it."""
+    if _job is not None and not _job.done:
+        _job.cancel()
+        if wait:
+            _job.wait(10.0)
+
+
+def remember(coll, data) -> None:
+    """Keep an element's scene data for this session, under a uid stored on it."""
+    uid = coll.get("vitrify_uid") or uuid.uuid4().hex
+    coll["vitrify_uid"] = uid
+    _data[uid] = data
+
+
+def forget_all() -> None:
+    _data.clear()
+
+
+def element_data(coll):
+    """The scene data of an element: from this session, or read from its directory."""
+    from ..pipeline.scene_data import from_directory
+
+    data = _data.get(coll.get("vitrify_uid", ""))
+    if data is None:
+        path = bpy.path.abspath(coll.get("vitrify_output_dir", ""))
+        if not path:
+            raise FileNotFoundError(f"{coll.name}: no output directory recorded; generate the element again")
+        data = from_directory(path)  # raises FileNotFoundError naming what is missing
+        remember(coll, data)
+    return data
+
+
+def active_element(context):
+    """The element the panel's report, cut and section refer to: the scene's active
+    one, else the newest, else None."""
+    from .scene import elements
+
+    els = elements(context.scene)
+    name = context.scene.vitrify_active
+    for c in els:
+        if c.name == name:
+            return c
+    return els[-1] if els else None
+
+
+def report_error(operator, what: str, exc: BaseException) -> None:
+    """Report an operator's failure: invalid input as such (its message names the field
+    or file), any other exception with its type."""
+    if isinstance(exc, InputError):
+        operator.report({"ERROR"}, f"Vitrify: invalid input: {what + ': ' if what else ''}{exc}")
+    else:
+        operator.report({"ERROR"}, f"Vitrify: {what + ': ' if what else ''}{type(exc).__name__}: {exc}")
