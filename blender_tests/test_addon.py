@@ -276,9 +276,9 @@ def test_native_mismatch_gives_a_message_not_a_traceback(monkeypatch):
 
     monkeypatch.setattr(native, "load", broken)
     assert addon_utils.enable("vitrify", default_set=True, handle_error=None) is not None
-    import vitrify.blender as vb
+    from vitrify.blender import session
 
-    assert "rebuild with ./setup" in vb.native_status
+    assert "rebuild with ./setup" in session.native_status
     before = counts()
     with pytest.raises(RuntimeError, match="rebuild with ./setup"):
         bpy.ops.vitrify.generate()

@@ -1,11 +1,11 @@
-"""The section cut (vitrify.section) against analytic references: closed, consistently
+"""The section cut (vitrify.analysis.plane_cut) against analytic references: closed, consistently
 oriented surfaces; enclosed volumes and cap areas of box-shaped regions."""
 
 import numpy as np
 import pytest
 
 from vitrify import native
-from vitrify.analysis import plane_cut as section
+from vitrify.analysis import plane_cut
 
 
 def grid_mesh(n=6, size=6.0):
@@ -75,7 +75,7 @@ def test_box_region_cut_matches_closed_forms(axis, position, keep_positive):
     c = pts[tets].mean(axis=1)
     inner = np.all((c > 1.0) & (c < 5.0), axis=1)  # region 1 is the box [1, 5]^3
     region = np.where(inner, 1, 0)
-    sec = section.cut(pts, tets, nb, region, np.zeros(len(tets)), axis, position, keep_positive, regions=(0, 1))
+    sec = plane_cut.cut(pts, tets, nb, region, np.zeros(len(tets)), axis, position, keep_positive, regions=(0, 1))
     for r, lo, hi in ((1, 1.0, 5.0), (0, 0.0, 6.0)):
         s = sec.surface.select(sec.surface.region == r)
         closed_and_oriented(s)
@@ -96,7 +96,7 @@ def test_box_region_cut_matches_closed_forms(axis, position, keep_positive):
 
 def test_caps_face_the_removed_side():
     pts, tets, nb = grid_mesh(4, 4.0)
-    sec = section.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), "z", 1.5, keep_positive=True,
+    sec = plane_cut.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), "z", 1.5, keep_positive=True,
                       regions=(1,))
     s = sec.surface
     v, t = s.vertices, s.triangles[s.cap]
@@ -106,7 +106,7 @@ def test_caps_face_the_removed_side():
 
 def test_plane_through_mesh_points_is_moved_off_them():
     pts, tets, nb = grid_mesh(4, 4.0)
-    sec = section.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), "x", 2.0, regions=(1,))
+    sec = plane_cut.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), "x", 2.0, regions=(1,))
     assert sec.position != 2.0 and abs(sec.position - 2.0) < 1e-6 * 4.0
     closed_and_oriented(sec.surface)
     assert enclosed_volume(sec.surface) == pytest.approx(16.0 * sec.position, rel=1e-12)
@@ -116,21 +116,21 @@ def test_plane_through_mesh_points_is_moved_off_them():
                                                    ("y", -1.0, "section.position")])
 def test_bad_plane_is_a_clear_error(axis, position, message):
     pts, tets, nb = grid_mesh(2, 6.0)
-    with pytest.raises(section.SectionError, match=message):
-        section.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), axis, position)
+    with pytest.raises(plane_cut.SectionError, match=message):
+        plane_cut.cut(pts, tets, nb, np.ones(len(tets)), np.zeros(len(tets)), axis, position)
 
 
 def test_real_element_cut_is_closed_and_adds_up(small_result):
     r = small_result
     m = r.mesh
-    region = section.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
+    region = plane_cut.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
     lo, hi = r.element.box
     mid = 0.5 * (lo[1] + hi[1]) + 0.123
-    sec = section.cut(m.points, m.tets, m.neighbours, region, np.asarray(m.grain), "y", mid, regions=(0, 1, 2))
+    sec = plane_cut.cut(m.points, m.tets, m.neighbours, region, np.asarray(m.grain), "y", mid, regions=(0, 1, 2))
     total = 0.0
     for reg in (0, 1, 2):
         s = sec.surface.select(sec.surface.region == reg)
-        closed_and_oriented(s, manifold=reg == section.REGION_GRAIN)
+        closed_and_oriented(s, manifold=reg == plane_cut.REGION_GRAIN)
         total += enclosed_volume(s)
     area = (hi[0] - lo[0]) * (hi[2] - lo[2])
     assert cap_area(sec.surface) == pytest.approx(area, rel=1e-9)
@@ -140,8 +140,8 @@ def test_real_element_cut_is_closed_and_adds_up(small_result):
 def test_region_boundary_matches_the_native_bond_surface(small_result):
     r = small_result
     m = r.mesh
-    region = section.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
-    b = section.boundary(m.points, m.tets, m.neighbours, region, np.asarray(r.bond.cell_bridge), section.REGION_BOND)
+    region = plane_cut.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
+    b = plane_cut.boundary(m.points, m.tets, m.neighbours, region, np.asarray(r.bond.cell_bridge), plane_cut.REGION_BOND)
     closed_and_oriented(b, manifold=False)
     v, t, ids = native.load().bond_surface(m, r.bond.cell_bridge)
     v, t = np.asarray(v), np.asarray(t)
@@ -153,4 +153,4 @@ def test_region_boundary_matches_the_native_bond_surface(small_result):
     assert area(b.vertices, b.triangles) == pytest.approx(area(v, t), rel=1e-12)
     assert enclosed_volume(b) == pytest.approx(
         r.report()["bond_volume_fraction"] * np.prod(np.subtract(r.element.box[1], r.element.box[0])), rel=1e-9)
-    assert set(np.unique(b.other)) <= {-1, section.REGION_PORE, section.REGION_GRAIN}
+    assert set(np.unique(b.other)) <= {-1, plane_cut.REGION_PORE, plane_cut.REGION_GRAIN}

@@ -10,7 +10,8 @@ from PIL import Image
 
 from conftest import run_cli
 from vitrify.analysis import sections as sc
-from vitrify.analysis.plane_cut import SectionError, tet_regions
+from vitrify.analysis.plane_cut import SectionError
+from vitrify.io.regions import tet_regions
 from vitrify.io.vtu import read_vtu
 
 

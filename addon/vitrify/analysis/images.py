@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .plane_cut import REGION_BOND, REGION_GRAIN, REGION_PORE
+from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE
 from .sections import SectionImage, section_statistics
 
 

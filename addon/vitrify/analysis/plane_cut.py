@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE, tet_regions  # noqa: F401 - part of the cut's API
 
-REGION_PORE, REGION_GRAIN, REGION_BOND = 0, 1, 2
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -56,11 +56,6 @@ class Section:
     position: float        # the plane actually used (see the module docstring)
     requested: float
     keep_positive: bool
-
-
-def tet_regions(grain_id: np.ndarray, bridge_id: np.ndarray) -> np.ndarray:
-    """Region per tetrahedron as in element.vtu: 0 pore, 1 grain, 2 bond."""
-    return np.where(grain_id >= 0, REGION_GRAIN, np.where(bridge_id >= 0, REGION_BOND, REGION_PORE)).astype(np.int32)
 
 
 def plane_off_vertices(points: np.ndarray, axis: int, position: float) -> float:

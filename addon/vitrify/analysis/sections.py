@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .plane_cut import AXES, REGION_BOND, REGION_GRAIN, REGION_PORE, SectionError, plane_off_vertices
+from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE
+from .plane_cut import AXES, SectionError, plane_off_vertices
 
 # The label image's grey values: grains grey, bond black, pores white (as the paper's
 # structure cuts and `vitrify render`'s section.png).

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from .images import ImageError, inner_square, phase_thresholds, phases, specimen_of
-from .plane_cut import REGION_GRAIN
+from ..io.regions import REGION_GRAIN
 from .sections import SectionImage, section_statistics
 
 

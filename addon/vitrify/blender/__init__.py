@@ -18,9 +18,6 @@ from bpy.app.handlers import persistent
 from .. import native
 from . import operators, panel, props, session
 
-native_status: str = ""  # empty when the native module loaded
-
-
 def _check_native() -> str:
     try:
         nat = native.load()
@@ -49,8 +46,7 @@ def _on_load_pre(*_args):
 
 
 def register():
-    global native_status
-    native_status = _check_native()
+    session.native_status = _check_native()
     props.register()
     bpy.types.Scene.vitrify_active = bpy.props.StringProperty(
         name="Active element", description="The element collection the panel's report and cut refer to")

@@ -1,5 +1,5 @@
 """The cutaway: the element cut open by an axis-aligned plane, with closed caps from
-the tetrahedral mesh (vitrify.section), coloured by region. A real cut of the geometry,
+the tetrahedral mesh (vitrify.analysis.plane_cut), coloured by region. A real cut of the geometry,
 not a camera clip: the cut objects replace the uncut ones in viewport and renders."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import json
 import bpy
 import numpy as np
 
-from ..analysis import plane_cut as section
+from ..analysis import plane_cut
 from . import materials
 from .scene import mesh_object, remove_data
 
@@ -34,22 +34,22 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
     """Cut the element by the plane x[axis] = position (um), keeping the part below or
     above it. Returns the cutaway collection (a child of the element's collection)."""
     if keep not in ("below", "above"):
-        raise section.SectionError(f"section.keep: must be 'below' or 'above', got {keep!r}")
+        raise plane_cut.SectionError(f"section.keep: must be 'below' or 'above', got {keep!r}")
     t = data.tets
     region = t.region
     label = np.where(t.grain_id >= 0, t.grain_id, t.bridge_id).astype(np.int32)
-    sec = section.cut(t.points, t.tets, t.neighbours, region, label, axis, position, keep == "above",
-                      regions=(section.REGION_GRAIN, section.REGION_BOND))
+    sec = plane_cut.cut(t.points, t.tets, t.neighbours, region, label, axis, position, keep == "above",
+                      regions=(plane_cut.REGION_GRAIN, plane_cut.REGION_BOND))
     s = sec.surface
     mats = materials.ensure()
     created = []
     try:
         objs = []
         for reg, name, attr, surface_mat, cap_mat in (
-                (section.REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
-                (section.REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
+                (plane_cut.REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
+                (plane_cut.REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
             # The bond's faces against grains coincide with the grains' own: shown once.
-            shown = (s.region == reg) & ~((s.region == section.REGION_BOND) & (s.other == section.REGION_GRAIN))
+            shown = (s.region == reg) & ~((s.region == plane_cut.REGION_BOND) & (s.other == plane_cut.REGION_GRAIN))
             part = s.select(shown)
             obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
                               material_index=part.cap.astype(np.int32))
@@ -60,7 +60,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
         # The 2D section: the caps alone, grains grey and bond black (pores stay empty).
         caps = s.select(s.cap)
         flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region},
-                           material_index=(caps.region == section.REGION_BOND).astype(np.int32))
+                           material_index=(caps.region == plane_cut.REGION_BOND).astype(np.int32))
         created.append(flat)
         flat.data.materials.append(mats.section_grain)
         flat.data.materials.append(mats.section_bond)

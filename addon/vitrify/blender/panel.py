@@ -29,14 +29,13 @@ class VITRIFY_PT_main(bpy.types.Panel):
     bl_category = "Vitrify"
 
     def draw(self, context):
-        from . import native_status
-        from .session import running_job
+        from . import session
 
         layout = self.layout
-        if native_status:
+        if session.native_status:
             box = layout.box()
             box.alert = True
-            for line in _wrap(native_status, 40):
+            for line in _wrap(session.native_status, 40):
                 box.label(text=line)
             return
         s = context.scene.vitrify
@@ -50,7 +49,7 @@ class VITRIFY_PT_main(bpy.types.Panel):
         layout.prop(s, prop_name("seed"))
         layout.operator("vitrify.preview_grains", icon="MESH_ICOSPHERE")
         layout.prop(s, "output_dir")
-        job = running_job()
+        job = session.running_job()
         if job is not None and not job.done:
             col = layout.column()
             col.label(text=f"{job.stage}: {100 * job.fraction:.0f} %", icon="TIME")

@@ -1,7 +1,7 @@
 """The state of a Blender session, in one place: the running job (at most one), the
 scene data of the elements built in this session (the cutaway and the section image
 need the tetrahedra) and which element is active. The operators change it, the panel
-reads it, the load handler clears it; nothing else holds state.
+reads it, the load handler clears it; nothing else holds state. It also keeps whether the native core loaded.
 
 Also the one place where an operator turns an exception into what the user reads:
 invalid input (``errors.InputError``) as such, anything else as a failure.
@@ -15,6 +15,9 @@ import bpy
 
 from ..errors import InputError
 
+# Why the native core cannot be used in this Blender, or "" when it can (checked at
+# registration; the panel shows it instead of the fields).
+native_status = ""
 _job = None
 # Scene data of elements built in this session, by the element's uid; cleared when
 # another file is loaded. After reopening a file the data are read from the element's

@@ -31,7 +31,7 @@ def add_parser(sub, parents) -> None:
 
 def run(args) -> int:
     from ..analysis import sections as sc
-    from ..analysis.plane_cut import tet_regions
+    from ..io.regions import tet_regions
     from ..io.vtu import read_vtu
 
     check_min_area(args)

@@ -33,7 +33,8 @@ class Volume:
 _SLICE_SUFFIXES = (".png", ".tif", ".tiff")
 
 
-def _natural(s: str):
+def natural_key(s: str):
+    """Sort key that orders numbered names by number (slice_2 before slice_10)."""
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", s)]
 
 
@@ -77,7 +78,7 @@ def _read_slices(folder: str) -> np.ndarray:
     from PIL import Image
 
     files = sorted((f for f in glob.glob(os.path.join(folder, "*")) if f.lower().endswith(_SLICE_SUFFIXES)),
-                   key=lambda f: _natural(os.path.basename(f)))
+                   key=lambda f: natural_key(os.path.basename(f)))
     if not files:
         raise VolumeError(f"{folder}: no slice images ({', '.join(_SLICE_SUFFIXES)})")
     def grey(f):

@@ -119,12 +119,21 @@ def write_atomic(path: str, data: bytes | str) -> None:
 
 def replace_folder(staged: str, folder: str) -> None:
     """Put the finished folder ``staged`` at ``folder``, replacing an older one: the
-    old one is renamed aside first, so ``folder`` is always the old or the new whole."""
+    old one is renamed aside first and back if the new one cannot be put in place, so
+    ``folder`` is the old or the new whole (absent only for the instant between the
+    two renames, or after a SIGKILL in it: then the old one is in a hidden folder).
+    """
     parent = os.path.dirname(os.path.abspath(folder))
-    old = None
-    if os.path.exists(folder):
-        old = tempfile.mkdtemp(prefix=STAGING_PREFIX + "old-", dir=parent)
-        os.replace(folder, os.path.join(old, "previous"))
-    os.replace(staged, folder)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    if not os.path.exists(folder):
+        os.replace(staged, folder)
+        return
+    old = tempfile.mkdtemp(prefix=STAGING_PREFIX + "old-", dir=parent)
+    aside = os.path.join(old, "previous")
+    os.replace(folder, aside)
+    try:
+        os.replace(staged, folder)
+    except BaseException:
+        os.replace(aside, folder)  # the old one back: never no folder after a failure
+        os.rmdir(old)
+        raise
+    shutil.rmtree(old, ignore_errors=True)

@@ -44,9 +44,9 @@ def library_files(meshes) -> list[str]:
             except (OSError, ValueError, KeyError, TypeError) as exc:
                 raise SpecError("grains.meshes", f"{index}: not a grain library index ({exc})") from None
         else:
-            from ..ct.volume import _natural
+            from ..ct.volume import natural_key
 
-            files = [os.path.join(meshes, f) for f in sorted(os.listdir(meshes), key=_natural)
+            files = [os.path.join(meshes, f) for f in sorted(os.listdir(meshes), key=natural_key)
                      if os.path.splitext(f)[1].lower() in SUFFIXES]
         if not files:
             raise SpecError("grains.meshes", f"{meshes}: no grain files ({', '.join(SUFFIXES)}) in this folder")

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis.plane_cut import tet_regions
+from ..io.regions import tet_regions
 
 
 @dataclass

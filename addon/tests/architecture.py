@@ -1,0 +1,159 @@
+"""The rules that keep the add-on's structure, checked from the source alone (no
+imports are executed): ``problems(root)`` lists every violation in the package below
+``root``.
+
+- No import cycles between modules (imports inside functions count: a lazy import is
+  a dependency all the same). The root package ``vitrify/__init__`` is the add-on's
+  entry point, not a module others depend on: it imports ``blender`` only when
+  Blender registers the add-on, and every module may read its ``__version__``.
+- ``bpy`` and Blender's other modules only inside ``blender/``.
+- Data flow one way: a subpackage imports only the layers before it (``LAYERS``).
+- No module imports another module's private (``_``) name; the compiled core
+  ``_native`` is imported by its loader ``native`` alone.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+
+BLENDER_MODULES = {"bpy", "bpy_extras", "mathutils", "bmesh", "gpu", "addon_utils", "bl_ui", "bl_operators"}
+
+# What each part of the package may import (besides itself and the root package).
+# The pipeline's order: spec -> (grains, packing, ... in native) -> outputs (io) ->
+# analyses -> the command line and Blender, which sit side by side at the end.
+LAYERS = {
+    "errors": set(),
+    "native": set(),
+    "spec": {"errors"},
+    "io": {"errors", "native"},
+    "ct": {"errors", "native", "io"},
+    "pipeline": {"errors", "native", "spec", "io", "ct"},
+    "analysis": {"errors", "native", "spec", "io", "ct", "pipeline"},
+    "cli": {"errors", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "blender": {"errors", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "__main__": {"cli"},
+}
+
+
+def modules(root: str, package: str) -> dict[str, str]:
+    """Module name -> file, for every .py file of ``root/package``."""
+    out = {}
+    base = os.path.join(root, package)
+    for folder, dirs, files in os.walk(base):
+        dirs[:] = sorted(d for d in dirs if not d.startswith((".", "__pycache__")))
+        for f in sorted(files):
+            if f.endswith(".py"):
+                rel = os.path.relpath(os.path.join(folder, f), root)[:-3].replace(os.sep, ".")
+                out[rel[: -len(".__init__")] if rel.endswith(".__init__") else rel] = os.path.join(folder, f)
+    return out
+
+
+def imports(name: str, path: str, known: set[str]) -> list[tuple[str, str, int]]:
+    """(imported module, imported name or '', line) for every import in the file,
+    resolved to the package's modules where they are one."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    is_pkg = path.endswith("__init__.py")
+    pkg = name if is_pkg else name.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, "", node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = pkg.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1])
+                mod = f"{base}.{node.module}" if node.module else base
+            else:
+                mod = node.module or ""
+            for a in node.names:
+                sub = f"{mod}.{a.name}"
+                out.append((sub, "", node.lineno) if sub in known else (mod, a.name, node.lineno))
+    return out
+
+
+def part(name: str, package: str) -> str:
+    rest = name[len(package) + 1:]
+    return rest.split(".")[0] if rest else ""
+
+
+def problems(root: str, package: str = "vitrify") -> list[str]:
+    mods = modules(root, package)
+    known = set(mods)
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    found = []
+    for m, path in mods.items():
+        where = os.path.relpath(path, root)
+        mine = part(m, package)
+        for target, name, line in imports(m, path, known):
+            top = target.split(".")[0]
+            if top in BLENDER_MODULES and mine != "blender":
+                found.append(f"{where}:{line}: imports {top} outside blender/")
+            if target == f"{package}._native" or (target == package and name == "_native"):
+                if m != f"{package}.native":
+                    found.append(f"{where}:{line}: imports the compiled core directly (use {package}.native.load)")
+                continue
+            if target not in known and target != package:
+                continue
+            if name.startswith("_") and not name.startswith("__"):
+                found.append(f"{where}:{line}: imports the private name {name} of {target}")
+            if target == package or m == package:
+                continue  # the root package: the add-on's entry point (see the module docstring)
+            theirs = part(target, package)
+            if theirs != mine and mine in LAYERS and theirs not in LAYERS.get(mine, set()):
+                found.append(f"{where}:{line}: {mine}/ imports {theirs}/, which comes after it in the pipeline")
+            if target != m:
+                graph[m].add(target)
+    found += [f"import cycle: {' -> '.join(c)}" for c in cycles(graph)]
+    return found
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """One cycle per strongly connected component of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(_cycle_in(sorted(comp), graph))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _cycle_in(comp: list[str], graph: dict[str, set[str]]) -> list[str]:
+    """A concrete cycle through the component's first module (breadth-first)."""
+    members, start = set(comp), comp[0]
+    prev, queue = {start: None}, [start]
+    while queue:
+        v = queue.pop(0)
+        for w in sorted(graph[v] & members):
+            if w == start:
+                path = [v]
+                while prev[path[-1]] is not None:
+                    path.append(prev[path[-1]])
+                return list(reversed(path)) + [start]
+            if w not in prev:
+                prev[w] = v
+                queue.append(w)
+    return comp
