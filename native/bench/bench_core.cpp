@@ -10,6 +10,7 @@
 #include "vitrify/geometry/bounding_sphere.h"
 #include "vitrify/geometry/clip.h"
 #include "vitrify/geometry/hull.h"
+#include "vitrify/geometry/shape_measures.h"
 #include "vitrify/grains.h"
 #include "vitrify/packing.h"
 #include "vitrify/random.h"

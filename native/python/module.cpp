@@ -16,6 +16,7 @@
 #include "vitrify/geometry/distance.h"
 #include "vitrify/geometry/hull.h"
 #include "vitrify/geometry/mesh_repair.h"
+#include "vitrify/geometry/mesh_validity.h"
 #include "vitrify/geometry/trimesh.h"
 #include "vitrify/grains.h"
 #include "vitrify/packing.h"

@@ -34,6 +34,7 @@ add_library(vitrify_core STATIC
   bond/grain_scene.cpp
   bond/bridges.cpp
   bond/bond.cpp
+  util.cpp
 )
 target_include_directories(vitrify_core PUBLIC ${VITRIFY_PUBLIC_INCLUDE_DIR} PRIVATE ${VITRIFY_PRIVATE_INCLUDE_DIR})
 # OpenMesh's templates, instantiated in decimate.cpp, trip GCC 12's

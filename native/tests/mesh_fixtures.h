@@ -9,6 +9,7 @@
 #include <cmath>
 #include <string>
 
+#include "vitrify/geometry/mesh_validity.h"
 #include "vitrify/geometry/trimesh.h"
 
 namespace vitrify::testing {

@@ -4,6 +4,7 @@
 #include <map>
 
 #include "mesh_fixtures.h"
+#include "vitrify/geometry/shape_measures.h"
 #include "vitrify/grains.h"
 #include "vitrify/random.h"
 

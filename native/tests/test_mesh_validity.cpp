@@ -10,6 +10,7 @@
 
 #include "mesh_fixtures.h"
 #include "vitrify/geometry/distance.h"
+#include "vitrify/geometry/mesh_validity.h"
 #include "vitrify/geometry/trimesh.h"
 #include "vitrify/random.h"
 

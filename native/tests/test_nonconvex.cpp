@@ -17,6 +17,7 @@
 #include "vitrify/element.h"
 #include "vitrify/geometry/distance.h"
 #include "vitrify/geometry/hull.h"
+#include "vitrify/geometry/shape_measures.h"
 #include "vitrify/grains.h"
 #include "vitrify/packing.h"
 #include "vitrify/random.h"

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "mesh_fixtures.h"
+#include "packing/lattice.h"
 #include "vitrify/element.h"
 #include "vitrify/geometry/distance.h"
 #include "vitrify/packing.h"

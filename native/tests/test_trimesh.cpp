@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "mesh_fixtures.h"
+#include "vitrify/geometry/shape_measures.h"
 #include "vitrify/geometry/trimesh.h"
 #include "vitrify/random.h"
 

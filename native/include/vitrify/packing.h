@@ -1,5 +1,5 @@
 // Stage 2: arranging the grains (paper, section 2).
-//  1. Hexagonal close packing of equal spheres of the largest bounding-sphere
+//  1. Hexagonal close packing of equal spheres (src/packing/lattice.h) of the largest bounding-sphere
 //     radius, random grain orientations (Fig. 3).
 //  2. Too much grain in the box: the lattice is scaled up until the prescribed
 //     fraction is met exactly. Too little: compaction by collision-free translations
@@ -69,18 +69,6 @@ struct UnreachableFraction : std::runtime_error {
       : std::runtime_error(what), best(best_fraction) {}
   double best;
 };
-
-// `count` sites of a hexagonal close packing (ABAB stacking along z) of spheres of
-// `radius`, centred on their centroid. With plane_axis = -1 they are the sites
-// nearest the origin in the box-shaped metric max_k |x_k| / extent_k, a block shaped
-// like the element (Fig. 3). With plane_axis = 0, 1 or 2 they are the sites over
-// the element's footprint (in-plane |x_m| <= extent_m / 2), nearest the plane
-// x_axis = 0 first: the arrangement for compaction toward that plane. Ties are
-// broken deterministically.
-std::vector<Vec3> hcp_sites(int count, double radius, const Vec3& extent, int plane_axis = -1);
-
-// All HCP sites with centres inside `region` (for density checks).
-std::vector<Vec3> hcp_sites_in(const Aabb& region, double radius);
 
 // Grain volume fraction per octant of the box (index = ix + 2 iy + 4 iz).
 std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const std::vector<Pose>& poses,

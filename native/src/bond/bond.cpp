@@ -2,30 +2,20 @@
 #include "vitrify/bond.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <numeric>
 #include <string>
 #include <unordered_map>
 
 #include "bond/grain_scene.h"
 #include "geometry/spatial_grid.h"
+#include "util.h"
 #include "vitrify/parallel.h"
 
 namespace vitrify {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
 constexpr double kMinFactor = 0.01;
-
-std::string fmt(double x, int digits = 4) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
-  return buf;
-}
 
 }  // namespace
 

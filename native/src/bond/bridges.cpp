@@ -1,7 +1,8 @@
 // Bond bridge geometry (paper, sections 3.2-3.5): adjacency, initialisation,
 // profile and surface mesh.
+#include "vitrify/bridges.h"
+
 #include <algorithm>
-#include <chrono>
 #include <numeric>
 #include <cmath>
 #include <stdexcept>
@@ -9,7 +10,7 @@
 
 #include "bond/grain_scene.h"
 #include "geometry/spatial_grid.h"
-#include "vitrify/bond.h"
+#include "util.h"
 #include "vitrify/parallel.h"
 #include "vitrify/random.h"
 
@@ -196,7 +197,7 @@ double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, c
     Bridge& b = bridges[n];
     const std::size_t ki = index_of.at(static_cast<std::size_t>(b.grain_i));
     const std::size_t kj = index_of.at(static_cast<std::size_t>(b.grain_j));
-    const auto q0 = std::chrono::steady_clock::now();
+    const auto q0 = Clock::now();
     // Eq. 2: the axis from c_i to c_j; eqs. 3-4: where it leaves each grain, the
     // crossings of both grains along the axis (axis_gap).
     auto crossings = [&](std::size_t k, const Vec3& p, const Vec3& q) {
@@ -223,7 +224,7 @@ double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, c
                b.circle_i, b.ri);
     end_circle(scene, kj, b.cj, b.xj, 1.0 - hj.s, from_j, axis, bounding_radius[kj], params.circle_positions,
                plain_for(kj), b.circle_j, b.rj);
-    query_time[n] = std::chrono::duration<double>(std::chrono::steady_clock::now() - q0).count();
+    query_time[n] = seconds_since(q0);
     if (params.skip_occluded) {
       // The axis and eight lines on the neck cylinder (radius r_m of eq. 13) from
       // x_i to x_j must not cross a third grain.

@@ -10,6 +10,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "vitrify/geometry/mesh_validity.h"
+
 namespace vitrify {
 namespace {
 

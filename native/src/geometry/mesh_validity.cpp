@@ -1,6 +1,8 @@
 // Mesh validity (closed, manifold, oriented, outward, non-degenerate, free of
 // self-intersections) and vertex welding. These are the preconditions TetGen and the
 // bond stage rely on, so the checks are strict and report why a mesh fails.
+#include "vitrify/geometry/mesh_validity.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>

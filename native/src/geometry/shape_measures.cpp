@@ -1,12 +1,12 @@
 // Size measures of convex grains: mean width and sieve size.
+#include "vitrify/geometry/shape_measures.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
 #include <stdexcept>
 #include <utility>
-
-#include "vitrify/geometry/trimesh.h"
 
 namespace vitrify {
 

@@ -11,6 +11,7 @@
 #include "vitrify/geometry/clip.h"
 #include "vitrify/geometry/distance.h"
 #include "vitrify/geometry/hull.h"
+#include "vitrify/geometry/shape_measures.h"
 #include "vitrify/parallel.h"
 #include "vitrify/random.h"
 

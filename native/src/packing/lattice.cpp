@@ -1,10 +1,11 @@
 // Hexagonal close packing of equal spheres (paper, section 2 and Fig. 3).
+#include "packing/lattice.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <tuple>
 
-#include "vitrify/packing.h"
 
 namespace vitrify {
 namespace {

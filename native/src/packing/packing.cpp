@@ -4,27 +4,18 @@
 #include "vitrify/packing.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <numeric>
 #include <string>
 
 #include "packing/arrangement.h"
+#include "packing/lattice.h"
+#include "util.h"
 #include "vitrify/geometry/clip.h"
 #include "vitrify/random.h"
 
 namespace vitrify {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string fmt(double x, int digits = 4) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
-  return buf;
-}
 
 void validate(const std::vector<Grain>& grains, const PackingParams& p) {
   if (grains.empty()) throw std::invalid_argument("packing: no grains");
