@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How long a cancel takes to stop a run (the add-on's Cancel button): the paper's case
-run as the add-on runs it (vitrify.jobs.Job), cancelled once inside each stage;
+run as the add-on runs it (vitrify.pipeline.jobs.Job), cancelled once inside each stage;
 prints the time from the request to the end of the run. A benchmark: it asserts
 nothing.
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The digital twin of a real CT stack, end to end (issue 6, docs/twin.md): estimate
+"""The digital twin of a real CT stack, end to end (docs/twin.md): estimate
 the stack's composition and grain sizes, generate matching elements with convex and
 with CT grains, cut them, and compare the cuts with the real slices.
 

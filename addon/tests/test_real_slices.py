@@ -1,4 +1,4 @@
-"""The shared CT stack's real slices through the command line (issue 6): the 2D
+"""The shared CT stack's real slices through the command line (Fig. 17, real side): the 2D
 analysis of `vitrify analyze-image` against the slices measured with the 3D grain
 labels of `vitrify twin`, two independent ways of finding the grain sections."""
 

@@ -1,4 +1,4 @@
-"""Structure cuts (issue 6, first part): label images from the tetrahedral mesh,
+"""Structure cuts (the modelled side of Fig. 17): label images from the tetrahedral mesh,
 exact on a known grain, Delesse on a generated element, and the `vitrify section`
 command."""
 

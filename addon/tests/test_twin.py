@@ -1,5 +1,5 @@
-"""The digital twin's estimate (issue 6, point 5) on synthetic volumes with known
-answers, its minus-sampling weights, and the spec it derives."""
+"""The digital twin's estimate on synthetic volumes with known answers, its
+Miles-Lantuejoul minus-sampling weights, and the spec it derives."""
 
 import json
 

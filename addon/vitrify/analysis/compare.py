@@ -1,4 +1,5 @@
-"""Model against reality (issue 6): the statistics of a model's sections
+"""Model against reality (the quantitative comparison of real and modelled structure
+cuts the paper calls for, section 5 and Fig. 17): the statistics of a model's sections
 (`vitrify section`, DIR/sections/sections.json) next to those of real images
 (`vitrify analyze-image`), as one HTML report with its plots beside it.
 

@@ -1,5 +1,5 @@
-"""Structure cuts of a generated element (issue 6, first part): the label image of a
-plane section, computed from the tetrahedral mesh, and its area fractions.
+"""Structure cuts of a generated element (the modelled side of Fig. 17): the label
+image of a plane section, computed from the tetrahedral mesh, and its area fractions.
 
 The plane x[axis] = position meets every tetrahedron that has corners on both sides
 in a triangle or a convex quadrilateral; together they tile the section exactly (a

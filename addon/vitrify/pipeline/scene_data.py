@@ -97,7 +97,7 @@ FILES = ("report.json", "grains.json", "grains.ply", "bridges.ply", "bond.ply", 
 
 def from_directory(path: str) -> SceneData:
     """Read a complete ``vitrify generate`` output directory. A directory without
-    ``report.json`` is not a complete run (outputs.py writes it last)."""
+    ``report.json`` is not a complete run (io/outputs.py writes it last)."""
     from ..io.ply import read_ply
     from ..io.vtu import read_vtu
 
