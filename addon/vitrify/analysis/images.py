@@ -1,6 +1,6 @@
-"""Real structure cuts (issue 6): a grey image (a light-optical micrograph or a CT
-slice) segmented into grain, bond and pore and measured as `vitrify section` measures
-a model's cuts (`structure_cut.section_statistics`).
+"""Real structure cuts (the real side of Fig. 17): a grey image (a light-optical
+micrograph or a CT slice) segmented into grain, bond and pore and measured as
+`vitrify section` measures a model's cuts (`analysis.sections.section_statistics`).
 
 Choices (docs/sections.md):
 - Three phases by grey value, brightest grain, then bond, darkest pore: thresholds

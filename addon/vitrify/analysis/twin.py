@@ -1,6 +1,6 @@
-"""Digital twin of a real structure (issue 6, point 5): what a CT volume says about
-its composition and grains, a spec that generates a matching element, and the real
-volume's own slices measured with its 3D grain labels.
+"""Digital twin of a real structure: what a CT volume says about its composition and
+grains, a spec that generates a matching element, and the real volume's own slices
+measured with its 3D grain labels.
 
 Choices and assumptions (docs/twin.md):
 - **Phases** by grey value, as `vitrify analyze-image`: multi-level Otsu (three
