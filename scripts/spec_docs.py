@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes docs/spec.md, the specification reference, from the schema in
-addon/vitrify/spec.py (the single source of truth). A test checks it is current.
+addon/vitrify/spec/schema.py (the single source of truth). A test checks it is current.
 
     /usr/bin/python3 scripts/spec_docs.py
 """
@@ -41,7 +41,7 @@ def render() -> str:
         "`vitrify spec` prints the defaults as a commented file, `vitrify spec FILE` a file as",
         "applied.",
         "",
-        "This page is generated from `addon/vitrify/spec.py` by `scripts/spec_docs.py`.",
+        "This page is generated from `addon/vitrify/spec/schema.py` by `scripts/spec_docs.py`.",
         "",
         "| key | default | unit | allowed | meaning |",
         "|---|---|---|---|---|",
