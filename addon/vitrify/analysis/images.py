@@ -113,13 +113,20 @@ def phases(grey: np.ndarray, t1: float, t2: float) -> np.ndarray:
     return np.where(grey > t2, REGION_GRAIN, np.where(grey > t1, REGION_BOND, REGION_PORE)).astype(np.uint8)
 
 
+def checked_grey(grey, ndim: int, shape_rule: str, size: float, size_rule: str, error=ImageError) -> np.ndarray:
+    """The grey values as an array, after checking the pixel (voxel) size is positive
+    and the array has ``ndim`` dimensions; ``error`` carries the rule broken."""
+    if not size > 0:
+        raise error(f"{size_rule}, got {size}")
+    grey = np.asarray(grey)
+    if grey.ndim != ndim:
+        raise error(f"{shape_rule}, got shape {grey.shape}")
+    return grey
+
+
 def analyze(grey: np.ndarray, pixel_um: float, thresholds: tuple[float, float] | None = None,
             specimen_mask: str = "auto", h_pixels: float = 2.0, min_area_um2: float = 0.0) -> Analysis:
-    if not pixel_um > 0:
-        raise ImageError(f"--pixel-um: must be > 0, got {pixel_um}")
-    grey = np.asarray(grey)
-    if grey.ndim != 2:
-        raise ImageError(f"image: must be one grey channel (2D), got shape {grey.shape}")
+    grey = checked_grey(grey, 2, "image: must be one grey channel (2D)", pixel_um, "--pixel-um: must be > 0")
     mask = specimen_of(grey, specimen_mask)
     r0, r1, c0, c1 = inner_square(mask) if specimen_mask == "auto" else (0, grey.shape[0], 0, grey.shape[1])
     t1, t2 = phase_thresholds(grey[mask], thresholds)

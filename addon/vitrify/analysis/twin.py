@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .images import ImageError, inner_square, phase_thresholds, phases, specimen_of
+from .images import ImageError, checked_grey, inner_square, phase_thresholds, phases, specimen_of
 from ..io.regions import REGION_GRAIN
 from .sections import SectionImage, section_statistics
 
@@ -56,11 +56,7 @@ def estimate(vol: np.ndarray, voxel_um: float, thresholds=None, specimen_mask: s
 
     from ..ct import segment
 
-    if not voxel_um > 0:
-        raise TwinError(f"voxel size: must be > 0 um, got {voxel_um}")
-    vol = np.asarray(vol)
-    if vol.ndim != 3:
-        raise TwinError(f"volume: must be 3D (z, y, x), got shape {vol.shape}")
+    vol = checked_grey(vol, 3, "volume: must be 3D (z, y, x)", voxel_um, "voxel size: must be > 0 um", TwinError)
     inside = specimen_of(vol, specimen_mask)
     values = vol[inside]
     # Every 7th specimen voxel: the histogram of 10^7 voxels is the same to a grey

@@ -21,12 +21,21 @@ def _wrap(text: str, width: int) -> list[str]:
     return lines + ([cur] if cur else [])
 
 
-class VITRIFY_PT_main(bpy.types.Panel):
-    bl_label = f"Vitrify {__version__}"
-    bl_idname = "VITRIFY_PT_main"
+class _Sidebar:
+    """Where every Vitrify panel sits: the 3D view's sidebar, tab Vitrify."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Vitrify"
+
+
+class _SubPanel(_Sidebar):
+    bl_parent_id = "VITRIFY_PT_main"
+
+
+class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
+    bl_label = f"Vitrify {__version__}"
+    bl_idname = "VITRIFY_PT_main"
 
     def draw(self, context):
         from . import session
@@ -69,19 +78,14 @@ def _section_panel(table: str, schema: dict):
         for key, _ in keys:
             col.prop(s, prop_name(key))
 
-    return type(f"VITRIFY_PT_spec_{table}", (bpy.types.Panel,), {
-        "bl_label": f"Spec: {table}", "bl_idname": f"VITRIFY_PT_spec_{table}", "bl_space_type": "VIEW_3D",
-        "bl_region_type": "UI", "bl_category": "Vitrify", "bl_parent_id": "VITRIFY_PT_main",
+    return type(f"VITRIFY_PT_spec_{table}", (_SubPanel, bpy.types.Panel), {
+        "bl_label": f"Spec: {table}", "bl_idname": f"VITRIFY_PT_spec_{table}",
         "bl_options": {"DEFAULT_CLOSED"}, "draw": draw})
 
 
-class VITRIFY_PT_report(bpy.types.Panel):
+class VITRIFY_PT_report(_SubPanel, bpy.types.Panel):
     bl_label = "Last run"
     bl_idname = "VITRIFY_PT_report"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Vitrify"
-    bl_parent_id = "VITRIFY_PT_main"
 
     def draw(self, context):
         from .session import active_element
@@ -103,13 +107,9 @@ class VITRIFY_PT_report(bpy.types.Panel):
         col.label(text=f"Time: {r['timings_s'].get('total', 0.0):.1f} s")
 
 
-class VITRIFY_PT_cut(bpy.types.Panel):
+class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
     bl_label = "Cutaway and figures"
     bl_idname = "VITRIFY_PT_cut"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Vitrify"
-    bl_parent_id = "VITRIFY_PT_main"
 
     def draw(self, context):
         s = context.scene.vitrify

@@ -1,5 +1,7 @@
-"""The ``vitrify`` command: one module per subcommand, each with its arguments
-(``add_parser``) and its run function (``run``).
+"""The ``vitrify`` command: one module per subcommand, each with its name, help and
+description (``NAME``, ``HELP``, ``DESCRIPTION``), its arguments (``add_arguments``)
+and its run function (``run``). A new subcommand is a new module listed in
+``COMMANDS``.
 
 Exit status: 0 on success, 2 on invalid input (any ``InputError``: a bad spec, option
 or file, an unreachable fraction), 1 on any other failure, 130 when interrupted.
@@ -17,8 +19,7 @@ from . import analyze_image, check_mesh, compare, generate, render, section, spe
 from .common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_INVALID, Parser
 
 # In the order of `vitrify --help`.
-COMMANDS = {"generate": generate, "render": render, "section": section, "analyze-image": analyze_image,
-            "compare": compare, "twin": twin, "check-mesh": check_mesh, "spec": spec}
+COMMANDS = {m.NAME: m for m in (generate, render, section, analyze_image, compare, twin, check_mesh, spec)}
 
 
 def parser() -> argparse.ArgumentParser:
@@ -36,7 +37,8 @@ def parser() -> argparse.ArgumentParser:
                         help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for module in COMMANDS.values():
-        module.add_parser(sub, [common])
+        module.add_arguments(sub.add_parser(module.NAME, parents=[common], help=module.HELP,
+                                            description=module.DESCRIPTION))
     return p
 
 

@@ -10,17 +10,16 @@ import time
 from ..errors import InputError
 from .common import EXIT_OK, check_min_area, phase_options
 
+NAME = "analyze-image"
 HELP = "measure real structure cuts (micrographs, CT slices)"
+DESCRIPTION = ("Segment each grey IMAGE into grain (brightest), bond and pore (darkest) by multi-level "
+               "Otsu or --thresholds, inside the specimen (--mask auto: measured in the largest square "
+               "inside it), split touching grain sections, and write the statistics of 'vitrify section' "
+               "per image and over all images to OUT (JSON, written complete or not at all).")
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp")
 
 
-def add_parser(sub, parents) -> None:
-    ai = sub.add_parser(
-        "analyze-image", parents=parents, help=HELP,
-        description="Segment each grey IMAGE into grain (brightest), bond and pore (darkest) by multi-level "
-                    "Otsu or --thresholds, inside the specimen (--mask auto: measured in the largest square "
-                    "inside it), split touching grain sections, and write the statistics of 'vitrify section' "
-                    "per image and over all images to OUT (JSON, written complete or not at all).")
+def add_arguments(ai) -> None:
     ai.add_argument("images", nargs="+", metavar="IMAGE", help="grey images (PNG, TIFF, ...), or folders of them")
     ai.add_argument("--pixel-um", type=float, required=True, metavar="P", help="pixel size, um")
     phase_options(ai, "per image", "PIXELS")

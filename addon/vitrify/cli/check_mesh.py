@@ -9,16 +9,15 @@ import sys
 from ..errors import InputError
 from .common import EXIT_INVALID, EXIT_OK
 
+NAME = "check-mesh"
 HELP = "check grain mesh files (STL, OBJ, PLY)"
+DESCRIPTION = ("Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
+               "and duplicate triangles, orientation, holes of up to 8 edges) and check that it is "
+               "one closed, 2-manifold piece without self-intersections. Prints one line per file; "
+               "exit status 2 if any file is not a valid grain.")
 
 
-def add_parser(sub, parents) -> None:
-    c = sub.add_parser(
-        "check-mesh", parents=parents, help=HELP,
-        description="Read each grain mesh, apply the documented repairs (duplicate vertices, degenerate "
-                    "and duplicate triangles, orientation, holes of up to 8 edges) and check that it is "
-                    "one closed, 2-manifold piece without self-intersections. Prints one line per file; "
-                    "exit status 2 if any file is not a valid grain.")
+def add_arguments(c) -> None:
     c.add_argument("paths", nargs="+", metavar="PATH", help="mesh files, or folders searched for *.stl, *.obj, *.ply")
 
 

@@ -7,16 +7,15 @@ import sys
 
 from .common import EXIT_OK
 
+NAME = "compare"
 HELP = "model sections against real images: an HTML report"
+DESCRIPTION = ("Put the statistics of MODEL (a 'vitrify generate' directory after 'vitrify section', or its "
+               "sections.json) next to REAL_STATS ('vitrify analyze-image' output): a table of means, "
+               "overlaid histograms and Kolmogorov-Smirnov distances, in REPORT (HTML) with its plots "
+               "and REPORT's stem + _numbers.json beside it.")
 
 
-def add_parser(sub, parents) -> None:
-    cp = sub.add_parser(
-        "compare", parents=parents, help=HELP,
-        description="Put the statistics of MODEL (a 'vitrify generate' directory after 'vitrify section', or its "
-                    "sections.json) next to REAL_STATS ('vitrify analyze-image' output): a table of means, "
-                    "overlaid histograms and Kolmogorov-Smirnov distances, in REPORT (HTML) with its plots "
-                    "and REPORT's stem + _numbers.json beside it.")
+def add_arguments(cp) -> None:
     cp.add_argument("model", metavar="MODEL")
     cp.add_argument("real", metavar="REAL_STATS")
     cp.add_argument("-o", "--output", required=True, metavar="REPORT.html")

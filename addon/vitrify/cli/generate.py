@@ -7,17 +7,16 @@ import sys
 from ..errors import InputError
 from .common import EXIT_OK, Progress, check_output_dir, load_spec, preset_names
 
+NAME = "generate"
 HELP = "generate a structure element"
+DESCRIPTION = ("Generate a structure element from SPEC (TOML; the paper's first element, "
+               "Fig. 16 left, when omitted) and write DIR/element.vtu, DIR/grains.ply, "
+               "DIR/bridges.ply, DIR/bond.ply, DIR/grains.json (every grain and its pose) and "
+               "DIR/report.json. "
+               "DIR/report.json is written last: its presence marks a complete run.")
 
 
-def add_parser(sub, parents) -> None:
-    g = sub.add_parser(
-        "generate", parents=parents, help=HELP,
-        description="Generate a structure element from SPEC (TOML; the paper's first element, "
-                    "Fig. 16 left, when omitted) and write DIR/element.vtu, DIR/grains.ply, "
-                    "DIR/bridges.ply, DIR/bond.ply, DIR/grains.json (every grain and its pose) and "
-                    "DIR/report.json. "
-                    "DIR/report.json is written last: its presence marks a complete run.")
+def add_arguments(g) -> None:
     g.add_argument("spec", nargs="?", metavar="SPEC.toml",
                    help="specification file (default: the built-in paper case; see 'vitrify spec')")
     g.add_argument("--preset", metavar="NAME",

@@ -12,16 +12,15 @@ import sys
 from ..errors import InputError
 from .common import EXIT_OK
 
+NAME = "render"
 HELP = "render figures of a generated element with Blender"
+DESCRIPTION = ("Build the element of DIR (the output of 'vitrify generate') in Blender "
+               "(blender -b), cut it open and write DIR/cutaway.png (3D), DIR/section.png "
+               "(2D cut: grains grey, bond black, pores white, scale bar in um) and "
+               "DIR/element.blend. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
 
 
-def add_parser(sub, parents) -> None:
-    r = sub.add_parser(
-        "render", parents=parents, help=HELP,
-        description="Build the element of DIR (the output of 'vitrify generate') in Blender "
-                    "(blender -b), cut it open and write DIR/cutaway.png (3D), DIR/section.png "
-                    "(2D cut: grains grey, bond black, pores white, scale bar in um) and "
-                    "DIR/element.blend. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
+def add_arguments(r) -> None:
     r.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
     r.add_argument("--engine", choices=("cycles", "workbench"), default="cycles",
                    help="Cycles on the CPU (denoising off) or Workbench (default: cycles)")

@@ -9,17 +9,16 @@ import sys
 from ..errors import InputError
 from .common import EXIT_OK, check_min_area, min_area_option
 
+NAME = "section"
 HELP = "structure cuts of a generated element: label images and area fractions"
+DESCRIPTION = ("Cut the element of DIR (the output of 'vitrify generate') by planes and write, per plane, "
+               "DIR/sections/section_NN.png (grains grey, bond black, pores white), section_NN_ids.png "
+               "(16-bit: grain id + 1, 0 elsewhere) and, last, DIR/sections/sections.json (plane, area "
+               "fractions of grain, bond and pore, and over all planes their mean with a 95 % interval). "
+               "Pixels take the label of the tetrahedron section their centre lies in.")
 
 
-def add_parser(sub, parents) -> None:
-    x = sub.add_parser(
-        "section", parents=parents, help=HELP,
-        description="Cut the element of DIR (the output of 'vitrify generate') by planes and write, per plane, "
-                    "DIR/sections/section_NN.png (grains grey, bond black, pores white), section_NN_ids.png "
-                    "(16-bit: grain id + 1, 0 elsewhere) and, last, DIR/sections/sections.json (plane, area "
-                    "fractions of grain, bond and pore, and over all planes their mean with a 95 % interval). "
-                    "Pixels take the label of the tetrahedron section their centre lies in.")
+def add_arguments(x) -> None:
     x.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
     x.add_argument("--axis", choices=("x", "y", "z"), default="z", help="normal of the plane (default: z)")
     x.add_argument("--at", type=float, metavar="POS_UM", help="position of the plane, um (default: the middle)")

@@ -6,13 +6,13 @@ import sys
 
 from .common import EXIT_OK, load_spec, preset_names
 
+NAME = "spec"
 HELP = "print a specification with all defaults filled in"
+DESCRIPTION = ("Print SPEC (or the built-in default) as applied, with every key "
+               "and a comment on each; a starting point for your own spec.")
 
 
-def add_parser(sub, parents) -> None:
-    s = sub.add_parser("spec", parents=parents, help=HELP,
-                       description="Print SPEC (or the built-in default) as applied, with every key "
-                                   "and a comment on each; a starting point for your own spec.")
+def add_arguments(s) -> None:
     s.add_argument("spec", nargs="?", metavar="SPEC.toml", help="specification file to check and expand")
     s.add_argument("--preset", metavar="NAME", help="print a preset instead: " + ", ".join(preset_names()))
 

@@ -10,19 +10,18 @@ import time
 from ..errors import InputError
 from .common import EXIT_OK, check_min_area, phase_options
 
+NAME = "twin"
 HELP = "estimate a real CT volume's composition and grains: specs of its twin"
+DESCRIPTION = ("Digital twin of a real structure (docs/twin.md). From a CT VOLUME (a folder of slices, a "
+               "multi-page TIFF, NRRD or .npy) estimate the grain, bond and pore fractions (multi-level "
+               "Otsu, in the largest square prism inside the specimen) and the grain sizes (3D "
+               "segmentation, minus-sampling weights), and write to DIR: estimate.json (written last), "
+               "sizes.png, real_3d_labels.json (the slices measured with the 3D grain labels, readable by "
+               "'vitrify compare') and a spec per grain source (convex.toml, ct.toml) whose element "
+               "matches the fractions and the mean grain volume.")
 
 
-def add_parser(sub, parents) -> None:
-    tw = sub.add_parser(
-        "twin", parents=parents, help=HELP,
-        description="Digital twin of a real structure (docs/twin.md). From a CT VOLUME (a folder of slices, a "
-                    "multi-page TIFF, NRRD or .npy) estimate the grain, bond and pore fractions (multi-level "
-                    "Otsu, in the largest square prism inside the specimen) and the grain sizes (3D "
-                    "segmentation, minus-sampling weights), and write to DIR: estimate.json (written last), "
-                    "sizes.png, real_3d_labels.json (the slices measured with the 3D grain labels, readable by "
-                    "'vitrify compare') and a spec per grain source (convex.toml, ct.toml) whose element "
-                    "matches the fractions and the mean grain volume.")
+def add_arguments(tw) -> None:
     tw.add_argument("volume", metavar="VOLUME")
     tw.add_argument("--voxel-um", type=float, required=True, metavar="V", help="voxel edge, um")
     phase_options(tw, "over the specimen", "VOXELS")
