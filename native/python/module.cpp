@@ -9,6 +9,7 @@
 
 #include <cstring>
 
+#include "mesh/worker_process.h"
 #include "vitrify/bond.h"
 #include "vitrify/element.h"
 #include "vitrify/geometry/bounding_sphere.h"

@@ -29,6 +29,9 @@ add_library(vitrify_core STATIC
   packing/arrangement.cpp
   packing/packing.cpp
   element/element.cpp
+  mesh/plc.cpp
+  mesh/worker_process.cpp
+  mesh/regions.cpp
   mesh/tetmesh.cpp
   $<TARGET_OBJECTS:vitrify_face_triangulation>
   bond/grain_scene.cpp

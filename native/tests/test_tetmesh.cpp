@@ -5,6 +5,8 @@
 #include <set>
 
 #include "mesh/face_triangulation.h"
+#include "mesh/plc.h"
+#include "mesh/worker_process.h"
 #include "mesh_fixtures.h"
 #include "vitrify/element.h"
 #include "vitrify/geometry/clip.h"

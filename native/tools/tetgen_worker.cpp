@@ -1,5 +1,5 @@
 // vitrify-tetgen: runs TetGen on one PLC file and writes the mesh file, in its own
-// process (see tetmesh.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
+// process (see src/mesh/worker_process.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
 // Exit status: tetgen_io::kExit*; a one-line reason on stderr.
 #include <sys/resource.h>
 #include <tetgen.h>

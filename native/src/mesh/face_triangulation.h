@@ -1,4 +1,4 @@
-// Triangulation of a box face for the mesher (private to tetmesh.cpp).
+// Triangulation of a box face for the mesher (private to mesh/plc.cpp).
 #pragma once
 
 #include <array>

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "vitrify/tetmesh.h"
+#include "mesh/plc.h"
 
 namespace vitrify::tetgen_io {
 

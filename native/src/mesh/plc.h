@@ -1,0 +1,42 @@
+// The piecewise linear complex of a structure element, as TetGen takes it (private
+// to the mesh stage and the worker, which reads it from the exchange file).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vitrify/element.h"
+#include "vitrify/geometry/vec.h"
+
+namespace vitrify {
+
+// A piecewise linear complex in TetGen's terms: each facet is a set of coplanar
+// polygons (vertex index rings); region seeds carry an attribute.
+struct Plc {
+  std::vector<Vec3> points;
+  std::vector<std::vector<std::vector<std::int32_t>>> facets;
+  // Per facet (empty: none): is_grain_surface for a grain's own surface, kBoxFace for
+  // a triangle of a box face (caps included).
+  std::vector<std::int32_t> facet_markers;
+  struct Region {
+    Vec3 seed;
+    double attribute = 0.0;
+  };
+  std::vector<Region> regions;
+};
+
+// Facet markers. A grain's own triangles carry one of four markers (kGrainSurface to
+// kGrainSurface + 3, 4 colours suffice as each triangle has 3 neighbours) so that no two
+// neighbouring triangles share one: TetGen merges adjacent facets of equal marker
+// within 0.1 degrees of coplanar and may then flip their edge, which would move a
+// curved (CT) grain's surface. Box-face triangles may merge: they are coplanar.
+constexpr std::int32_t kGrainSurface = 1, kGrainSurfaceColours = 4, kBoxFace = kGrainSurface + kGrainSurfaceColours;
+inline bool is_grain_surface(std::int32_t marker) {
+  return marker >= kGrainSurface && marker < kGrainSurface + kGrainSurfaceColours;
+}
+
+// The PLC of a structure element. Grain regions get attribute id + 1, the pore
+// space 0 (so that an unseeded region would show up as pore, never as grain 0).
+Plc element_plc(const Element& element);
+
+}  // namespace vitrify
