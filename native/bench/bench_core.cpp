@@ -6,6 +6,7 @@
 #include <string>
 
 #include "bond/grain_scene.h"
+#include "mesh_shapes.h"
 #include "vitrify/element.h"
 #include "vitrify/geometry/bounding_sphere.h"
 #include "vitrify/geometry/clip.h"
@@ -77,25 +78,7 @@ struct QueryScene {
   explicit QueryScene(int rings) {
     for (int i = 0; i < 27; ++i) {
       const Vec3 c{40.0 * (i % 3), 40.0 * ((i / 3) % 3), 40.0 * (i / 9)};
-      TriMesh m;  // a UV sphere of radius 18
-      m.vertices.push_back(c + Vec3{0, 0, 18});
-      const int seg = 2 * rings;
-      for (int r = 1; r < rings; ++r)
-        for (int s = 0; s < seg; ++s) {
-          const double th = kPi * r / rings, ph = 2 * kPi * s / seg;
-          m.vertices.push_back(c + Vec3{std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)} * 18.0);
-        }
-      m.vertices.push_back(c + Vec3{0, 0, -18});
-      const int south = static_cast<int>(m.vertices.size()) - 1;
-      auto at = [&](int r, int s) { return 1 + (r - 1) * seg + (s % seg); };
-      for (int s = 0; s < seg; ++s) m.triangles.push_back({0, at(1, s), at(1, s + 1)});
-      for (int r = 1; r < rings - 1; ++r)
-        for (int s = 0; s < seg; ++s) {
-          m.triangles.push_back({at(r, s), at(r + 1, s), at(r + 1, s + 1)});
-          m.triangles.push_back({at(r, s), at(r + 1, s + 1), at(r, s + 1)});
-        }
-      for (int s = 0; s < seg; ++s) m.triangles.push_back({south, at(rings - 1, s + 1), at(rings - 1, s)});
-      grains.push_back(std::move(m));
+      grains.push_back(testing::make_uv_sphere(18.0, rings, 2 * rings, c));
     }
     scene = std::make_unique<GrainScene>(grains);
   }

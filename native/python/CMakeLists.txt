@@ -2,7 +2,16 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 # NO_EXTRAS: no link-time optimisation (it only slows the link; the core is a static
 # library compiled with -O3 already).
-pybind11_add_module(_native MODULE NO_EXTRAS module.cpp)
+pybind11_add_module(_native MODULE NO_EXTRAS
+  module.cpp
+  convert.cpp
+  bind_geometry.cpp
+  bind_grains.cpp
+  bind_packing.cpp
+  bind_element.cpp
+  bind_mesh.cpp
+  bind_bond.cpp
+)
 target_link_libraries(_native PRIVATE vitrify_core vitrify_warnings)
 # The one private header it needs: mesh/worker_process.h, for tetrahedralize_plc
 # (a raw PLC through the worker process, for tests and tools).

@@ -64,13 +64,7 @@ struct CubePair {
 CubePair cube_pair(double a, double gap) {
   CubePair p;
   for (int k = 0; k < 2; ++k) {
-    Grain g;
-    g.id = k;
-    g.mesh = testing::make_box({-a / 2, -a / 2, -a / 2}, {a / 2, a / 2, a / 2});
-    g.volume = a * a * a;
-    g.size = a;
-    g.bounding_sphere = {{0, 0, 0}, a * std::sqrt(3.0) / 2};
-    p.grains.push_back(g);
+    p.grains.push_back(testing::cube_grain(k, a));
     Pose pose;
     pose.translation = {k == 0 ? 0.0 : a + gap, 0, 0};
     p.poses.push_back(pose);
@@ -115,9 +109,7 @@ TEST(BondCells, SyntheticPairMatchesTheSolidOfRevolution) {
   double previous_error = 1e300;
   // From cells much coarser than the gap down to cells of 0.5 um (volume 0.125).
   for (double max_volume : {64.0, 8.0, 1.0, 0.125}) {
-    MeshOptions mo;
-    mo.max_tet_volume = max_volume;
-    mo.worker = VITRIFY_TETGEN_WORKER;
+    const MeshOptions mo = testing::mesh_options(max_volume);
     const TetMesh mesh = mesh_element(e, mo);
     const auto topo = bond_topology(mesh);
     const BondCells cells = evaluate_bond(mesh, *topo, bridges, params, 0.5, 1);
@@ -137,9 +129,7 @@ TEST(BondCells, SyntheticPairMatchesTheSolidOfRevolution) {
 TEST(BondGrowth, AddsCellsAtTheGrainsOnly) {
   const CubePair pair = cube_pair(20.0, 4.0);
   const Element e = cut_element(pair.grains, pair.poses, pair.box);
-  MeshOptions mo;
-  mo.max_tet_volume = 1.0;
-  mo.worker = VITRIFY_TETGEN_WORKER;
+  const MeshOptions mo = testing::mesh_options(1.0);
   const TetMesh mesh = mesh_element(e, mo);
   const auto topo = bond_topology(mesh);
   BondParams with, without;
@@ -175,9 +165,7 @@ class PaperElement : public ::testing::Test {
     pp.relax_sweeps = 20;
     packing_ = new Packing(pack_grains(*grains_, pp, 1));
     element_ = new Element(cut_element(*grains_, packing_->poses, pp.box));
-    MeshOptions mo;
-    mo.max_tet_volume = 20.0;
-    mo.worker = VITRIFY_TETGEN_WORKER;
+    const MeshOptions mo = testing::mesh_options(20.0);
     mesh_ = new TetMesh(mesh_element(*element_, mo));
   }
   static void TearDownTestSuite() {

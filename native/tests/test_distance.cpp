@@ -16,9 +16,7 @@
 
 namespace vitrify {
 namespace {
-using testing::make_box;
-using testing::make_cube;
-using testing::make_uv_sphere;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 using Tri = std::array<Vec3, 3>;
 
@@ -414,8 +412,7 @@ TEST(WindingNumber, InsideOutsideCubeAndSphere) {
 // scaling of the doubles) and the separating-axis test in arbitrary precision.
 
 
-using testing::BigInt;
-using testing::to_common_integers;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 struct BigVec {
   BigInt x, y, z;

@@ -8,15 +8,7 @@
 namespace vitrify {
 namespace {
 
-Grain cube_grain(int id, double a) {
-  Grain g;
-  g.id = id;
-  g.mesh = testing::make_box({-a / 2, -a / 2, -a / 2}, {a / 2, a / 2, a / 2});
-  g.volume = a * a * a;
-  g.size = a;
-  g.bounding_sphere = {{0, 0, 0}, a * std::sqrt(3.0) / 2};
-  return g;
-}
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 TEST(Element, CutsCornerEdgeAndFaceGrainsExactly) {
   const Aabb box{{0, 0, 0}, {10, 10, 10}};

@@ -10,10 +10,7 @@
 
 namespace vitrify {
 namespace {
-using testing::make_box;
-using testing::make_cube;
-using testing::make_regular_tetrahedron;
-using testing::make_uv_sphere;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 const GrainShape kShapes[] = {GrainShape::Tetrahedron, GrainShape::Octahedron, GrainShape::Hexahedron,
                               GrainShape::Icosahedron};

@@ -16,11 +16,7 @@
 
 namespace vitrify {
 namespace {
-using testing::make_box;
-using testing::make_cube;
-using testing::make_regular_tetrahedron;
-using testing::make_tetrahedron;
-using testing::make_uv_sphere;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 // Disjoint union of two meshes (no vertices shared).
 TriMesh combine(const TriMesh& a, const TriMesh& b) {
@@ -38,12 +34,7 @@ bool mentions(const MeshValidity& v, const std::string& needle) {
 }
 
 void expect_all_ok(const MeshValidity& v) {
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.consistently_oriented);
-  EXPECT_TRUE(v.outward);
-  EXPECT_TRUE(v.no_degenerate_triangles);
-  EXPECT_TRUE(v.self_intersection_free);
+  EXPECT_EQ(failed_checks(v), "");
   EXPECT_TRUE(v.problems.empty());
 }
 
@@ -61,11 +52,8 @@ TEST(CheckMesh, MissingTriangleFailsClosed) {
   TriMesh m = make_cube(1.0);
   m.triangles.erase(m.triangles.begin() + 5);
   const MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.closed);
+  EXPECT_EQ(failed_checks(v), "closed");
   EXPECT_FALSE(v.ok());
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.consistently_oriented);
-  EXPECT_TRUE(v.self_intersection_free);
   EXPECT_TRUE(mentions(v, "3 edges with one incident triangle"));
 }
 
@@ -73,10 +61,7 @@ TEST(CheckMesh, FlippedTriangleFailsOrientation) {
   TriMesh m = make_uv_sphere(1.0, 8, 12);
   std::swap(m.triangles[20][1], m.triangles[20][2]);
   const MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.consistently_oriented);
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.self_intersection_free);
+  EXPECT_EQ(failed_checks(v), "consistently_oriented");
   EXPECT_TRUE(mentions(v, "3 edges used twice in the same direction"));
 }
 
@@ -84,9 +69,7 @@ TEST(CheckMesh, InvertedMeshFailsOutward) {
   TriMesh m = make_cube(2.0);
   for (auto& t : m.triangles) std::swap(t[1], t[2]);
   const MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.outward);
-  EXPECT_TRUE(v.consistently_oriented);  // consistently inward
-  EXPECT_TRUE(v.closed);
+  EXPECT_EQ(failed_checks(v), "outward");  // consistently oriented: inward
   EXPECT_TRUE(mentions(v, "volume -8.0"));
 }
 
@@ -98,12 +81,9 @@ TEST(CheckMesh, BowtieVertexFailsManifold) {
   auto remap = [](std::int32_t i) { return i == 0 ? 6 : 7 + i; };
   for (const Triangle& t : b.triangles) m.triangles.push_back({remap(t[0]), remap(t[1]), remap(t[2])});
   const MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.manifold);
-  EXPECT_TRUE(v.closed);  // every edge still has two triangles
-  EXPECT_TRUE(v.consistently_oriented);
-  EXPECT_TRUE(v.outward);
-  // Touching only at the shared vertex is not an intersection.
-  EXPECT_TRUE(v.self_intersection_free);
+  // Closed (every edge still has two triangles), and touching only at the shared
+  // vertex is not an intersection.
+  EXPECT_EQ(failed_checks(v), "manifold");
   EXPECT_TRUE(mentions(v, "1 pinched vertices"));
 }
 
@@ -113,19 +93,13 @@ TEST(CheckMesh, DentThroughOppositeFaceFailsSelfIntersection) {
   EXPECT_VALID_MESH(m);
   m.vertices[0] = {0, 0, -1.5};  // pushed through the south cap
   const MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.self_intersection_free);
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.consistently_oriented);
+  EXPECT_EQ(failed_checks(v), "self_intersection_free");
   EXPECT_TRUE(mentions(v, "self-intersection between triangles"));
 }
 
 TEST(CheckMesh, OverlappingCubesFailSelfIntersection) {
   const MeshValidity v = check_mesh(combine(make_cube(1.0), make_box({0.5, 0.5, 0.5}, {1.5, 1.5, 1.5})));
-  EXPECT_FALSE(v.self_intersection_free);
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.consistently_oriented);
+  EXPECT_EQ(failed_checks(v), "self_intersection_free");
   // Nested cubes: the surfaces are disjoint, so no intersection is reported (whether
   // nesting is acceptable is not this flag's business).
   EXPECT_TRUE(check_mesh(combine(make_box({0, 0, 0}, {3, 3, 3}), make_box({1, 1, 1}, {2, 2, 2})))
@@ -136,19 +110,16 @@ TEST(CheckMesh, DegenerateTriangles) {
   TriMesh m = make_cube(1.0);
   m.triangles.push_back({0, 0, 1});
   MeshValidity v = check_mesh(m);
-  EXPECT_FALSE(v.no_degenerate_triangles);
-  EXPECT_TRUE(v.closed);  // the repeated-index triangle is left out of the topology
+  EXPECT_EQ(failed_checks(v), "no_degenerate_triangles");  // the repeated-index triangle is left out of the topology
   EXPECT_TRUE(mentions(v, "1 degenerate triangles"));
   // A zero-area sliver closing a split edge: M = (0.5, 0, 0) on edge (0, 1).
   TriMesh t;
   t.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.5, 0, 0}};
   t.triangles = {{0, 2, 1}, {0, 4, 3}, {4, 1, 3}, {1, 2, 3}, {2, 0, 3}, {0, 1, 4}};
   v = check_mesh(t);
-  EXPECT_FALSE(v.no_degenerate_triangles);
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.manifold);
-  EXPECT_TRUE(v.consistently_oriented);
-  EXPECT_TRUE(v.outward);
+  // The zero-area sliver lies along the edge (0, 1) of the triangle beside it,
+  // which the pair test reports as an intersection.
+  EXPECT_EQ(failed_checks(v), "no_degenerate_triangles self_intersection_free");
   // A thin but valid sliver passes with the default tolerance and fails a coarse one.
   t.vertices[4] = {0.5, -1e-3, 0};
   EXPECT_TRUE(check_mesh(t).no_degenerate_triangles);
@@ -194,10 +165,7 @@ TEST(CheckMesh, FlattenedTetrahedronFoldsOntoItself) {
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.25, 0.25, 0}};
   m.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
   const MeshValidity v = check_mesh(m);
-  EXPECT_TRUE(v.closed);
-  EXPECT_TRUE(v.consistently_oriented);
-  EXPECT_FALSE(v.outward);
-  EXPECT_FALSE(v.self_intersection_free);
+  EXPECT_EQ(failed_checks(v), "outward self_intersection_free");
 }
 
 TEST(CheckMesh, BadIndicesAndEmptyMeshAreReported) {

@@ -26,11 +26,7 @@
 namespace vitrify {
 namespace {
 
-using testing::make_bent_box;
-using testing::make_box;
-using testing::make_cup;
-using testing::make_lumpy_sphere;
-using testing::make_u_prism;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 PosedMesh posed(const SphereTree& tree, const TriMesh& local, const Pose& pose, std::vector<Vec3>& world) {
   world.clear();
@@ -281,9 +277,7 @@ TEST(BondCells, StayOutOfTheDent) {
   params.skip_unspannable = false;
   std::vector<Bridge> bridges{cube_u_bridge(s, scene, params)};
   const Element e = cut_element(s.grains, s.poses, s.box);
-  MeshOptions mo;
-  mo.max_tet_volume = 2.0;
-  mo.worker = VITRIFY_TETGEN_WORKER;
+  const MeshOptions mo = testing::mesh_options(2.0);
   const TetMesh mesh = mesh_element(e, mo);
   const auto topo = bond_topology(mesh);
   auto in_slot = [](const Vec3& c) { return c.x > 10 && c.x < 20 && c.y > 10 && c.z > 0 && c.z < 10; };
@@ -325,9 +319,7 @@ TEST(NonConvexMesh, GrainCutIntoTwoPiecesGetsOneRegionSeedEach) {
   ASSERT_EQ(e.grains.size(), 1u);
   EXPECT_EQ(connected_pieces(e.grains[0].mesh).size(), 2u);
   EXPECT_NEAR(e.grains[0].volume, 2 * 10 * 18 * 10, 1e-9);
-  MeshOptions mo;
-  mo.max_tet_volume = 5.0;
-  mo.worker = VITRIFY_TETGEN_WORKER;
+  const MeshOptions mo = testing::mesh_options(5.0);
   const TetMesh mesh = mesh_element(e, mo);  // checks regions against the grains itself
   double grain = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
@@ -367,9 +359,7 @@ TEST(NonConvexMesh, GrainPiecesTouchingAtAVertexKeepTheirGrain) {
   e.grains.push_back(g);
   e.grain_volume = 128.0;
   e.grain_fraction = 128.0 / 1728.0;
-  MeshOptions mo;
-  mo.max_tet_volume = 2.0;
-  mo.worker = VITRIFY_TETGEN_WORKER;
+  const MeshOptions mo = testing::mesh_options(2.0);
   const TetMesh mesh = mesh_element(e, mo);  // throws if a cube went to the pore
   double grain = 0, pore = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) (mesh.grain[t] == 0 ? grain : pore) += mesh.volume(t);
@@ -393,9 +383,7 @@ TEST(NonConvexMesh, PorePocketClosedByABoxFaceIsPore) {
   ASSERT_EQ(e.grains.size(), 1u);
   const double grain_in_box = 4 * 100 * 10 - 4 * 36 * 6;  // z in [0, 10]
   EXPECT_NEAR(e.grains[0].volume, grain_in_box, 1e-9);
-  MeshOptions mo;
-  mo.max_tet_volume = 20.0;
-  mo.worker = VITRIFY_TETGEN_WORKER;
+  const MeshOptions mo = testing::mesh_options(20.0);
   const TetMesh mesh = mesh_element(e, mo);
   double grain = 0, pore = 0, pocket = 0;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -420,9 +408,7 @@ TEST(NonConvexMesh, NearlyFlatCurvedSurfaceKeepsItsVolume) {
   pose.translation = mass_properties(bent).centroid;
   for (const Aabb& box : {Aabb{{-3, -3, -3}, {13, 13, 9}}, Aabb{{-3, -3, 1}, {8, 8, 9}}}) {  // whole, and cut
     const Element e = cut_element(grains, {pose}, box);
-    MeshOptions mo;
-    mo.max_tet_volume = 2.0;
-    mo.worker = VITRIFY_TETGEN_WORKER;
+    const MeshOptions mo = testing::mesh_options(2.0);
     const TetMesh mesh = mesh_element(e, mo);  // refuses a grain region 1e-8 off its volume
     double grain = 0;
     for (std::size_t t = 0; t < mesh.tets.size(); ++t)

@@ -29,8 +29,7 @@ int sign(I128 v) { return (v > 0) - (v < 0); }
 
 // ---- Independent exact references -----------------------------------------------
 
-using testing::BigInt;
-using testing::to_common_integers;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 int big_orient2d(double ax, double ay, double bx, double by, double cx, double cy) {
   const std::vector<BigInt> v = to_common_integers({ax, ay, bx, by, cx, cy});

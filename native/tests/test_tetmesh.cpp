@@ -16,13 +16,6 @@
 namespace vitrify {
 namespace {
 
-MeshOptions options(double max_volume = 1.0) {
-  MeshOptions o;
-  o.max_tet_volume = max_volume;
-  o.worker = VITRIFY_TETGEN_WORKER;
-  return o;
-}
-
 // An element from posed cube grains, cut at the box like the pipeline does.
 Element cube_element(const std::vector<std::pair<Vec3, double>>& cubes, const Aabb& box) {
   std::vector<Grain> grains;
@@ -62,7 +55,7 @@ TEST(TetMesh, CubesInABoxRegionsAndVolumes) {
   // One cube inside, one cut by a face, one at a corner.
   const Element e = cube_element({{{5, 5, 5}, 3}, {{5, 5, 10}, 2}, {{0, 0, 0}, 4}}, box);
   ASSERT_EQ(e.grains.size(), 3u);
-  const TetMesh m = mesh_element(e, options(2.0));
+  const TetMesh m = mesh_element(e, testing::mesh_options(2.0));
   ASSERT_FALSE(m.tets.empty());
   std::map<std::int32_t, double> volume;
   double total = 0;
@@ -95,7 +88,7 @@ TEST(TetMesh, IntersectingPlcIsAClearErrorAndTheProcessMeshesAgain) {
     for (const auto& q : f) bad.facets.push_back({{base + q[0], base + q[1], base + q[2], base + q[3]}});
   }
   try {
-    tetrahedralize(bad, options());
+    tetrahedralize(bad, testing::mesh_options());
     FAIL() << "an intersecting PLC must not mesh";
   } catch (const MeshingError& e) {
     EXPECT_NE(std::string(e.what()).find("invalid PLC"), std::string::npos) << e.what();
@@ -103,13 +96,13 @@ TEST(TetMesh, IntersectingPlcIsAClearErrorAndTheProcessMeshesAgain) {
   }
   // The same process meshes a good PLC afterwards, and again.
   for (int round = 0; round < 2; ++round) {
-    const TetMesh m = mesh_element(cube_element({{{5, 5, 5}, 3}}, {{0, 0, 0}, {10, 10, 10}}), options(5.0));
+    const TetMesh m = mesh_element(cube_element({{{5, 5, 5}, 3}}, {{0, 0, 0}, {10, 10, 10}}), testing::mesh_options(5.0));
     EXPECT_GT(m.tets.size(), 100u);
   }
 }
 
 TEST(TetMesh, MissingWorkerIsAClearError) {
-  MeshOptions o = options();
+  MeshOptions o = testing::mesh_options();
   o.worker = "/nonexistent/vitrify-tetgen";
   EXPECT_THROW(tetrahedralize(element_plc(cube_element({{{5, 5, 5}, 3}}, {{0, 0, 0}, {10, 10, 10}})), o),
                MeshingError);
@@ -122,7 +115,7 @@ TEST(TetMesh, PaperElementMeshes) {
   pp.relax_sweeps = 20;
   const Packing pk = pack_grains(grains, pp, 1);
   const Element e = cut_element(grains, pk.poses, pp.box);
-  const TetMesh m = mesh_element(e, options(200.0));  // coarse: this test is about validity
+  const TetMesh m = mesh_element(e, testing::mesh_options(200.0));  // coarse: this test is about validity
   double total = 0, grain = 0;
   for (std::size_t t = 0; t < m.tets.size(); ++t) {
     total += m.volume(t);

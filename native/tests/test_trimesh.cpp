@@ -9,11 +9,7 @@
 
 namespace vitrify {
 namespace {
-using testing::make_box;
-using testing::make_cube;
-using testing::make_regular_tetrahedron;
-using testing::make_tetrahedron;
-using testing::make_uv_sphere;
+using namespace testing;  // the fixtures of mesh_fixtures.h
 
 TEST(MassProperties, CubeVolumeCentroidInertia) {
   const double a = 2.5;

@@ -1,0 +1,111 @@
+// Stage 5: the bond (bridges, eqs. 1-16; cells, growth and the iteration, eqs. 17-22).
+#include <pybind11/functional.h>
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bindings.h"
+#include "convert.h"
+#include "vitrify/bond.h"
+#include "vitrify/bridges.h"
+#include "vitrify/packing.h"
+
+namespace vitrify::binding {
+
+void bind_bond(py::module_& m) {
+  py::class_<BondParams>(m, "BondParams")
+      .def(py::init<>())
+      .def_readwrite("target_fraction", &BondParams::target_fraction)
+      .def_readwrite("tolerance", &BondParams::tolerance)
+      .def_readwrite("max_iterations", &BondParams::max_iterations)
+      .def_readwrite("adjacency_min", &BondParams::adjacency_min)
+      .def_readwrite("adjacency_max", &BondParams::adjacency_max)
+      .def_readwrite("alpha1_deg", &BondParams::alpha1_deg)
+      .def_readwrite("alpha2_deg", &BondParams::alpha2_deg)
+      .def_readwrite("circle_positions", &BondParams::circle_positions)
+      .def_readwrite("subdivisions", &BondParams::subdivisions)
+      .def_readwrite("rotations", &BondParams::rotations)
+      .def_readwrite("max_factor", &BondParams::max_factor)
+      .def_readwrite("skip_occluded", &BondParams::skip_occluded)
+      .def_readwrite("skip_unspannable", &BondParams::skip_unspannable)
+      .def_property("queries",
+                    [](const BondParams& p) {
+                      return p.queries == BondParams::Queries::Auto ? "auto" : p.queries == BondParams::Queries::Embree ? "embree" : "plain";
+                    },
+                    [](BondParams& p, const std::string& q) {
+                      if (q == "auto") p.queries = BondParams::Queries::Auto;
+                      else if (q == "embree") p.queries = BondParams::Queries::Embree;
+                      else if (q == "plain") p.queries = BondParams::Queries::Plain;
+                      else throw py::value_error("queries must be 'auto', 'embree' or 'plain', got '" + q + "'");
+                    });
+  py::class_<Bridge>(m, "Bridge")
+      .def_readonly("grain_i", &Bridge::grain_i)
+      .def_readonly("grain_j", &Bridge::grain_j)
+      .def_readonly("adjacency_factor", &Bridge::adjacency_factor)
+      .def_property_readonly("ci", [](const Bridge& b) { return vec3(b.ci); })
+      .def_property_readonly("cj", [](const Bridge& b) { return vec3(b.cj); })
+      .def_property_readonly("xi", [](const Bridge& b) { return vec3(b.xi); })
+      .def_property_readonly("xj", [](const Bridge& b) { return vec3(b.xj); })
+      .def_property_readonly("circle_i", [](const Bridge& b) { return vec3(b.circle_i); })
+      .def_property_readonly("circle_j", [](const Bridge& b) { return vec3(b.circle_j); })
+      .def_readonly("ri", &Bridge::ri)
+      .def_readonly("rj", &Bridge::rj)
+      .def_readonly("rm", &Bridge::rm)
+      .def_property_readonly("profile", [](const Bridge& b) { return points2_array(b.profile); },
+                             "(t, d) points of the subdivided profile");
+  py::bind_vector<std::vector<Bridge>>(m, "BridgeList");
+  py::class_<BondResult>(m, "BondResult")
+      .def_readonly("bridges", &BondResult::bridges)
+      .def_property_readonly("cell_bridge", [](const BondResult& r) { return vector_array(r.cell_bridge); })
+      .def_property_readonly("iterations", [](const BondResult& r) {
+        py::list out;
+        for (const BondIteration& it : r.iterations) out.append(py::make_tuple(it.factor, it.fraction));
+        return out;
+      })
+      .def_readonly("converged", &BondResult::converged)
+      .def_readonly("bond_volume", &BondResult::bond_volume)
+      .def_readonly("bond_fraction", &BondResult::bond_fraction)
+      .def_readonly("cells_in_several_bridges", &BondResult::cells_in_several_bridges)
+      .def_readonly("init_seconds", &BondResult::init_seconds)
+      .def_readonly("cells_seconds", &BondResult::cells_seconds)
+      .def_readonly("query_seconds", &BondResult::query_seconds);
+  m.def("make_bond",
+        [](const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains, const Packing& packing,
+           const BondParams& params, std::uint64_t seed, int threads, const ProgressCallback& progress) {
+          return make_bond(mesh, element, grains, packing.poses, params, seed, threads, progress);
+        },
+        py::arg("mesh"), py::arg("element"), py::arg("grains"), py::arg("packing"), py::arg("params"),
+        py::arg("seed"), py::arg("threads") = 0, py::arg("progress") = ProgressCallback{},
+        py::call_guard<py::gil_scoped_release>());
+  m.def("bridge_surfaces", [](const std::vector<Bridge>& bridges, int rotations) {
+    std::vector<Vec3> v;
+    std::vector<Triangle> t;
+    std::vector<std::int32_t> id;
+    for (std::size_t k = 0; k < bridges.size(); ++k) {
+      const TriMesh s = bridge_surface(bridges[k], rotations);
+      const auto off = static_cast<std::int32_t>(v.size());
+      v.insert(v.end(), s.vertices.begin(), s.vertices.end());
+      for (const Triangle& tri : s.triangles) {
+        t.push_back({tri[0] + off, tri[1] + off, tri[2] + off});
+        id.push_back(static_cast<std::int32_t>(k));
+      }
+    }
+    return py::make_tuple(vertices_array(v), triangles_array(t), vector_array(id));
+  }, py::arg("bridges"), py::arg("rotations") = 30, "All bridge surfaces (eqs. 15-16): (vertices, triangles, bridge id).");
+  m.def("bond_surface", [](const TetMesh& mesh, const Int32Array& cells) {
+    std::vector<std::int32_t> c(cells.data(), cells.data() + cells.size());
+    const BondSurface s = bond_surface(mesh, c);
+    return py::make_tuple(vertices_array(s.mesh.vertices), triangles_array(s.mesh.triangles), vector_array(s.bridge));
+  }, py::arg("mesh"), py::arg("cell_bridge"), "Boundary of the bond cells: (vertices, triangles, bridge id).");
+  m.def("subdivide", [](const std::vector<std::pair<double, double>>& pts, int rounds) {
+    std::vector<Vec2> p;
+    for (const auto& [x, y] : pts) p.push_back({x, y});
+    std::vector<std::pair<double, double>> out;
+    for (const Vec2& q : subdivide(p, rounds)) out.emplace_back(q.x, q.y);
+    return out;
+  }, py::arg("polygon"), py::arg("rounds"), "Eq. 14: cubic edge splitting with fixed ends.");
+}
+
+}  // namespace vitrify::binding

@@ -1,0 +1,52 @@
+#include "convert.h"
+
+#include <string>
+
+namespace vitrify::binding {
+
+std::vector<Vec3> to_points(const FloatArray& a, const char* what) {
+  if (a.ndim() != 2 || a.shape(1) != 3)
+    throw py::value_error(std::string(what) + " must be an (N, 3) float array");
+  auto r = a.unchecked<2>();
+  std::vector<Vec3> v(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) v[static_cast<std::size_t>(i)] = {r(i, 0), r(i, 1), r(i, 2)};
+  return v;
+}
+
+TriMesh to_mesh(const FloatArray& vertices, const IndexArray& triangles) {
+  TriMesh m;
+  m.vertices = to_points(vertices, "vertices");
+  if (triangles.ndim() != 2 || triangles.shape(1) != 3)
+    throw py::value_error("triangles must be an (M, 3) integer array");
+  auto r = triangles.unchecked<2>();
+  const auto nv = static_cast<std::int64_t>(m.vertices.size());
+  for (py::ssize_t i = 0; i < triangles.shape(0); ++i) {
+    Triangle t;
+    for (py::ssize_t k = 0; k < 3; ++k) {
+      const std::int64_t id = r(i, k);
+      if (id < 0 || id >= nv)
+        throw py::value_error("triangles: index " + std::to_string(id) + " out of range [0, " + std::to_string(nv) + ")");
+      t[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(id);
+    }
+    m.triangles.push_back(t);
+  }
+  return m;
+}
+
+Aabb to_box(const BoxPair& b) {
+  return {{b.first[0], b.first[1], b.first[2]}, {b.second[0], b.second[1], b.second[2]}};
+}
+
+py::array_t<double> vertices_array(const std::vector<Vec3>& v) { return coordinates_array<3>(v); }
+
+py::array_t<std::int32_t> triangles_array(const std::vector<Triangle>& t) { return rows_array(t); }
+
+py::array_t<double> points2_array(const std::vector<Vec2>& p) { return coordinates_array<2>(p); }
+
+py::tuple vec3(const Vec3& v) { return py::make_tuple(v.x, v.y, v.z); }
+
+py::tuple mesh_tuple(const TriMesh& m) { return py::make_tuple(vertices_array(m.vertices), triangles_array(m.triangles)); }
+
+py::tuple box_tuple(const Aabb& b) { return py::make_tuple(vec3(b.lo), vec3(b.hi)); }
+
+}  // namespace vitrify::binding
