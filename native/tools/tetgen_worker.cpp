@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
   // elements, leaves tetrahedra just outside a grain facet with the grain's attribute
   // (up to 1.8e-5 of a grain's volume) and a stale list of subfaces). TetGen merges adjacent facets of equal
   // marker within 0.1 degrees of coplanar; neighbouring grain triangles never share a
-  // marker (tetmesh.h), so only the exactly coplanar box-face triangles merge. ('M',
+  // marker (src/mesh/plc.h), so only the exactly coplanar box-face triangles merge. ('M',
   // which turns merging off, crashes Debian's TetGen 1.5.0 on element PLCs.)
   tetgenio in, out;
   fill(input.plc, in, input.max_grain_face_area);

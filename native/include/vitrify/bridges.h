@@ -33,9 +33,11 @@ struct BondParams {
   int subdivisions = 3;       // eq. 14: 3 give 17 profile points
   int rotations = 30;         // N_r of eq. 16 (surface mesh only)
   double max_factor = 1.5;    // the middle radius may not exceed this times min(r_i, r_j)
-  // Physical limits on eq. 1's pairs (docs/bond.md). Eq. 1 alone connects a grain
-  // with about 12 others here, across third grains and wide voids, and the bond
-  // fraction can then not come down to a wheel's 10-25 %.
+  // Physical limits on eq. 1's pairs (docs/bond.md). Eq. 1 alone (R up to 2.5 times
+  // the largest bounding radius) makes about 23 candidate pairs per grain in the
+  // paper's case, across third grains and wide voids, and the bond fraction can then
+  // not come down to a wheel's 10-25 %; with both limits about 4 bridges per grain
+  // remain (210 for the 112 grains of the default element).
   // A bridge's initial neck, the cylinder of radius r_m (eq. 13) across the gap,
   // must not pass through a third grain:
   bool skip_occluded = true;

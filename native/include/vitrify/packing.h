@@ -1,6 +1,6 @@
 // Stage 2: arranging the grains (paper, section 2).
-//  1. Hexagonal close packing of equal spheres (src/packing/lattice.h) of the largest bounding-sphere
-//     radius, random grain orientations (Fig. 3).
+//  1. Hexagonal close packing of equal spheres of the largest bounding-sphere
+//     radius (src/packing/lattice.h), random grain orientations (Fig. 3).
 //  2. Too much grain in the box: the lattice is scaled up until the prescribed
 //     fraction is met exactly. Too little: compaction by collision-free translations
 //     toward the box centre or a plane through it, combined with rotations (Fig. 4).

@@ -2,7 +2,7 @@
 //
 // Every decision about topology (which side of a plane, of a line, of an edge; is a
 // triangle degenerate; are two triangles coplanar) is an exact orientation predicate
-// (vitrify/predicates.h, Shewchuk's filtered exact orient2d / orient3d), so
+// (geometry/predicates.h, Shewchuk's filtered exact orient2d / orient3d), so
 // triangles_intersect is exact for the given double coordinates: "touching" and
 // "coplanar" mean exactly that, with no tolerance. Slivers (nearly collinear
 // triangles) and nearly coplanar neighbours are classified by the sign of the true
@@ -252,20 +252,16 @@ bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const V
   // intersection (a convex set) has an extreme point on the boundary of one of them.
   // A degenerate triangle equals the union of its edges, so only its edges are tested
   // against the other, proper triangle.
-  if (!b_degenerate) {
-    const int* s = a_wrt_b.s;
-    if (segment_intersects_triangle(a0, a1, s[0], s[1], b0, b1, b2) ||
-        segment_intersects_triangle(a1, a2, s[1], s[2], b0, b1, b2) ||
-        segment_intersects_triangle(a2, a0, s[2], s[0], b0, b1, b2))
-      return true;
-  }
-  if (!a_degenerate) {
-    const int* s = b_wrt_a.s;
-    if (segment_intersects_triangle(b0, b1, s[0], s[1], a0, a1, a2) ||
-        segment_intersects_triangle(b1, b2, s[1], s[2], a0, a1, a2) ||
-        segment_intersects_triangle(b2, b0, s[2], s[0], a0, a1, a2))
-      return true;
-  }
+  // An edge of (p0, p1, p2) meets (q0, q1, q2); s: the signs of p's corners
+  // relative to q's plane.
+  auto edge_meets = [](const Vec3& p0, const Vec3& p1, const Vec3& p2, const int* s, const Vec3& q0, const Vec3& q1,
+                       const Vec3& q2) {
+    return segment_intersects_triangle(p0, p1, s[0], s[1], q0, q1, q2) ||
+           segment_intersects_triangle(p1, p2, s[1], s[2], q0, q1, q2) ||
+           segment_intersects_triangle(p2, p0, s[2], s[0], q0, q1, q2);
+  };
+  if (!b_degenerate && edge_meets(a0, a1, a2, a_wrt_b.s, b0, b1, b2)) return true;
+  if (!a_degenerate && edge_meets(b0, b1, b2, b_wrt_a.s, a0, a1, a2)) return true;
   return false;
 }
 

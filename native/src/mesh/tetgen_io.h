@@ -45,6 +45,24 @@ class File {
     read(&v, sizeof v);
     return v;
   }
+  // A vector of plain values: its length (u64), then its bytes.
+  template <class T>
+  void put_vector(const std::vector<T>& v) {
+    put_u64(v.size());
+    write(v.data(), v.size() * sizeof(T));
+  }
+  template <class T>
+  void get_vector(std::vector<T>& v) {
+    v.resize(get_u64());
+    read(v.data(), v.size() * sizeof(T));
+  }
+  // The 8-byte magic that starts each file.
+  void put_magic(const char (&magic)[8]) { write(magic, 8); }
+  void expect_magic(const char (&magic)[8], const char* what) {
+    char m[8];
+    read(m, 8);
+    if (std::string(m, 8) != std::string(magic, 8)) throw std::runtime_error(path_ + ": not " + what);
+  }
   void close() {
     if (f_ && std::fclose(f_) != 0) {
       f_ = nullptr;
@@ -67,22 +85,17 @@ struct PlcFile {
 
 inline void write_plc(const std::string& path, const PlcFile& in) {
   File f(path, "wb");
-  f.write(kPlcMagic, 8);
+  f.put_magic(kPlcMagic);
   f.write(&in.max_tet_volume, sizeof(double));
   f.write(&in.radius_edge, sizeof(double));
   f.write(&in.max_grain_face_area, sizeof(double));
-  f.put_u64(in.plc.points.size());
-  f.write(in.plc.points.data(), in.plc.points.size() * sizeof(Vec3));
+  f.put_vector(in.plc.points);
   f.put_u64(in.plc.facets.size());
   for (const auto& facet : in.plc.facets) {
     f.put_u64(facet.size());
-    for (const auto& poly : facet) {
-      f.put_u64(poly.size());
-      f.write(poly.data(), poly.size() * sizeof(std::int32_t));
-    }
+    for (const auto& poly : facet) f.put_vector(poly);
   }
-  f.put_u64(in.plc.facet_markers.size());
-  f.write(in.plc.facet_markers.data(), in.plc.facet_markers.size() * sizeof(std::int32_t));
+  f.put_vector(in.plc.facet_markers);
   f.put_u64(in.plc.regions.size());
   for (const auto& r : in.plc.regions) {
     f.write(&r.seed, sizeof(Vec3));
@@ -93,25 +106,18 @@ inline void write_plc(const std::string& path, const PlcFile& in) {
 
 inline PlcFile read_plc(const std::string& path) {
   File f(path, "rb");
-  char magic[8];
-  f.read(magic, 8);
-  if (std::string(magic, 8) != std::string(kPlcMagic, 8)) throw std::runtime_error(path + ": not a PLC file");
+  f.expect_magic(kPlcMagic, "a PLC file");
   PlcFile out;
   f.read(&out.max_tet_volume, sizeof(double));
   f.read(&out.radius_edge, sizeof(double));
   f.read(&out.max_grain_face_area, sizeof(double));
-  out.plc.points.resize(f.get_u64());
-  f.read(out.plc.points.data(), out.plc.points.size() * sizeof(Vec3));
+  f.get_vector(out.plc.points);
   out.plc.facets.resize(f.get_u64());
   for (auto& facet : out.plc.facets) {
     facet.resize(f.get_u64());
-    for (auto& poly : facet) {
-      poly.resize(f.get_u64());
-      f.read(poly.data(), poly.size() * sizeof(std::int32_t));
-    }
+    for (auto& poly : facet) f.get_vector(poly);
   }
-  out.plc.facet_markers.resize(f.get_u64());
-  f.read(out.plc.facet_markers.data(), out.plc.facet_markers.size() * sizeof(std::int32_t));
+  f.get_vector(out.plc.facet_markers);
   out.plc.regions.resize(f.get_u64());
   for (auto& r : out.plc.regions) {
     f.read(&r.seed, sizeof(Vec3));
@@ -130,9 +136,8 @@ struct MeshFile {
 
 inline void write_mesh(const std::string& path, const MeshFile& m) {
   File f(path, "wb");
-  f.write(kMeshMagic, 8);
-  f.put_u64(m.points.size());
-  f.write(m.points.data(), m.points.size() * sizeof(Vec3));
+  f.put_magic(kMeshMagic);
+  f.put_vector(m.points);
   f.put_u64(m.tets.size());
   f.write(m.tets.data(), m.tets.size() * sizeof(m.tets[0]));
   f.write(m.attributes.data(), m.attributes.size() * sizeof(double));
@@ -142,12 +147,9 @@ inline void write_mesh(const std::string& path, const MeshFile& m) {
 
 inline MeshFile read_mesh(const std::string& path) {
   File f(path, "rb");
-  char magic[8];
-  f.read(magic, 8);
-  if (std::string(magic, 8) != std::string(kMeshMagic, 8)) throw std::runtime_error(path + ": not a mesh file");
+  f.expect_magic(kMeshMagic, "a mesh file");
   MeshFile m;
-  m.points.resize(f.get_u64());
-  f.read(m.points.data(), m.points.size() * sizeof(Vec3));
+  f.get_vector(m.points);
   const std::size_t nt = f.get_u64();
   m.tets.resize(nt);
   m.attributes.resize(nt);
