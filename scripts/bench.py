@@ -39,7 +39,7 @@ for q in ("embree", "plain"):
     p = pipeline.bond_params(s, nat)
     p.queries = q
     p.max_iterations = 2
-    timed[q] = nat.make_bond(r.mesh, r.element, r.grains, r.packing, p, s["seed"], threads).query_seconds
+    timed[q] = nat.make_bond(r.mesh, r.element, r.grains, r.packing, p, s["seed"], threads).queries_seconds
 print(json.dumps({"timings": rep["timings_s"], "wall": wall, "fraction": rep["grain_volume_fraction"],
                   "bond": rep["bond_volume_fraction"], "iterations": len(rep["bond_iterations"]),
                   "bridges": rep["bridges"], "tets": rep["tetrahedra"], "in_box": rep["grains_in_box"],

@@ -55,7 +55,7 @@ def grains_figure():
         p = nat.GrainParams()
         p.shapes = [shape]
         p.count = 5
-        p.size = 46.0
+        p.size_um = 46.0
         p.size_spread = 0.0
         grains = nat.make_grains(p, 2024 + r)
         for c, g in enumerate(grains):

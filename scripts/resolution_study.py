@@ -47,18 +47,18 @@ def main() -> int:
         for label, growth in (("grown", None), ("profile", [])):
             p = pipeline.bond_params(s, nat)
             p.max_iterations = 2
-            p.target_fraction = 0.5  # far: the first iteration (f = 0.5) is always evaluated
+            p.volume_fraction = 0.5  # far: the first iteration (f = 0.5) is always evaluated
             if growth is not None:
                 p.alpha1_deg = growth
             b = nat.make_bond(mesh, element, grains, packing, p, s["seed"])
-            row[f"V_f0.5_{label}"] = b.iterations[0][1]
+            row[f"V_f0.5_{label}"] = b.iterations[0].bond_volume_fraction
         p = pipeline.bond_params(s, nat)
         t = time.perf_counter()
         try:
             b = nat.make_bond(mesh, element, grains, packing, p, s["seed"])
-            row.update(converged_factor=b.iterations[-1][0], converged_fraction=b.iterations[-1][1],
+            row.update(converged_factor=b.iterations[-1].factor, converged_fraction=b.iterations[-1].bond_volume_fraction,
                        iterations=len(b.iterations))
-        except nat.UnreachableBond as exc:
+        except nat.UnreachableTarget as exc:
             row.update(converged_factor=None, converged_fraction=exc.best, iterations=None)
         row["bond_s"] = time.perf_counter() - t
         rows.append(row)

@@ -22,7 +22,7 @@ def test_diagnosis_names_the_fix(monkeypatch, tmp_path):
 def test_geometry_bindings_validate_input():
     nat = native.load()
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
-        nat.convex_hull(np.zeros((4, 2)))
+        nat.bounding_sphere(np.zeros((4, 2)))
     with pytest.raises(ValueError, match="out of range"):
         nat.check_mesh(np.zeros((3, 3)), np.array([[0, 1, 5]]))
     v, t = nat.platonic_solid("hexahedron")
@@ -73,7 +73,7 @@ def test_unreachable_fraction_carries_best():
 
     s = spec.validate({"grains": {"volume_fraction": 0.9}, "bond": {"volume_fraction": 0.05}})
     g = nat.make_grains(pipeline.grain_params(s, nat), 1)
-    with pytest.raises(nat.UnreachableFraction) as err:
+    with pytest.raises(nat.UnreachableTarget) as err:
         nat.pack_grains(g, pipeline.packing_params(s, nat), 1)
     assert 0.3 < err.value.best < 0.9
     assert "0.900" in str(err.value)
@@ -142,7 +142,7 @@ def test_bad_plc_then_good_plc_in_one_process():
     from vitrify import pipeline
 
     opts = nat.MeshOptions()
-    opts.max_tet_volume = 0.5
+    opts.max_tet_volume_um3 = 0.5
     opts.worker = pipeline.tetgen_worker(nat)
     cube = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
 

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -17,17 +18,15 @@ namespace vitrify::binding {
 void bind_bond(py::module_& m) {
   py::class_<BondParams>(m, "BondParams")
       .def(py::init<>())
-      .def_readwrite("target_fraction", &BondParams::target_fraction)
+      .def_readwrite("volume_fraction", &BondParams::volume_fraction)
       .def_readwrite("tolerance", &BondParams::tolerance)
       .def_readwrite("max_iterations", &BondParams::max_iterations)
-      .def_readwrite("adjacency_min", &BondParams::adjacency_min)
-      .def_readwrite("adjacency_max", &BondParams::adjacency_max)
+      .def_property("adjacency_factor", [](const BondParams& p) { return Range{p.adjacency_min, p.adjacency_max}; },
+                    [](BondParams& p, const Range& r) { std::tie(p.adjacency_min, p.adjacency_max) = r; },
+                    "(min, max) of R in eq. 1")
       .def_readwrite("alpha1_deg", &BondParams::alpha1_deg)
       .def_readwrite("alpha2_deg", &BondParams::alpha2_deg)
       .def_readwrite("circle_positions", &BondParams::circle_positions)
-      .def_readwrite("subdivisions", &BondParams::subdivisions)
-      .def_readwrite("rotations", &BondParams::rotations)
-      .def_readwrite("max_factor", &BondParams::max_factor)
       .def_readwrite("skip_occluded", &BondParams::skip_occluded)
       .def_readwrite("skip_unspannable", &BondParams::skip_unspannable)
       .def_property("queries",
@@ -43,34 +42,23 @@ void bind_bond(py::module_& m) {
   py::class_<Bridge>(m, "Bridge")
       .def_readonly("grain_i", &Bridge::grain_i)
       .def_readonly("grain_j", &Bridge::grain_j)
-      .def_readonly("adjacency_factor", &Bridge::adjacency_factor)
-      .def_property_readonly("ci", [](const Bridge& b) { return vec3(b.ci); })
-      .def_property_readonly("cj", [](const Bridge& b) { return vec3(b.cj); })
-      .def_property_readonly("xi", [](const Bridge& b) { return vec3(b.xi); })
-      .def_property_readonly("xj", [](const Bridge& b) { return vec3(b.xj); })
-      .def_property_readonly("circle_i", [](const Bridge& b) { return vec3(b.circle_i); })
-      .def_property_readonly("circle_j", [](const Bridge& b) { return vec3(b.circle_j); })
       .def_readonly("ri", &Bridge::ri)
-      .def_readonly("rj", &Bridge::rj)
-      .def_readonly("rm", &Bridge::rm)
-      .def_property_readonly("profile", [](const Bridge& b) { return points2_array(b.profile); },
-                             "(t, d) points of the subdivided profile");
+      .def_readonly("rj", &Bridge::rj);
   py::bind_vector<std::vector<Bridge>>(m, "BridgeList");
+  // One step of the iteration (eq. 20), as report.json's bond_iterations lists it.
+  py::class_<BondIteration>(m, "BondIteration")
+      .def_readonly("factor", &BondIteration::factor)
+      .def_readonly("bond_volume_fraction", &BondIteration::fraction);
   py::class_<BondResult>(m, "BondResult")
       .def_readonly("bridges", &BondResult::bridges)
       .def_property_readonly("cell_bridge", [](const BondResult& r) { return vector_array(r.cell_bridge); })
-      .def_property_readonly("iterations", [](const BondResult& r) {
-        py::list out;
-        for (const BondIteration& it : r.iterations) out.append(py::make_tuple(it.factor, it.fraction));
-        return out;
-      })
+      .def_readonly("iterations", &BondResult::iterations)
       .def_readonly("converged", &BondResult::converged)
-      .def_readonly("bond_volume", &BondResult::bond_volume)
-      .def_readonly("bond_fraction", &BondResult::bond_fraction)
       .def_readonly("cells_in_several_bridges", &BondResult::cells_in_several_bridges)
+      // The report's bond.* stage times.
       .def_readonly("init_seconds", &BondResult::init_seconds)
       .def_readonly("cells_seconds", &BondResult::cells_seconds)
-      .def_readonly("query_seconds", &BondResult::query_seconds);
+      .def_readonly("queries_seconds", &BondResult::queries_seconds);
   m.def("make_bond",
         [](const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains, const Packing& packing,
            const BondParams& params, std::uint64_t seed, int threads, const ProgressCallback& progress) {

@@ -19,7 +19,6 @@ void bind_element(py::module_& m) {
   py::bind_vector<std::vector<ElementGrain>>(m, "ElementGrainList");
   py::class_<Element>(m, "Element")
       .def_readonly("grains", &Element::grains)
-      .def_readonly("grain_volume", &Element::grain_volume)
       .def_readonly("grain_fraction", &Element::grain_fraction)
       .def_property_readonly("box", [](const Element& e) { return box_tuple(e.box); });
   m.def("cut_element",

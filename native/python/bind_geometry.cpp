@@ -1,4 +1,4 @@
-// Geometry: hulls, mass properties, validity, spheres, decimation, import repair.
+// Geometry: mass properties, validity, spheres, decimation, import repair.
 #include <pybind11/numpy.h>
 
 #include "bindings.h"
@@ -6,25 +6,13 @@
 #include "vitrify/geometry/bounding_sphere.h"
 #include "vitrify/geometry/decimate.h"
 #include "vitrify/geometry/distance.h"
-#include "vitrify/geometry/hull.h"
 #include "vitrify/geometry/mesh_repair.h"
 #include "vitrify/geometry/mesh_validity.h"
 #include "vitrify/geometry/trimesh.h"
 
 namespace vitrify::binding {
 
-namespace {
-
-py::tuple enclosing_sphere(const FloatArray& points) {
-  const Sphere s = min_enclosing_sphere(to_points(points, "points"));
-  return py::make_tuple(vec3(s.center), s.radius);
-}
-
-}  // namespace
-
 void bind_geometry(py::module_& m) {
-  m.def("convex_hull", [](const FloatArray& pts) { return mesh_tuple(convex_hull(to_points(pts, "points"))); },
-        py::arg("points"), "Convex hull (Quickhull): returns (vertices, triangles).");
   m.def("mass_properties", [](const FloatArray& v, const IndexArray& t) {
     const MassProperties mp = mass_properties(to_mesh(v, t));
     py::array_t<double> inertia({3, 3});
@@ -50,8 +38,10 @@ void bind_geometry(py::module_& m) {
     d["problems"] = mv.problems;
     return d;
   }, py::arg("vertices"), py::arg("triangles"));
-  m.def("bounding_sphere", &enclosing_sphere, py::arg("points"),
-        "Smallest enclosing sphere (Welzl/Gaertner): (centre, radius).");
+  m.def("bounding_sphere", [](const FloatArray& points) {
+    const Sphere s = min_enclosing_sphere(to_points(points, "points"));
+    return py::make_tuple(vec3(s.center), s.radius);
+  }, py::arg("points"), "Smallest enclosing sphere (Welzl/Gaertner): (centre, radius).");
   m.def("decimate", [](const FloatArray& v, const IndexArray& t, std::size_t target_faces,
                        double max_normal_deviation_deg) {
     DecimateOptions o;
@@ -99,7 +89,6 @@ void bind_geometry(py::module_& m) {
                                     const IndexArray& tb) {
     return mesh_surface_distance(to_mesh(va, ta), to_mesh(vb, tb));
   }, "Minimum triangle-to-triangle distance (brute force reference).");
-  m.def("min_enclosing_sphere", &enclosing_sphere, py::arg("points"));
 }
 
 }  // namespace vitrify::binding

@@ -2,6 +2,7 @@
 #include <pybind11/functional.h>
 
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -17,11 +18,15 @@ void bind_grains(py::module_& m) {
       .def_readwrite("stretch", &GrainRandomization::stretch)
       .def_readwrite("vertex_jitter", &GrainRandomization::vertex_jitter)
       .def_readwrite("corner_cut_probability", &GrainRandomization::corner_cut_probability)
-      .def_readwrite("corner_cut_depth_min", &GrainRandomization::corner_cut_depth_min)
-      .def_readwrite("corner_cut_depth_max", &GrainRandomization::corner_cut_depth_max)
+      .def_property("corner_cut_depth",
+                    [](const GrainRandomization& r) { return Range{r.corner_cut_depth_min, r.corner_cut_depth_max}; },
+                    [](GrainRandomization& r, const Range& d) { std::tie(r.corner_cut_depth_min, r.corner_cut_depth_max) = d; },
+                    "(min, max)")
       .def_readwrite("edge_cut_probability", &GrainRandomization::edge_cut_probability)
-      .def_readwrite("edge_cut_depth_min", &GrainRandomization::edge_cut_depth_min)
-      .def_readwrite("edge_cut_depth_max", &GrainRandomization::edge_cut_depth_max)
+      .def_property("edge_cut_depth",
+                    [](const GrainRandomization& r) { return Range{r.edge_cut_depth_min, r.edge_cut_depth_max}; },
+                    [](GrainRandomization& r, const Range& d) { std::tie(r.edge_cut_depth_min, r.edge_cut_depth_max) = d; },
+                    "(min, max)")
       .def_readwrite("cut_tilt_deg", &GrainRandomization::cut_tilt_deg);
 
   py::class_<GrainParams>(m, "GrainParams")
@@ -37,7 +42,7 @@ void bind_grains(py::module_& m) {
                       for (const auto& n : names) p.shapes.push_back(parse_shape(n));
                     })
       .def_readwrite("count", &GrainParams::count)
-      .def_readwrite("size", &GrainParams::size)
+      .def_readwrite("size_um", &GrainParams::size)
       .def_readwrite("size_spread", &GrainParams::size_spread)
       .def_readwrite("randomization", &GrainParams::randomization);
 
@@ -46,14 +51,12 @@ void bind_grains(py::module_& m) {
       .def_property_readonly("shape", [](const Grain& g) { return std::string(shape_name(g.shape)); })
       .def_readonly("volume", &Grain::volume)
       .def_readonly("size", &Grain::size)
-      .def_readonly("mean_width", &Grain::mean_width)
       .def_property_readonly("vertices", [](const Grain& g) { return vertices_array(g.mesh.vertices); })
       .def_property_readonly("triangles", [](const Grain& g) { return triangles_array(g.mesh.triangles); })
       .def_property_readonly("bounding_sphere", [](const Grain& g) {
         return py::make_tuple(vec3(g.bounding_sphere.center), g.bounding_sphere.radius);
       })
-      .def_readonly("convex", &Grain::convex)
-      .def_property_readonly("centre", [](const Grain& g) { return vec3(g.centre); });
+      .def_readonly("convex", &Grain::convex);
   py::bind_vector<std::vector<Grain>>(m, "GrainList");
 
   m.def("platonic_solid", [](const std::string& shape) { return mesh_tuple(platonic_solid(parse_shape(shape))); },

@@ -16,11 +16,9 @@ namespace vitrify::binding {
 void bind_mesh(py::module_& m) {
   py::class_<MeshOptions>(m, "MeshOptions")
       .def(py::init<>())
-      .def_readwrite("max_tet_volume", &MeshOptions::max_tet_volume)
-      .def_readwrite("radius_edge", &MeshOptions::radius_edge)
-      .def_readwrite("max_grain_face_area", &MeshOptions::max_grain_face_area)
-      .def_readwrite("worker", &MeshOptions::worker)
-      .def_readwrite("timeout_s", &MeshOptions::timeout_s);
+      .def_readwrite("max_tet_volume_um3", &MeshOptions::max_tet_volume)
+      .def_readwrite("max_grain_face_area_um2", &MeshOptions::max_grain_face_area)
+      .def_readwrite("worker", &MeshOptions::worker);
   py::class_<TetMesh>(m, "TetMesh")
       .def_property_readonly("points", [](const TetMesh& t) { return vertices_array(t.points); })
       .def_property_readonly("tets", [](const TetMesh& t) { return rows_array(t.tets); })

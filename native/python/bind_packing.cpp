@@ -2,6 +2,7 @@
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -13,29 +14,7 @@ namespace vitrify::binding {
 
 namespace {
 
-py::dict stats_dict(const PackingStats& s) {
-  py::dict d;
-  d["lattice_radius_um"] = s.lattice_radius;
-  d["lattice_scale"] = s.lattice_scale;
-  d["initial_fraction"] = s.initial_fraction;
-  d["fraction"] = s.fraction;
-  d["compaction_sweeps"] = s.compaction_sweeps;
-  d["compaction_moves_tried"] = s.compaction_moves_tried;
-  d["compaction_moves_accepted"] = s.compaction_moves_accepted;
-  d["relax_sweeps"] = s.relax_sweeps;
-  d["relaxed_grains"] = s.relaxed_grains;
-  d["relax_moves_tried"] = s.relax_moves_tried;
-  d["relax_moves_accepted"] = s.relax_moves_accepted;
-  d["octants_before_relax"] = std::vector<double>(s.octants_before_relax.begin(), s.octants_before_relax.end());
-  d["octants"] = std::vector<double>(s.octants.begin(), s.octants.end());
-  d["core_fraction_before_relax"] = s.core_fraction_before_relax;
-  d["core_fraction"] = s.core_fraction;
-  d["face_clearance_violations"] = s.face_clearance_violations;
-  d["lattice_seconds"] = s.lattice_seconds;
-  d["compaction_seconds"] = s.compaction_seconds;
-  d["relaxation_seconds"] = s.relaxation_seconds;
-  return d;
-}
+const char* const kAxes[3] = {"x", "y", "z"};
 
 }  // namespace
 
@@ -44,21 +23,50 @@ void bind_packing(py::module_& m) {
       .def(py::init<>())
       .def_property("box", [](const PackingParams& p) { return box_tuple(p.box); },
                     [](PackingParams& p, const BoxPair& b) { p.box = to_box(b); })
-      .def_readwrite("target_fraction", &PackingParams::target_fraction)
-      .def_property("toward",
-                    [](const PackingParams& p) { return p.toward == CompactionTarget::Center ? "center" : "plane"; },
+      .def_readwrite("volume_fraction", &PackingParams::volume_fraction)
+      .def_property("compact_toward",
+                    [](const PackingParams& p) { return p.compact_toward == CompactionTarget::Center ? "center" : "plane"; },
                     [](PackingParams& p, const std::string& s) {
-                      if (s == "center") p.toward = CompactionTarget::Center;
-                      else if (s == "plane") p.toward = CompactionTarget::Plane;
-                      else throw py::value_error("toward must be 'center' or 'plane', got '" + s + "'");
+                      if (s == "center") p.compact_toward = CompactionTarget::Center;
+                      else if (s == "plane") p.compact_toward = CompactionTarget::Plane;
+                      else throw py::value_error("compact_toward must be 'center' or 'plane', got '" + s + "'");
                     })
-      .def_readwrite("plane_axis", &PackingParams::plane_axis)
+      .def_property("plane_axis", [](const PackingParams& p) { return std::string(kAxes[p.plane_axis]); },
+                    [](PackingParams& p, const std::string& s) {
+                      for (int k = 0; k < 3; ++k)
+                        if (s == kAxes[k]) return void(p.plane_axis = k);
+                      throw py::value_error("plane_axis must be 'x', 'y' or 'z', got '" + s + "'");
+                    })
       .def_readwrite("rotations", &PackingParams::rotations)
       .def_readwrite("relax", &PackingParams::relax)
       .def_readwrite("relax_sweeps", &PackingParams::relax_sweeps)
-      .def_readwrite("min_gap", &PackingParams::min_gap)
-      .def_readwrite("max_compaction_sweeps", &PackingParams::max_compaction_sweeps)
-      .def_readwrite("fraction_tolerance", &PackingParams::fraction_tolerance);
+      .def_readwrite("min_gap_um", &PackingParams::min_gap)
+      .def_readwrite("max_sweeps", &PackingParams::max_sweeps);
+
+  // The packing statistics under the names of report.json's "packing" section and
+  // its octant and core fractions (timings: the report's packing.* stage times).
+  auto fractions = [](const std::array<double, 8>& a) { return std::vector<double>(a.begin(), a.end()); };
+  py::class_<PackingStats>(m, "PackingStats")
+      .def_readonly("initial_fraction", &PackingStats::initial_fraction)
+      .def_readonly("lattice_radius_um", &PackingStats::lattice_radius)
+      .def_readonly("lattice_scale", &PackingStats::lattice_scale)
+      .def_readonly("fraction_before_cut", &PackingStats::fraction)
+      .def_readonly("compaction_sweeps", &PackingStats::compaction_sweeps)
+      .def_readonly("compaction_moves_accepted", &PackingStats::compaction_moves_accepted)
+      .def_readonly("compaction_moves_tried", &PackingStats::compaction_moves_tried)
+      .def_readonly("relaxed_grains", &PackingStats::relaxed_grains)
+      .def_readonly("relax_sweeps", &PackingStats::relax_sweeps)
+      .def_readonly("relax_moves_accepted", &PackingStats::relax_moves_accepted)
+      .def_readonly("relax_moves_tried", &PackingStats::relax_moves_tried)
+      .def_readonly("face_clearance_violations", &PackingStats::face_clearance_violations)
+      .def_property_readonly("octant_grain_fractions", [fractions](const PackingStats& s) { return fractions(s.octant_grain_fractions); })
+      .def_property_readonly("octant_grain_fractions_before_relaxation",
+                             [fractions](const PackingStats& s) { return fractions(s.octant_grain_fractions_before_relaxation); })
+      .def_readonly("core_grain_fraction", &PackingStats::core_grain_fraction)
+      .def_readonly("core_grain_fraction_before_relaxation", &PackingStats::core_grain_fraction_before_relaxation)
+      .def_readonly("lattice_seconds", &PackingStats::lattice_seconds)
+      .def_readonly("compaction_seconds", &PackingStats::compaction_seconds)
+      .def_readonly("relaxation_seconds", &PackingStats::relaxation_seconds);
 
   py::class_<Packing>(m, "Packing")
       .def_property_readonly("rotations", [](const Packing& p) {
@@ -74,7 +82,7 @@ void bind_packing(py::module_& m) {
         for (const Pose& q : p.poses) t.push_back(q.translation);
         return vertices_array(t);
       })
-      .def_property_readonly("stats", [](const Packing& p) { return stats_dict(p.stats); });
+      .def_readonly("stats", &Packing::stats);
   m.def("pack_grains", &pack_grains, py::arg("grains"), py::arg("params"), py::arg("seed"),
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>());
 }

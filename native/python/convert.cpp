@@ -41,8 +41,6 @@ py::array_t<double> vertices_array(const std::vector<Vec3>& v) { return coordina
 
 py::array_t<std::int32_t> triangles_array(const std::vector<Triangle>& t) { return rows_array(t); }
 
-py::array_t<double> points2_array(const std::vector<Vec2>& p) { return coordinates_array<2>(p); }
-
 py::tuple vec3(const Vec3& v) { return py::make_tuple(v.x, v.y, v.z); }
 
 py::tuple mesh_tuple(const TriMesh& m) { return py::make_tuple(vertices_array(m.vertices), triangles_array(m.triangles)); }

@@ -27,6 +27,8 @@ using IndexArray = py::array_t<std::int64_t, py::array::c_style | py::array::for
 using Int32Array = py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>;
 // A box as Python passes it: ((x0, y0, z0), (x1, y1, z1)).
 using BoxPair = std::pair<std::array<double, 3>, std::array<double, 3>>;
+// A (min, max) range, as the spec writes one.
+using Range = std::pair<double, double>;
 
 // (N, 3) float array -> points; `what` names the argument in the ValueError.
 std::vector<Vec3> to_points(const FloatArray& a, const char* what);
@@ -48,10 +50,9 @@ py::array_t<T> rows_array(const std::vector<std::array<T, N>>& rows) {
   return a;
 }
 
-// (N, 3) float64 vertices, (M, 3) int32 triangles, (N, 2) float64 2D points.
+// (N, 3) float64 vertices, (M, 3) int32 triangles.
 py::array_t<double> vertices_array(const std::vector<Vec3>& v);
 py::array_t<std::int32_t> triangles_array(const std::vector<Triangle>& t);
-py::array_t<double> points2_array(const std::vector<Vec2>& p);
 
 // (N,) array of a vector.
 template <class T>
@@ -61,7 +62,7 @@ py::array_t<T> vector_array(const std::vector<T>& v) {
   return a;
 }
 
-// (N, K) float64 array of points that are plain structs of K doubles (Vec3, Vec2).
+// (N, K) float64 array of points that are plain structs of K doubles (Vec3).
 template <std::size_t K, class P>
 py::array_t<double> coordinates_array(const std::vector<P>& p) {
   static_assert(std::is_standard_layout_v<P> && sizeof(P) == K * sizeof(double), "K packed doubles");

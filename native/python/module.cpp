@@ -8,8 +8,7 @@
 #include <exception>
 
 #include "bindings.h"
-#include "vitrify/bond.h"
-#include "vitrify/packing.h"
+#include "vitrify/errors.h"
 #include "vitrify/progress.h"
 #include "vitrify/tetmesh.h"
 
@@ -24,25 +23,20 @@ PYBIND11_MODULE(_native, m) {
 
   // Cancelled: a progress callback returned False (vitrify/progress.h).
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
-  // UnreachableFraction carries the best fraction found as `best`. The class is a
-  // deliberately leaked reference: a static py::object would be released after the
-  // interpreter is gone (at exit, or when Blender reloads the add-on).
-  static PyObject* unreachable = PyErr_NewException("vitrify._native.UnreachableFraction", PyExc_ValueError, nullptr);
-  m.attr("UnreachableFraction") = py::handle(unreachable);
-  static PyObject* unreachable_bond = PyErr_NewException("vitrify._native.UnreachableBond", PyExc_ValueError, nullptr);
-  m.attr("UnreachableBond") = py::handle(unreachable_bond);
+  // UnreachableTarget (vitrify/errors.h: a grain or bond volume fraction that cannot
+  // be met) carries the closest value found as `best`. The class is a deliberately
+  // leaked reference: a static py::object would be released after the interpreter
+  // is gone (at exit, or when Blender reloads the add-on).
+  static PyObject* unreachable = PyErr_NewException("vitrify._native.UnreachableTarget", PyExc_ValueError, nullptr);
+  m.attr("UnreachableTarget") = py::handle(unreachable);
   py::register_exception<MeshingError>(m, "MeshingError", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const UnreachableFraction& e) {
+    } catch (const UnreachableTarget& e) {
       py::object err = py::handle(unreachable)(e.what());
       err.attr("best") = e.best;
       PyErr_SetObject(unreachable, err.ptr());
-    } catch (const UnreachableBond& e) {
-      py::object err = py::handle(unreachable_bond)(e.what());
-      err.attr("best") = e.best;
-      PyErr_SetObject(unreachable_bond, err.ptr());
     }
   });
 

@@ -186,7 +186,7 @@ TetMesh* PaperElement::mesh_ = nullptr;
 
 TEST_F(PaperElement, DeterministicWithThreads) {
   BondParams p;
-  p.target_fraction = 0.25;
+  p.volume_fraction = 0.25;
   const BondResult a = make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1, 1);
   const BondResult b = make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1, 2);
   EXPECT_EQ(a.cell_bridge, b.cell_bridge);
@@ -244,10 +244,10 @@ TEST_F(PaperElement, EmbreeQueriesMatchThePlainLoops) {
 
 TEST_F(PaperElement, UnreachableBondIsAnError) {
   BondParams p;
-  p.target_fraction = 0.65;  // more than the pore space (0.60)
-  EXPECT_THROW(make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1), UnreachableBond);
-  p.target_fraction = 0.55;  // less than the pore space, more than bridges can hold
-  EXPECT_THROW(make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1), UnreachableBond);
+  p.volume_fraction = 0.65;  // more than the pore space (0.60)
+  EXPECT_THROW(make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1), UnreachableTarget);
+  p.volume_fraction = 0.55;  // less than the pore space, more than bridges can hold
+  EXPECT_THROW(make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1), UnreachableTarget);
 }
 
 }  // namespace

@@ -134,7 +134,7 @@ LumpyPacking lumpy_packing() {
   for (int k = 0; k < 27; ++k) meshes.push_back(make_lumpy_sphere(1.0, 0.35, 0.7 * k, 10, 14));
   p.grains = grains_from_meshes(meshes, 20.0, 1);
   p.params.box = {{0, 0, 0}, {60, 60, 60}};
-  p.params.target_fraction = 0.30;
+  p.params.volume_fraction = 0.30;
   p.params.min_gap = 0.5;
   p.params.relax_sweeps = 10;
   return p;

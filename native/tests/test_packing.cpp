@@ -132,8 +132,8 @@ TEST(Packing, PaperGrainsTowardAPlane) {
   // centre (0.33-0.37 against 0.45-0.49 for seeds 1-4, docs/packing.md), so 30 %.
   const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
   PackingParams p;
-  p.toward = CompactionTarget::Plane;
-  p.target_fraction = 0.30;
+  p.compact_toward = CompactionTarget::Plane;
+  p.volume_fraction = 0.30;
   p.relax_sweeps = 20;
   for (int axis : {0, 2}) {
     p.plane_axis = axis;
@@ -149,7 +149,7 @@ TEST(Packing, RotationsMakeCompactionDenser) {
   const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 2);
   PackingParams p;
   p.rotations = false;
-  p.target_fraction = 0.30;
+  p.volume_fraction = 0.30;
   p.relax = false;
   const Packing pk = pack_grains(grains, p, 2);
   EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), 0.30, 0.002);
@@ -157,10 +157,10 @@ TEST(Packing, RotationsMakeCompactionDenser) {
   auto jammed_at = [&](bool rotations) {
     PackingParams q = p;
     q.rotations = rotations;
-    q.target_fraction = 0.7;
+    q.volume_fraction = 0.7;
     try {
       pack_grains(grains, q, 2);
-    } catch (const UnreachableFraction& e) {
+    } catch (const UnreachableTarget& e) {
       return e.best;
     }
     return 1.0;
@@ -172,7 +172,7 @@ struct OtherSpec {
   GrainShape shape;
   double fraction;
   Vec3 box;
-  CompactionTarget toward;
+  CompactionTarget compact_toward;
   int count;
 };
 
@@ -183,8 +183,8 @@ TEST_P(PackingSpecs, ReachTargetWithGaps) {
   const auto grains = grains_for(s.shape, s.count, 40.0, 7);
   PackingParams p;
   p.box = {{0, 0, 0}, s.box};
-  p.target_fraction = s.fraction;
-  p.toward = s.toward;
+  p.volume_fraction = s.fraction;
+  p.compact_toward = s.compact_toward;
   p.relax_sweeps = 30;
   const Packing pk = pack_grains(grains, p, 7);
   EXPECT_NEAR(box_fraction(grains, pk.poses, p.box), s.fraction, 0.002);
@@ -202,13 +202,13 @@ INSTANTIATE_TEST_SUITE_P(
       const OtherSpec& s = param_info.param;
       return std::string(shape_name(s.shape)) + "_" +
              std::to_string(static_cast<int>(std::lround(100 * s.fraction))) + "percent_" +
-             (s.toward == CompactionTarget::Center ? "centre" : "plane");
+             (s.compact_toward == CompactionTarget::Center ? "centre" : "plane");
     });
 
 TEST(Packing, ScalingMeetsALowerFractionExactly) {
   const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 2);
   PackingParams p;
-  p.target_fraction = 0.03;  // below the close packing's ~0.06: the lattice is scaled up
+  p.volume_fraction = 0.03;  // below the close packing's ~0.06: the lattice is scaled up
   p.relax = false;
   const Packing pk = pack_grains(grains, p, 2);
   EXPECT_GT(pk.stats.initial_fraction, 0.03);
@@ -240,27 +240,27 @@ TEST(Packing, RelaxationMovesOnlyInnerGrainsAndKeepsTheFraction) {
   EXPECT_NEAR(box_fraction(grains, b.poses, relaxed.box), box_fraction(grains, a.poses, fixed.box), 1e-12);
   expect_gap_respected(grains, b.poses, relaxed.min_gap);
   double sum = 0;
-  for (double o : b.stats.octants) sum += o;
+  for (double o : b.stats.octant_grain_fractions) sum += o;
   EXPECT_NEAR(sum / 8.0, b.stats.fraction, 1e-9);  // octants partition the box
 }
 
 TEST(Packing, UnreachableFractionIsReportedWithBestFound) {
   const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
   PackingParams p;
-  p.target_fraction = 0.9;
+  p.volume_fraction = 0.9;
   try {
     pack_grains(grains, p, 1);
     FAIL() << "0.9 cannot be reached";
-  } catch (const UnreachableFraction& e) {
+  } catch (const UnreachableTarget& e) {
     EXPECT_GT(e.best, 0.0);
     EXPECT_LT(e.best, 0.9);
     EXPECT_NE(std::string(e.what()).find("0.900"), std::string::npos);
   }
   // Jamming (enough total volume, but the grains cannot pack that densely).
   const auto big = grains_for(GrainShape::Tetrahedron, 125, 60.0, 1);
-  p.target_fraction = 0.75;
-  p.max_compaction_sweeps = 300;
-  EXPECT_THROW(pack_grains(big, p, 1), UnreachableFraction);
+  p.volume_fraction = 0.75;
+  p.max_sweeps = 300;
+  EXPECT_THROW(pack_grains(big, p, 1), UnreachableTarget);
 }
 
 TEST(Packing, DeterministicForSameSeed) {
@@ -293,7 +293,7 @@ TEST(Packing, InvalidParametersThrow) {
   p.min_gap = 0;
   EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
   p = PackingParams{};
-  p.target_fraction = 1.2;
+  p.volume_fraction = 1.2;
   EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
   p = PackingParams{};
   p.box = {{0, 0, 0}, {0, 1, 1}};

@@ -8,9 +8,6 @@ import os
 from typing import Any
 
 ALL_SHAPES = ["tetrahedron", "octahedron", "hexahedron", "icosahedron"]
-AXES = {"x": 0, "y": 1, "z": 2}
-
-
 
 def box_size(spec: dict) -> list[float]:
     s = spec["element"]["size_um"]
@@ -23,15 +20,15 @@ def grain_params(spec: dict, native) -> Any:
     p = native.GrainParams()
     p.shapes = ALL_SHAPES if g["shape"] == "mixed" else [g["shape"]]
     p.count = g["count"]
-    p.size = g["size_um"]
+    p.size_um = g["size_um"]
     p.size_spread = g["size_spread"]
     rz = native.GrainRandomization()
     rz.stretch = r["stretch"]
     rz.vertex_jitter = r["vertex_jitter"]
     rz.corner_cut_probability = r["corner_cut_probability"]
-    rz.corner_cut_depth_min, rz.corner_cut_depth_max = r["corner_cut_depth"]
+    rz.corner_cut_depth = r["corner_cut_depth"]
     rz.edge_cut_probability = r["edge_cut_probability"]
-    rz.edge_cut_depth_min, rz.edge_cut_depth_max = r["edge_cut_depth"]
+    rz.edge_cut_depth = r["edge_cut_depth"]
     rz.cut_tilt_deg = r["cut_tilt_deg"]
     p.randomization = rz
     return p
@@ -41,21 +38,21 @@ def packing_params(spec: dict, native) -> Any:
     k = spec["packing"]
     p = native.PackingParams()
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
-    p.target_fraction = spec["grains"]["volume_fraction"]
-    p.toward = k["compact_toward"]
-    p.plane_axis = AXES[k["plane_axis"]]
+    p.volume_fraction = spec["grains"]["volume_fraction"]
+    p.compact_toward = k["compact_toward"]
+    p.plane_axis = k["plane_axis"]
     p.rotations = k["rotations"]
     p.relax = k["relax"]
     p.relax_sweeps = k["relax_sweeps"]
-    p.min_gap = k["min_gap_um"]
-    p.max_compaction_sweeps = k["max_sweeps"]
+    p.min_gap_um = k["min_gap_um"]
+    p.max_sweeps = k["max_sweeps"]
     return p
 
 
 def mesh_options(spec: dict, native) -> Any:
     o = native.MeshOptions()
-    o.max_tet_volume = spec["mesh"]["max_tet_volume_um3"]
-    o.max_grain_face_area = spec["mesh"]["max_grain_face_area_um2"]
+    o.max_tet_volume_um3 = spec["mesh"]["max_tet_volume_um3"]
+    o.max_grain_face_area_um2 = spec["mesh"]["max_grain_face_area_um2"]
     o.worker = tetgen_worker(native)
     return o
 
@@ -68,10 +65,10 @@ def tetgen_worker(native) -> str:
 def bond_params(spec: dict, native) -> Any:
     b = spec["bond"]
     p = native.BondParams()
-    p.target_fraction = b["volume_fraction"]
+    p.volume_fraction = b["volume_fraction"]
     p.tolerance = b["tolerance"]
     p.max_iterations = b["max_iterations"]
-    p.adjacency_min, p.adjacency_max = b["adjacency_factor"]
+    p.adjacency_factor = b["adjacency_factor"]
     p.circle_positions = b["circle_positions"]
     p.skip_occluded = b["skip_occluded"]
     p.skip_unspannable = b["skip_unspannable"]

@@ -35,7 +35,7 @@ class Result:
 
     def report(self) -> dict:
         st = self.packing.stats
-        octants = list(st["octants"])
+        octants = st.octant_grain_fractions
         in_box = self.element.grains
         sizes = [g.size for g in self.grains]
         lo, hi = self.element.box
@@ -59,9 +59,9 @@ class Result:
             "octant_grain_fractions": octants,
             "octant_index": "ix + 2*iy + 4*iz, where i = 0 for the lower and 1 for the upper half",
             "octant_spread": max(octants) - min(octants),
-            "octant_grain_fractions_before_relaxation": list(st["octants_before_relax"]),
-            "core_grain_fraction": st["core_fraction"],
-            "core_grain_fraction_before_relaxation": st["core_fraction_before_relax"],
+            "octant_grain_fractions_before_relaxation": st.octant_grain_fractions_before_relaxation,
+            "core_grain_fraction": st.core_grain_fraction,
+            "core_grain_fraction_before_relaxation": st.core_grain_fraction_before_relaxation,
             "core_definition": "central box of half the element's edges (1/8 of its volume)",
             "grains": {
                 "nominal_size_um": self.spec["grains"]["size_um"],
@@ -75,27 +75,15 @@ class Result:
                 "non_convex": sum(1 for g in self.grains if not g.convex),
                 **self.grain_source,
             },
-            "packing": {
-                "initial_fraction": st["initial_fraction"],
-                "lattice_radius_um": st["lattice_radius_um"],
-                "lattice_scale": st["lattice_scale"],
-                "fraction_before_cut": st["fraction"],
-                "compaction_sweeps": st["compaction_sweeps"],
-                "compaction_moves_accepted": st["compaction_moves_accepted"],
-                "compaction_moves_tried": st["compaction_moves_tried"],
-                "relaxed_grains": st["relaxed_grains"],
-                "relax_sweeps": st["relax_sweeps"],
-                "relax_moves_accepted": st["relax_moves_accepted"],
-                "relax_moves_tried": st["relax_moves_tried"],
-                "face_clearance_violations": st["face_clearance_violations"],
-            },
+            "packing": {k: getattr(st, k) for k in _PACKING_REPORT},
             "tetrahedra": self.mesh.num_tets,
             "mesh_grain_region_error": self.mesh.grain_region_error,
             "bond_volume_fraction": volumes["bond"] / vbox,
             "pore_volume_fraction": volumes["pore"] / vbox,
             "bridges": len(self.bond.bridges),
             "bridges_per_grain": histogram,
-            "bond_iterations": [{"factor": f, "bond_volume_fraction": v} for f, v in self.bond.iterations],
+            "bond_iterations": [{k: getattr(it, k) for k in ("factor", "bond_volume_fraction")}
+                                for it in self.bond.iterations],
             "bond_converged": self.bond.converged,
             "bond": {
                 "cells_in_several_bridges": self.bond.cells_in_several_bridges,
@@ -104,6 +92,12 @@ class Result:
             },
             "timings_s": _with_total(self.timings_s),
         }
+
+
+# report.json's "packing" section: native PackingStats fields of the same names.
+_PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fraction_before_cut",
+                   "compaction_sweeps", "compaction_moves_accepted", "compaction_moves_tried", "relaxed_grains",
+                   "relax_sweeps", "relax_moves_accepted", "relax_moves_tried", "face_clearance_violations")
 
 
 def _with_total(timings: dict) -> dict:

@@ -48,14 +48,14 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     params = packing_params(spec, native)
     try:
         packing = native.pack_grains(grains, params, seed, cb)
-    except native.UnreachableFraction as exc:
+    except native.UnreachableTarget as exc:
         # Not a crash: the spec asks for more than the grains can give.
         raise SpecError("grains.volume_fraction", str(exc)) from None
     timings["packing"] = time.perf_counter() - t
     st = packing.stats
-    timings["packing.lattice"] = st["lattice_seconds"]
-    timings["packing.compaction"] = st["compaction_seconds"]
-    timings["packing.relaxation"] = st["relaxation_seconds"]
+    timings["packing.lattice"] = st.lattice_seconds
+    timings["packing.compaction"] = st.compaction_seconds
+    timings["packing.relaxation"] = st.relaxation_seconds
 
     if not cb("cut", 0.0):
         raise native.Cancelled("cancelled by the caller")
@@ -74,10 +74,10 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     t = time.perf_counter()
     try:
         bond = native.make_bond(mesh, element, grains, packing, bond_params(spec, native), seed, threads, cb)
-    except native.UnreachableBond as exc:
+    except native.UnreachableTarget as exc:
         raise SpecError("bond.volume_fraction", str(exc)) from None
     timings["bond"] = time.perf_counter() - t
     timings["bond.init"] = bond.init_seconds
     timings["bond.cells"] = bond.cells_seconds
-    timings["bond.queries"] = bond.query_seconds
+    timings["bond.queries"] = bond.queries_seconds
     return Result(spec, grains, packing, element, mesh, bond, timings, source)

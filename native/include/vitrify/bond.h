@@ -14,6 +14,7 @@
 
 #include "vitrify/bridges.h"
 #include "vitrify/element.h"
+#include "vitrify/errors.h"
 #include "vitrify/geometry/trimesh.h"
 #include "vitrify/geometry/vec.h"
 #include "vitrify/grains.h"
@@ -55,7 +56,7 @@ struct BondResult {
   double bond_volume = 0.0, bond_fraction = 0.0;
   int cells_in_several_bridges = 0;  // profile cells claimed by more than one bridge (resolved by depth)
   double init_seconds = 0.0, cells_seconds = 0.0;
-  double query_seconds = 0.0;  // of init_seconds: the axis and circle queries (eqs. 3-12)
+  double queries_seconds = 0.0;  // of init_seconds: the axis and circle queries (eqs. 3-12)
 };
 
 // The boundary of the bond cells: every face of a bond cell whose other side is not
@@ -67,15 +68,10 @@ struct BondSurface {
 };
 BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& cell_bridge);
 
-// The prescribed bond fraction cannot be met; `best` is the closest found.
-struct UnreachableBond : std::runtime_error {
-  UnreachableBond(const std::string& what, double best_fraction) : std::runtime_error(what), best(best_fraction) {}
-  double best;
-};
-
 // Algorithm 1: bridges between the element's grains and the iteration of section
 // 3.8. `grains`/`poses` are the whole arrangement (bridges use the uncut grains'
-// centres and surfaces); `element` says which grains are in the box.
+// centres and surfaces); `element` says which grains are in the box. Throws
+// UnreachableTarget (vitrify/errors.h) if the bond fraction cannot be met.
 BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains,
                      const std::vector<Pose>& poses, const BondParams& params, std::uint64_t seed, int threads = 0,
                      const ProgressCallback& progress = {});

@@ -23,7 +23,7 @@ class GrainScene;
 // All parameters of the bond stage: eq. 1 and the profile here, growth (Algorithm 2)
 // and the iteration (eqs. 20-22) in bond.h.
 struct BondParams {
-  double target_fraction = 0.20;  // bond volume fraction in the element
+  double volume_fraction = 0.20;  // bond volume fraction in the element
   double tolerance = 0.001;       // eq. 22
   int max_iterations = 10;
   double adjacency_min = 1.5, adjacency_max = 2.5;  // R of eq. 1

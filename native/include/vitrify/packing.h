@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "vitrify/errors.h"
 #include "vitrify/geometry/vec.h"
 #include "vitrify/grains.h"
 #include "vitrify/progress.h"
@@ -24,14 +25,14 @@ enum class CompactionTarget { Center, Plane };
 
 struct PackingParams {
   Aabb box{{0, 0, 0}, {160, 160, 160}};  // the structure element, micrometres
-  double target_fraction = 0.40;         // grain volume fraction inside the box
-  CompactionTarget toward = CompactionTarget::Center;
+  double volume_fraction = 0.40;         // grain volume fraction inside the box
+  CompactionTarget compact_toward = CompactionTarget::Center;
   int plane_axis = 2;                    // Plane mode: normal axis of the plane through the box centre
   bool rotations = true;                 // combine compaction moves with rotations
   bool relax = true;
   int relax_sweeps = 100;                // relaxation passes over the inner grains
   double min_gap = 1.0;                  // minimum surface distance between grains, micrometres
-  int max_compaction_sweeps = 4000;
+  int max_sweeps = 4000;                 // compaction stops after this many sweeps at the latest
   double fraction_tolerance = 1e-9;      // how closely the scaling/compaction meets the target
 };
 
@@ -45,12 +46,12 @@ struct PackingStats {
   int relax_sweeps = 0;
   int relaxed_grains = 0;          // inner grains that relaxation may move
   long long relax_moves_tried = 0, relax_moves_accepted = 0;
-  std::array<double, 8> octants_before_relax{};  // grain fraction per octant (index = x + 2y + 4z bits)
-  std::array<double, 8> octants{};               // after relaxation
+  // Grain fraction per octant (index = x + 2y + 4z bits), after relaxation and before.
+  std::array<double, 8> octant_grain_fractions{}, octant_grain_fractions_before_relaxation{};
   // Grain fraction in the central box of half the edge (1/8 of the volume): shows
   // the radial density gradient compaction toward the centre leaves, which the
   // octants (all touching the centre) cannot.
-  double core_fraction_before_relax = 0.0, core_fraction = 0.0;
+  double core_grain_fraction_before_relaxation = 0.0, core_grain_fraction = 0.0;
   // Grains that end within min_gap of a box face plane (either side). Compaction and
   // relaxation never create such a state; only an initial or scaled lattice can
   // leave some (docs/packing.md).
@@ -63,13 +64,6 @@ struct Packing {
   PackingStats stats;
 };
 
-// The prescribed fraction cannot be reached; `best` is the closest fraction found.
-struct UnreachableFraction : std::runtime_error {
-  UnreachableFraction(const std::string& what, double best_fraction)
-      : std::runtime_error(what), best(best_fraction) {}
-  double best;
-};
-
 // Grain volume fraction per octant of the box (index = ix + 2 iy + 4 iz).
 std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const std::vector<Pose>& poses,
                                        const Aabb& box);
@@ -77,7 +71,7 @@ std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const s
 // Grain volume fraction inside the box, exact from the clipped meshes.
 double box_fraction(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box);
 
-// Runs lattice, scaling or compaction, and relaxation. Throws UnreachableFraction if
+// Runs lattice, scaling or compaction, and relaxation. Throws UnreachableTarget if
 // the target cannot be met, Cancelled if the progress callback asks to stop.
 Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
                     const ProgressCallback& progress = {});

@@ -359,7 +359,7 @@ BondCells evaluate_bond(const TetMesh& m, const BondTopology& T, std::vector<Bri
 namespace {
 
 void validate(const BondParams& p) {
-  if (!(p.target_fraction > 0 && p.target_fraction < 1)) throw std::invalid_argument("bond: target fraction must be in (0, 1)");
+  if (!(p.volume_fraction > 0 && p.volume_fraction < 1)) throw std::invalid_argument("bond: target fraction must be in (0, 1)");
   if (!(p.tolerance > 0)) throw std::invalid_argument("bond: tolerance must be > 0");
   if (p.max_iterations < 2) throw std::invalid_argument("bond: max_iterations must be >= 2");
   if (!(p.adjacency_min > 0 && p.adjacency_min <= p.adjacency_max)) throw std::invalid_argument("bond: adjacency range invalid");
@@ -385,8 +385,8 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
     if (mesh.grain[t] >= 0) grain_volume += mesh.volume(t);
   const double pore_fraction = 1.0 - grain_volume / vbox;
-  if (params.target_fraction >= pore_fraction)
-    throw UnreachableBond("bond volume fraction " + fmt(params.target_fraction, 3) +
+  if (params.volume_fraction >= pore_fraction)
+    throw UnreachableTarget("bond volume fraction " + fmt(params.volume_fraction, 3) +
                               " cannot be reached: the pore space is only " + fmt(pore_fraction, 3) + " of the element",
                           0.0);
 
@@ -410,14 +410,14 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   }
   result.bridges = find_bridges(ids, centres, r_bs_max, params, seed);
   const GrainScene scene(world);
-  result.query_seconds = init_bridges(result.bridges, ids, scene, radius, params, threads);
+  result.queries_seconds = init_bridges(result.bridges, ids, scene, radius, params, threads);
   result.init_seconds = seconds_since(t0);
 
   // Section 3.8: f_1 = 0.5; f_2 = 0.75 or 0.25; then the secant method (eq. 21),
   // stopping when |V_n - V_target| < epsilon (eq. 22) or after max_iterations.
   t0 = Clock::now();
   const std::shared_ptr<const BondTopology> topology = bond_topology(mesh);
-  const double target = params.target_fraction;
+  const double target = params.volume_fraction;
   auto evaluate = [&](double f) {
     BondCells cells = evaluate_bond(mesh, *topology, result.bridges, params, f, threads);
     const double v = cells.volume / vbox;
@@ -435,13 +435,13 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     const double v = evaluate(f);
     if (done(v) || out_of_iterations()) break;
     if (v == v_prev)
-      throw UnreachableBond("bond volume fraction " + fmt(target, 3) +
+      throw UnreachableTarget("bond volume fraction " + fmt(target, 3) +
                                 " could not be reached: the fraction does not change with the middle radius (" + fmt(v, 4) + ")",
                             v);
     // Eq. 21, kept to middle radii between 1 % and max_factor of the end circles.
     const double f_next = std::clamp(f - (f - f_prev) / (v - v_prev) * (v - target), kMinFactor, params.max_factor);
     if (f_next == f)  // pinned at a bound: the target lies beyond what the bridges can give
-      throw UnreachableBond("bond volume fraction " + fmt(target, 3) + " could not be reached: with the middle radius at " +
+      throw UnreachableTarget("bond volume fraction " + fmt(target, 3) + " could not be reached: with the middle radius at " +
                                 fmt(f, 2) + " of the end circles the bond fraction is " + fmt(v, 4) +
                                 (f <= kMinFactor ? "; fewer bridges (bond.adjacency_factor), a finer mesh or less bond growth lower it"
                                                  : "; more bridges (bond.adjacency_factor) raise it"),

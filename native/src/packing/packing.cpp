@@ -21,12 +21,12 @@ void validate(const std::vector<Grain>& grains, const PackingParams& p) {
   if (grains.empty()) throw std::invalid_argument("packing: no grains");
   const Vec3 s = p.box.size();
   if (!(s.x > 0 && s.y > 0 && s.z > 0)) throw std::invalid_argument("packing: box must have positive size");
-  if (!(p.target_fraction > 0 && p.target_fraction < 1))
+  if (!(p.volume_fraction > 0 && p.volume_fraction < 1))
     throw std::invalid_argument("packing: target fraction must be in (0, 1)");
   if (!(p.min_gap > 0)) throw std::invalid_argument("packing: min_gap must be > 0");
   if (p.plane_axis < 0 || p.plane_axis > 2) throw std::invalid_argument("packing: plane_axis must be 0, 1 or 2");
   if (p.relax_sweeps < 0) throw std::invalid_argument("packing: relax_sweeps must be >= 0");
-  if (p.max_compaction_sweeps < 1) throw std::invalid_argument("packing: max_compaction_sweeps must be >= 1");
+  if (p.max_sweeps < 1) throw std::invalid_argument("packing: max_sweeps must be >= 1");
 }
 
 std::vector<TriMesh> posed_meshes(const std::vector<Grain>& grains, const std::vector<Pose>& poses) {
@@ -67,10 +67,10 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
   const std::size_t n = grains.size();
   const Aabb& box = params.box;
   const double vbox = box.volume();
-  const double target = params.target_fraction;
+  const double target = params.volume_fraction;
   const double tol = params.fraction_tolerance;
   const double gap = params.min_gap;
-  const bool plane = params.toward == CompactionTarget::Plane;
+  const bool plane = params.compact_toward == CompactionTarget::Plane;
   Packing result;
   PackingStats& st = result.stats;
   Progress report(progress, "packing");
@@ -79,7 +79,7 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
   for (const Grain& g : grains) { total_volume += g.volume; mean_size += g.size; }
   mean_size /= static_cast<double>(n);
   if (total_volume < target * vbox)
-    throw UnreachableFraction("grain volume fraction " + fmt(target, 3) + " cannot be reached: all " +
+    throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " cannot be reached: all " +
                                   std::to_string(n) + " grains together fill only " +
                                   fmt(total_volume / vbox, 3) + " of the box",
                               total_volume / vbox);
@@ -112,7 +112,7 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
     while (lattice_fraction(hi) > target) {
       hi *= 2.0;
       if (hi > 1e6)
-        throw UnreachableFraction("grain volume fraction " + fmt(target, 3) +
+        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) +
                                       " cannot be reached: the grains nearest the box centre alone exceed it",
                                   lattice_fraction(hi));
     }
@@ -166,7 +166,7 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
     bool reached = false;
     std::vector<std::size_t> order(n);
     std::vector<double> dist(n);
-    for (int sweep = 0; sweep < params.max_compaction_sweeps && !reached; ++sweep) {
+    for (int sweep = 0; sweep < params.max_sweeps && !reached; ++sweep) {
       ++st.compaction_sweeps;
       for (std::size_t i = 0; i < n; ++i) dist[i] = norm(offset_to_target(i));
       std::iota(order.begin(), order.end(), std::size_t{0});
@@ -233,12 +233,12 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
       constexpr std::size_t kWindow = 50;
       if (!reached && history.size() > kWindow) {
         const double rate = (fraction - history[history.size() - 1 - kWindow]) / kWindow;
-        const double left = params.max_compaction_sweeps - sweep - 1.0;
+        const double left = params.max_sweeps - sweep - 1.0;
         if (!(rate > 0) || (target - fraction) / rate > left) break;
       }
     }
     if (!reached)
-      throw UnreachableFraction("grain volume fraction " + fmt(target, 3) + " could not be reached: compaction " +
+      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: compaction " +
                                     "jammed at " + fmt(best, 4) + " after " +
                                     std::to_string(st.compaction_sweeps) + " sweeps",
                                 best);
@@ -246,8 +246,8 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
   st.compaction_seconds = seconds_since(t0);
   const Vec3 quarter = box.size() * 0.25;
   const Aabb core{centre - quarter, centre + quarter};
-  st.octants_before_relax = octant_fractions(grains, arr.poses(), box);
-  st.core_fraction_before_relax = box_fraction(grains, arr.poses(), core);
+  st.octant_grain_fractions_before_relaxation = octant_fractions(grains, arr.poses(), box);
+  st.core_grain_fraction_before_relaxation = box_fraction(grains, arr.poses(), core);
 
   // --- 3. Relaxation: random translations, or a rotation followed by a translation,
   // of the grains wholly inside the box (with the gap to its faces); grains cut by a
@@ -292,8 +292,8 @@ Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& param
     }
   }
   st.relaxation_seconds = seconds_since(t0);
-  st.octants = octant_fractions(grains, arr.poses(), box);
-  st.core_fraction = box_fraction(grains, arr.poses(), core);
+  st.octant_grain_fractions = octant_fractions(grains, arr.poses(), box);
+  st.core_grain_fraction = box_fraction(grains, arr.poses(), core);
   st.fraction = arr.total_inside() / vbox;
   for (std::size_t i = 0; i < n; ++i) {
     arr.make_candidate(i, arr.pose(i), cand);
