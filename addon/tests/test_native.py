@@ -165,3 +165,20 @@ def test_subdivision_masks():
     q = nat.subdivide([(0, 8), (16, 64), (48, 0)], 1)
     assert q == [(0, 8), (8, 36), (18, 49), (32, 32), (48, 0)]
     assert len(nat.subdivide([(0, 1), (0.5, 0.5), (1, 1)], 3)) == 17
+
+
+def test_native_parameters_carry_the_spec_key_names():
+    """Every bound parameter field is the spec key of the same name (so the builders
+    copy keys by name), except the few that are not plain spec keys."""
+    from vitrify import spec as specmod
+
+    nat = native.load()
+    s = specmod.default_spec()
+    not_keys = {"GrainParams": {"shapes", "randomization"}, "PackingParams": {"box"},
+                "MeshOptions": {"worker"}, "BondParams": {"queries"}}
+    tables = {"GrainParams": s["grains"], "GrainRandomization": s["grains"]["randomization"],
+              "PackingParams": {**s["packing"], "volume_fraction": 0}, "MeshOptions": s["mesh"],
+              "BondParams": {**s["bond"], **s["bond"]["growth"]}}
+    for cls, table in tables.items():
+        fields = {a for a in dir(getattr(nat, cls)) if not a.startswith("_")} - not_keys.get(cls, set())
+        assert fields <= set(table), (cls, fields - set(table))

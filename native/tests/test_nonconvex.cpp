@@ -46,7 +46,7 @@ TEST(GrainFromMesh, UPrismIsNonConvexWithItsCentreInside) {
   const MassProperties mp = mass_properties(g.mesh);
   EXPECT_NEAR(norm(mp.centroid), 0.0, 1e-9);        // local frame: centroid at the origin
   EXPECT_LT(winding_number(g.mesh, {0, 0, 0}), 0.5);  // the centroid is in the slot ...
-  EXPECT_GT(winding_number(g.mesh, g.centre), 0.5);   // ... so c_i is another point
+  EXPECT_GT(winding_number(g.mesh, g.center), 0.5);   // ... so c_i is another point
   // The grain size is the sieve size of the hull: a sieve sees only that.
   EXPECT_NEAR(g.size, sieve_size(convex_hull(g.mesh.vertices)), 1e-9);
 }
@@ -54,7 +54,7 @@ TEST(GrainFromMesh, UPrismIsNonConvexWithItsCentreInside) {
 TEST(GrainFromMesh, BoxIsConvexWithItsCentroidAsCentre) {
   const Grain g = grain_from_mesh(make_box({1, 2, 3}, {5, 4, 9}), 1.0, 0);
   EXPECT_TRUE(g.convex);
-  EXPECT_EQ(norm(g.centre), 0.0);
+  EXPECT_EQ(norm(g.center), 0.0);
   EXPECT_NEAR(g.volume, 48.0, 1e-12);
 }
 
@@ -234,7 +234,7 @@ CubeAndU cube_and_u() {
     p.translation = k == 0 ? Vec3{-14, 20, 5} : mass_properties(u).centroid;
     s.poses.push_back(p);
   }
-  s.grains[1].centre = Vec3{25, 20, 5} - s.poses[1].translation;
+  s.grains[1].center = Vec3{25, 20, 5} - s.poses[1].translation;
   return s;
 }
 
@@ -242,8 +242,8 @@ Bridge cube_u_bridge(const CubeAndU& s, const GrainScene& scene, const BondParam
   std::vector<Bridge> bridges(1);
   bridges[0].grain_i = 0;
   bridges[0].grain_j = 1;
-  bridges[0].ci = s.poses[0].apply(s.grains[0].centre);
-  bridges[0].cj = s.poses[1].apply(s.grains[1].centre);
+  bridges[0].ci = s.poses[0].apply(s.grains[0].center);
+  bridges[0].cj = s.poses[1].apply(s.grains[1].center);
   init_bridges(bridges, {0, 1}, scene, {s.grains[0].bounding_sphere.radius, s.grains[1].bounding_sphere.radius},
                params, 1);
   EXPECT_EQ(bridges.size(), 1u);

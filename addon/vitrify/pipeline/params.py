@@ -1,6 +1,8 @@
 """The spec-to-native parameter builders: each stage's native parameter object from
-the validated spec (``spec.validate``). The only place where spec keys meet native
-field names."""
+the validated spec (``spec.validate``). The native fields carry the spec's key names,
+so a builder copies keys by name (``_copy``); only what is not a plain copy is
+written out (the shape list, the box and the grain fraction the packing aims at, the worker's
+path)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,14 @@ from typing import Any
 
 ALL_SHAPES = ["tetrahedron", "octahedron", "hexahedron", "icosahedron"]
 
+
+def _copy(target, table: dict, keys: tuple[str, ...]):
+    """Set each of ``keys`` of ``target`` to the spec table's value of that key."""
+    for key in keys:
+        setattr(target, key, table[key])
+    return target
+
+
 def box_size(spec: dict) -> list[float]:
     s = spec["element"]["size_um"]
     return list(s) if isinstance(s, list) else [s, s, s]
@@ -16,43 +26,24 @@ def box_size(spec: dict) -> list[float]:
 
 def grain_params(spec: dict, native) -> Any:
     g = spec["grains"]
-    r = g["randomization"]
-    p = native.GrainParams()
+    p = _copy(native.GrainParams(), g, ("count", "size_um", "size_spread"))
     p.shapes = ALL_SHAPES if g["shape"] == "mixed" else [g["shape"]]
-    p.count = g["count"]
-    p.size_um = g["size_um"]
-    p.size_spread = g["size_spread"]
-    rz = native.GrainRandomization()
-    rz.stretch = r["stretch"]
-    rz.vertex_jitter = r["vertex_jitter"]
-    rz.corner_cut_probability = r["corner_cut_probability"]
-    rz.corner_cut_depth = r["corner_cut_depth"]
-    rz.edge_cut_probability = r["edge_cut_probability"]
-    rz.edge_cut_depth = r["edge_cut_depth"]
-    rz.cut_tilt_deg = r["cut_tilt_deg"]
-    p.randomization = rz
+    p.randomization = _copy(native.GrainRandomization(), g["randomization"], (
+        "stretch", "vertex_jitter", "corner_cut_probability", "corner_cut_depth", "edge_cut_probability",
+        "edge_cut_depth", "cut_tilt_deg"))
     return p
 
 
 def packing_params(spec: dict, native) -> Any:
-    k = spec["packing"]
-    p = native.PackingParams()
+    p = _copy(native.PackingParams(), spec["packing"], (
+        "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um", "max_sweeps"))
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
     p.volume_fraction = spec["grains"]["volume_fraction"]
-    p.compact_toward = k["compact_toward"]
-    p.plane_axis = k["plane_axis"]
-    p.rotations = k["rotations"]
-    p.relax = k["relax"]
-    p.relax_sweeps = k["relax_sweeps"]
-    p.min_gap_um = k["min_gap_um"]
-    p.max_sweeps = k["max_sweeps"]
     return p
 
 
 def mesh_options(spec: dict, native) -> Any:
-    o = native.MeshOptions()
-    o.max_tet_volume_um3 = spec["mesh"]["max_tet_volume_um3"]
-    o.max_grain_face_area_um2 = spec["mesh"]["max_grain_face_area_um2"]
+    o = _copy(native.MeshOptions(), spec["mesh"], ("max_tet_volume_um3", "max_grain_face_area_um2"))
     o.worker = tetgen_worker(native)
     return o
 
@@ -64,14 +55,6 @@ def tetgen_worker(native) -> str:
 
 def bond_params(spec: dict, native) -> Any:
     b = spec["bond"]
-    p = native.BondParams()
-    p.volume_fraction = b["volume_fraction"]
-    p.tolerance = b["tolerance"]
-    p.max_iterations = b["max_iterations"]
-    p.adjacency_factor = b["adjacency_factor"]
-    p.circle_positions = b["circle_positions"]
-    p.skip_occluded = b["skip_occluded"]
-    p.skip_unspannable = b["skip_unspannable"]
-    p.alpha1_deg = list(b["growth"]["alpha1_deg"])
-    p.alpha2_deg = b["growth"]["alpha2_deg"]
-    return p
+    p = _copy(native.BondParams(), b, ("volume_fraction", "tolerance", "max_iterations", "adjacency_factor",
+                                       "circle_positions", "skip_occluded", "skip_unspannable"))
+    return _copy(p, b["growth"], ("alpha1_deg", "alpha2_deg"))

@@ -1,7 +1,7 @@
 // Stage 5, part 1: the bond bridges' geometry (paper, sections 3.2-3.5, eqs. 1-16).
 //
 // Between adjacent grains (eq. 1) a bond bridge is modelled as a surface of
-// revolution about the axis through the grain centres (eq. 2). Its profile is a
+// revolution about the axis through the grain centers (eq. 2). Its profile is a
 // control polygon through a point on each grain's approximate maximum inscribed
 // circle (eqs. 3-12) and one on a middle circle (eq. 13), refined by cubic edge
 // splitting (eq. 14); rotated about the axis it gives the bridge's surface (eqs.
@@ -63,9 +63,9 @@ constexpr double kCatenoidSpanLimit = 1.3254868;
 struct Bridge {
   int grain_i = -1, grain_j = -1;  // grain ids, grain_i < grain_j
   double adjacency_factor = 0.0;   // R of eq. 1 drawn for this pair
-  Vec3 ci{}, cj{};                 // grain centres, ends of the axis (eq. 2)
+  Vec3 ci{}, cj{};                 // grain centers, ends of the axis (eq. 2)
   Vec3 xi{}, xj{};                 // where the axis leaves each grain (eqs. 3-4)
-  Vec3 circle_i{}, circle_j{};     // centres of the end circles (eq. 5)
+  Vec3 circle_i{}, circle_j{};     // centers of the end circles (eq. 5)
   double ri = 0.0, rj = 0.0;       // their radii (eqs. 6-12)
   Vec3 normal{};                   // a unit vector perpendicular to the axis (p_i = circle_i + ri * normal)
   double rm = 0.0;                 // middle radius of the last iteration (eqs. 13, 20)
@@ -87,7 +87,7 @@ double profile_radius(const std::vector<Vec2>& profile, double t);
 
 // Eqs. 17-18: the parameter t of p along the bridge (0 at circle_i, 1 at circle_j)
 // and its distance d to the axis. The paper normalises t by |c_j - c_i| from
-// circle_i; with the end circles at the grain centres (c = 0 in eq. 5) the two agree,
+// circle_i; with the end circles at the grain centers (c = 0 in eq. 5) the two agree,
 // and this way t in [0, 1] spans exactly the bridge between its end circles.
 void bridge_coordinates(const Bridge& b, const Vec3& p, double& t, double& d);
 
@@ -95,10 +95,10 @@ void bridge_coordinates(const Bridge& b, const Vec3& p, double& t, double& d);
 // 2 (points - 1) N_r triangles.
 TriMesh bridge_surface(const Bridge& b, int rotations);
 
-// Eq. 1: pairs of grains (ids from `centres`) with centre distance below R r_bs,max,
+// Eq. 1: pairs of grains (ids from `centers`) with centre distance below R r_bs,max,
 // R uniform in [adjacency_min, adjacency_max] per pair from the seed. Sorted by
 // (grain_i, grain_j).
-std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centres, double r_bs_max,
+std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centers, double r_bs_max,
                                  const BondParams& params, std::uint64_t seed);
 
 // Eqs. 2-12 for every bridge: axis exits, circle positions and radii. `scene`

@@ -69,7 +69,7 @@ struct Grain {
   bool convex = true;
   // The centre point c_i of eqs. 1-2, local frame: the centroid (the origin), or for
   // a bent grain whose centroid lies outside it, interior_point() of its mesh.
-  Vec3 centre{};
+  Vec3 center{};
 };
 
 // One randomized grain of the given sieve size.

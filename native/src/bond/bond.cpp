@@ -393,7 +393,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   // Bridges between the grains in the box, on the uncut grains (section 3.2-3.3).
   auto t0 = Clock::now();
   std::vector<int> ids;
-  std::vector<Vec3> centres;
+  std::vector<Vec3> centers;
   std::vector<TriMesh> world;
   std::vector<double> radius;
   std::unordered_map<int, std::size_t> index_of_id;
@@ -404,11 +404,11 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     const std::size_t i = index_of_id.at(eg.id);
     ids.push_back(eg.id);
     // c_i of eq. 1: the centroid, or a point inside a bent grain (Grain::centre).
-    centres.push_back(poses[i].apply(grains[i].centre));
+    centers.push_back(poses[i].apply(grains[i].center));
     world.push_back(grains[i].mesh.transformed(poses[i]));
     radius.push_back(grains[i].bounding_sphere.radius);
   }
-  result.bridges = find_bridges(ids, centres, r_bs_max, params, seed);
+  result.bridges = find_bridges(ids, centers, r_bs_max, params, seed);
   const GrainScene scene(world);
   result.queries_seconds = init_bridges(result.bridges, ids, scene, radius, params, threads);
   result.init_seconds = seconds_since(t0);

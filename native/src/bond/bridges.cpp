@@ -81,27 +81,27 @@ TriMesh bridge_surface(const Bridge& b, int rotations) {
   return m;
 }
 
-std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centres, double r_bs_max,
+std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centers, double r_bs_max,
                                  const BondParams& params, std::uint64_t seed) {
-  if (ids.size() != centres.size()) throw std::invalid_argument("find_bridges: one centre per grain");
+  if (ids.size() != centers.size()) throw std::invalid_argument("find_bridges: one centre per grain");
   const double reach = params.adjacency_max * r_bs_max;
   SpatialGrid grid(reach);
-  for (std::size_t k = 0; k < centres.size(); ++k) grid.insert(static_cast<int>(k), centres[k]);
+  for (std::size_t k = 0; k < centers.size(); ++k) grid.insert(static_cast<int>(k), centers[k]);
   std::vector<Bridge> out;
-  for (std::size_t a = 0; a < centres.size(); ++a) {
-    grid.all_neighbours(centres[a], [&](int bb) {
+  for (std::size_t a = 0; a < centers.size(); ++a) {
+    grid.all_neighbours(centers[a], [&](int bb) {
       const auto b = static_cast<std::size_t>(bb);
       if (ids[b] <= ids[a]) return true;  // each pair once, from its lower id
       // Eq. 1: adjacent if d_ij < R r_bs,max, with R drawn per pair from the seed.
       Rng rng(seed, Stream::Bond, static_cast<std::uint64_t>(ids[a]), static_cast<std::uint64_t>(ids[b]));
       const double R = rng.uniform(params.adjacency_min, params.adjacency_max);
-      if (distance(centres[a], centres[b]) < R * r_bs_max) {
+      if (distance(centers[a], centers[b]) < R * r_bs_max) {
         Bridge br;
         br.grain_i = ids[a];
         br.grain_j = ids[b];
         br.adjacency_factor = R;
-        br.ci = centres[a];
-        br.cj = centres[b];
+        br.ci = centers[a];
+        br.cj = centers[b];
         out.push_back(br);
       }
       return true;
@@ -156,7 +156,7 @@ bool axis_gap(const std::vector<AxisCrossing>& cross_i, const std::vector<AxisCr
   return false;
 }
 
-// Eq. 5 and the radius search: circle centres c_c = c + (c / n_c)(x - c) for
+// Eq. 5 and the radius search: circle centers c_c = c + (c / n_c)(x - c) for
 // c = 0 .. n_c - 1 between the grain centre and the axis exit; the position whose
 // largest admissible circle (eqs. 6-12) is largest gives the end circle. Positions
 // in a dent of a non-convex grain, outside it, are skipped: a circle there would

@@ -37,10 +37,10 @@ std::int32_t SphereTree::build(const TriMesh& m, const std::vector<Vec3>& centro
       hi = cwise_max(hi, m.vertices[static_cast<std::size_t>(v)]);
     }
   Node node;
-  node.centre = (lo + hi) * 0.5;
+  node.center = (lo + hi) * 0.5;
   for (std::int32_t k = first; k < first + count; ++k)
     for (std::int32_t v : m.triangles[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])])
-      node.radius = std::max(node.radius, distance(node.centre, m.vertices[static_cast<std::size_t>(v)]));
+      node.radius = std::max(node.radius, distance(node.center, m.vertices[static_cast<std::size_t>(v)]));
   const auto index = static_cast<std::int32_t>(nodes_.size());
   nodes_.push_back(node);
   if (count <= kLeafSize) {
@@ -84,7 +84,7 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
     const SphereTree::Node& x = na[static_cast<std::size_t>(ia)];
     const SphereTree::Node& y = nb[static_cast<std::size_t>(ib)];
     const double reach = x.radius + y.radius + gap;
-    if (norm2(a.pose.apply(x.centre) - b.pose.apply(y.centre)) >= reach * reach) continue;
+    if (norm2(a.pose.apply(x.center) - b.pose.apply(y.center)) >= reach * reach) continue;
     const bool leaf_x = x.left < 0, leaf_y = y.left < 0;
     if (leaf_x && leaf_y) {
       for (std::int32_t p = x.first; p < x.first + x.count; ++p) {

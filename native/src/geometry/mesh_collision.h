@@ -23,7 +23,7 @@ class SphereTree {
   explicit SphereTree(const TriMesh& local);
 
   struct Node {
-    Vec3 centre{};          // local frame
+    Vec3 center{};          // local frame
     double radius = 0.0;
     std::int32_t left = -1;  // children (both -1 at a leaf)
     std::int32_t right = -1;

@@ -334,7 +334,7 @@ Grain grain_from_mesh(const TriMesh& mesh, double scale, int id) {
   // The mean width (a convex measure) of the hull: what a caliper sees.
   g.mean_width = mean_width(hull);
   g.bounding_sphere = min_enclosing_sphere(m.vertices);
-  g.centre = g.convex ? Vec3{} : interior_point(m);
+  g.center = g.convex ? Vec3{} : interior_point(m);
   g.mesh = std::move(m);
   return g;
 }
@@ -384,7 +384,7 @@ std::vector<Grain> grains_from_meshes(const std::vector<TriMesh>& meshes, double
     g.mean_width *= s;
     g.bounding_sphere.center = g.bounding_sphere.center * s;
     g.bounding_sphere.radius *= s;
-    g.centre = g.centre * s;
+    g.center = g.center * s;
   }
   report.report(1.0);
   return grains;

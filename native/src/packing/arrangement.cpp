@@ -20,7 +20,7 @@ Arrangement::Arrangement(const std::vector<Grain>& grains, const PackingParams& 
   const std::size_t n = grains.size();
   poses_.resize(n);
   world_.resize(n);
-  centre_.resize(n);
+  center_.resize(n);
   inside_.assign(n, 0.0);
   if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; })) {
     trees_.reserve(n);
@@ -53,32 +53,32 @@ void Arrangement::make_candidate(std::size_t i, const Pose& pose, Candidate& c) 
   const auto& local = grains_[i].mesh.vertices;
   c.world.resize(local.size());
   for (std::size_t k = 0; k < local.size(); ++k) c.world[k] = pose.apply(local[k]);
-  c.centre = pose.apply(grains_[i].bounding_sphere.center);
+  c.center = pose.apply(grains_[i].bounding_sphere.center);
 }
 
 void Arrangement::place(std::size_t i, const Pose& pose) {
   Candidate c;
   make_candidate(i, pose, c);
-  grid_.insert(static_cast<int>(i), c.centre);
-  centre_[i] = c.centre;  // commit() moves the grid entry from here
+  grid_.insert(static_cast<int>(i), c.center);
+  center_[i] = c.center;  // commit() moves the grid entry from here
   commit(i, c, volume_in_box(i, c));
 }
 
 void Arrangement::commit(std::size_t i, Candidate& c, double volume_inside) {
-  grid_.move(static_cast<int>(i), centre_[i], c.centre);
+  grid_.move(static_cast<int>(i), center_[i], c.center);
   poses_[i] = c.pose;
   std::swap(world_[i], c.world);
-  centre_[i] = c.centre;
+  center_[i] = c.center;
   inside_[i] = volume_inside;
 }
 
 bool Arrangement::separated(std::size_t i, const Candidate& c) const {
   const double ri = grains_[i].bounding_sphere.radius, gap = params_.min_gap;
-  return grid_.all_neighbours(c.centre, [&](int jj) {
+  return grid_.all_neighbours(c.center, [&](int jj) {
     const auto j = static_cast<std::size_t>(jj);
     if (j == i) return true;
     const double rr = ri + grains_[j].bounding_sphere.radius + gap;
-    if (norm2(c.centre - centre_[j]) >= rr * rr) return true;  // bounding spheres apart
+    if (norm2(c.center - center_[j]) >= rr * rr) return true;  // bounding spheres apart
     return pair_separated(i, c, j);
   });
 }
@@ -158,7 +158,7 @@ bool Arrangement::path_separated(std::size_t i, const Candidate& c, const Vec3& 
 
 double Arrangement::volume_in_box(std::size_t i, const Candidate& c) const {
   const Aabb& box = params_.box;
-  const Vec3& ctr = c.centre;
+  const Vec3& ctr = c.center;
   const double r = grains_[i].bounding_sphere.radius;
   // Fast paths: bounding sphere wholly inside, or wholly outside, the box.
   if (ctr.x - r >= box.lo.x && ctr.y - r >= box.lo.y && ctr.z - r >= box.lo.z && ctr.x + r <= box.hi.x &&

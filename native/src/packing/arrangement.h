@@ -21,7 +21,7 @@ class Arrangement {
   struct Candidate {
     Pose pose;
     std::vector<Vec3> world;  // vertices
-    Vec3 centre;              // bounding-sphere centre
+    Vec3 center;              // bounding-sphere centre
   };
   void make_candidate(std::size_t i, const Pose& pose, Candidate& c) const;
 
@@ -68,7 +68,7 @@ class Arrangement {
   std::vector<std::vector<std::int32_t>> ring_start_, ring_;
   std::vector<Pose> poses_;
   std::vector<std::vector<Vec3>> world_;
-  std::vector<Vec3> centre_;
+  std::vector<Vec3> center_;
   std::vector<double> inside_;
 };
 
