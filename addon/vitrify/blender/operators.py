@@ -17,6 +17,7 @@ import time
 import bpy
 
 from .. import native
+from ..errors import InputError
 from . import session
 from .session import active_element, element_data, report_error
 
@@ -102,7 +103,6 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     _timer = None
 
     def _start(self, context):
-        from ..errors import InputError
         from ..pipeline.jobs import Job
         from .props import spec_from_props
 
@@ -338,49 +338,50 @@ class VITRIFY_OT_render(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class VITRIFY_OT_load_spec(bpy.types.Operator):
-    """Load the spec file (TOML, as the vitrify command reads it) into the fields"""
-
-    bl_idname = "vitrify.load_spec"
-    bl_label = "Load"
+class _SpecFile:
+    """Load and Save: the panel's spec file path, resolved against the .blend, and one
+    report for a bad spec or an unreadable or unwritable file."""
 
     def execute(self, context):
-        from ..spec import SpecError, load
-        from .props import props_from_spec
-
-        s = context.scene.vitrify
-        path = bpy.path.abspath(s.spec_path)
-        try:
-            props_from_spec(s, load(path))
-        except (SpecError, OSError) as exc:
-            report_error(self, path, exc)
-            return {"CANCELLED"}
-        s.preset = "custom"
-        return {"FINISHED"}
-
-
-class VITRIFY_OT_save_spec(bpy.types.Operator):
-    """Save the fields as a spec file (TOML) for the vitrify command"""
-
-    bl_idname = "vitrify.save_spec"
-    bl_label = "Save"
-
-    def execute(self, context):
-        from ..io.staging import write_atomic
-        from ..spec import SpecError, to_toml
-        from .props import spec_from_props
-
         s = context.scene.vitrify
         path = bpy.path.abspath(s.spec_path)
         if not path:
             self.report({"ERROR"}, "Vitrify: choose a spec file first")
             return {"CANCELLED"}
         try:
-            write_atomic(path, to_toml(spec_from_props(s)))
-        except (SpecError, OSError) as exc:
+            self.transfer(s, path)
+        except (InputError, OSError) as exc:
             report_error(self, path, exc)
             return {"CANCELLED"}
         return {"FINISHED"}
+
+
+class VITRIFY_OT_load_spec(_SpecFile, bpy.types.Operator):
+    """Load the spec file (TOML, as the vitrify command reads it) into the fields"""
+
+    bl_idname = "vitrify.load_spec"
+    bl_label = "Load"
+
+    def transfer(self, s, path):
+        from ..spec import load
+        from .props import props_from_spec
+
+        props_from_spec(s, load(path))
+        s.preset = "custom"
+
+
+class VITRIFY_OT_save_spec(_SpecFile, bpy.types.Operator):
+    """Save the fields as a spec file (TOML) for the vitrify command"""
+
+    bl_idname = "vitrify.save_spec"
+    bl_label = "Save"
+
+    def transfer(self, s, path):
+        from ..io.staging import write_atomic
+        from ..spec import to_toml
+        from .props import spec_from_props
+
+        write_atomic(path, to_toml(spec_from_props(s)))
 
 
 class VITRIFY_OT_preview_grains(bpy.types.Operator):
@@ -394,7 +395,6 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
     limit: bpy.props.IntProperty(name="At most", default=25, min=1, max=400)
 
     def execute(self, context):
-        from ..errors import InputError
         from ..pipeline.grain_sources import preview
         from .props import spec_from_props
         from .scene import mesh_object
