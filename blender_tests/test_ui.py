@@ -1,5 +1,8 @@
 """The modal operator in Blender's event loop (a UI Blender under a virtual display):
-progress during the run, the element at the end, Cancel restoring the scene."""
+the run in its worker thread while the event loop turns, the progress the run
+reported, the element at the end, Cancel restoring the scene. Nothing here depends on
+how fast the machine is: the progress values are the ones the job recorded, not the
+ones a timer happened to sample."""
 
 import json
 import os
@@ -26,6 +29,8 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     # The progress the run reported (recorded by the job, whatever the machine's speed).
     assert {"grains", "packing", "mesh", "bond"} <= set(r["generate_stages"]), r["generate_stages"]
     assert r["generate_fractions"] > 3
+    # The event loop turned while the job ran (the run takes seconds, a turn 50 ms).
+    assert r["polls_while_running"] >= 1
     assert r["generate_error"] is None
     assert r["after_generate"][0] == r["before_generate"][0] + 4  # Grains, Bond bridges, Bond, Box
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]

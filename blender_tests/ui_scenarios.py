@@ -89,13 +89,14 @@ class Scenario:
 
     def wait_generate(self):
         j = job()
-        self.seen.append((j.stage, j.fraction))
+        self.seen.append((j.stage, j.fraction, j.done))
         if not j.done or j.data is None and j.error is None:
             return False
         if any(c.name.startswith("Vitrify element") for c in bpy.data.collections):
             results["generate_stages"] = sorted({s for s, _ in j.reported})
             results["generate_fractions"] = len({f for _, f in j.reported})
-            results["panel_polls"] = len(self.seen)
+            # Event-loop turns that found the run going: the UI kept running beside it.
+            results["polls_while_running"] = sum(1 for _, _, done in self.seen if not done)
             results["after_generate"] = counts()
             results["generate_error"] = repr(j.error) if j.error else None
             results["collections"] = sorted(c.name for c in bpy.data.collections)

@@ -8,8 +8,11 @@ imports are executed): ``problems(root)`` lists every violation in the package b
   Blender registers the add-on, and every module may read its ``__version__``.
 - ``bpy`` and Blender's other modules only inside ``blender/``.
 - Data flow one way: a subpackage imports only the layers before it (``LAYERS``).
-- No module imports another module's private (``_``) name; the compiled core
-  ``_native`` is imported by its loader ``native`` alone.
+- No module imports another module's private (``_``) name or a private module; the
+  compiled core ``_native`` is imported by its loader ``native`` alone. Only
+  ``__version__`` is read from the root package (nothing is re-exported through it).
+- Every module belongs to a layer, and no import is hidden in ``importlib`` or
+  ``__import__`` calls.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ from __future__ import annotations
 import ast
 import os
 
-BLENDER_MODULES = {"bpy", "bpy_extras", "mathutils", "bmesh", "gpu", "addon_utils", "bl_ui", "bl_operators"}
+BLENDER_MODULES = {"bpy", "bpy_extras", "bpy_types", "mathutils", "bmesh", "gpu", "gpu_extras", "bgl", "blf",
+                   "bl_math", "bl_ui", "bl_operators", "bl_keymap_utils", "addon_utils", "idprop", "aud", "freestyle",
+                   "rna_prop_ui", "imbuf", "cycles"}
 
 # What each part of the package may import (besides itself and the root package).
 # The pipeline's order: spec -> (grains, packing, ... in native) -> outputs (io) ->
@@ -72,6 +77,19 @@ def imports(name: str, path: str, known: set[str]) -> list[tuple[str, str, int]]
     return out
 
 
+def dynamic_imports(path: str) -> list[int]:
+    """Lines that call importlib.import_module or __import__."""
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            f = node.func
+            if (isinstance(f, ast.Name) and f.id in ("__import__", "import_module")) or \
+                    (isinstance(f, ast.Attribute) and f.attr == "import_module"):
+                out.append(node.lineno)
+    return out
+
+
 def part(name: str, package: str) -> str:
     rest = name[len(package) + 1:]
     return rest.split(".")[0] if rest else ""
@@ -85,6 +103,10 @@ def problems(root: str, package: str = "vitrify") -> list[str]:
     for m, path in mods.items():
         where = os.path.relpath(path, root)
         mine = part(m, package)
+        if mine not in LAYERS and m != package:
+            found.append(f"{where}: {mine} belongs to no layer (add it to LAYERS)")
+        for line in dynamic_imports(path):
+            found.append(f"{where}:{line}: imports dynamically (importlib / __import__): import statically")
         for target, name, line in imports(m, path, known):
             top = target.split(".")[0]
             if top in BLENDER_MODULES and mine != "blender":
@@ -97,11 +119,17 @@ def problems(root: str, package: str = "vitrify") -> list[str]:
                 continue
             if name.startswith("_") and not name.startswith("__"):
                 found.append(f"{where}:{line}: imports the private name {name} of {target}")
+            if target.rpartition(".")[2].startswith("_") and not target.rpartition(".")[2].startswith("__"):
+                found.append(f"{where}:{line}: imports the private module {target}")
+            if target == package and name and name != "__version__":
+                found.append(f"{where}:{line}: imports {name} from the root package (only __version__ is read "
+                             f"from it)")
             if target == package or m == package:
                 continue  # the root package: the add-on's entry point (see the module docstring)
             theirs = part(target, package)
-            if theirs != mine and mine in LAYERS and theirs not in LAYERS.get(mine, set()):
-                found.append(f"{where}:{line}: {mine}/ imports {theirs}/, which comes after it in the pipeline")
+            if theirs != mine and mine in LAYERS and theirs not in LAYERS[mine]:
+                allowed = ", ".join(sorted(LAYERS[mine])) or "nothing else"
+                found.append(f"{where}:{line}: {mine} imports {theirs}; it may import only {allowed}")
             if target != m:
                 graph[m].add(target)
     found += [f"import cycle: {' -> '.join(c)}" for c in cycles(graph)]

@@ -46,10 +46,28 @@ def test_each_kind_of_violation_is_found(tmp_path):
         "pipeline/run.py": "import bpy\nfrom ..io.ply import _helper\nfrom .._native import x\n",
     })
     found = architecture.problems(root, "pkg")
-    assert any("io/ply.py" in p and "io/ imports pipeline/" in p for p in found), found
+    assert any("io/ply.py" in p and "io imports pipeline; it may import only errors, native" in p for p in found), found
     assert any(p.startswith("import cycle:") and "pkg.io.ply" in p and "pkg.io.vtu" in p for p in found), found
     assert any("pipeline/run.py:1: imports bpy outside blender/" in p for p in found), found
     assert any("pipeline/run.py:2: imports the private name _helper" in p for p in found), found
     assert any("pipeline/run.py:3: imports the compiled core directly" in p for p in found), found
     assert not any(p.startswith("pkg/native.py") for p in found), found  # the loader may
+    assert len(found) == 5, found
+
+
+def test_what_goes_around_the_layers_is_found(tmp_path):
+    root = write(tmp_path, {
+        "__init__.py": "from .pipeline import run\n",
+        "errors.py": "",
+        "io/__init__.py": "from .. import run\nfrom . import _impl\n",             # a re-export; a private module
+        "io/_impl.py": "",
+        "pipeline/__init__.py": "def run():\n    pass\n",
+        "util.py": "import importlib\nimportlib.import_module('pkg.pipeline')\nimport blf\n",
+    })
+    found = architecture.problems(root, "pkg")
+    assert any("io/__init__.py:1: imports run from the root package" in p for p in found), found
+    assert any("io/__init__.py:2: imports the private module pkg.io._impl" in p for p in found), found
+    assert any("util.py: util belongs to no layer" in p for p in found), found
+    assert any("util.py:2: imports dynamically" in p for p in found), found
+    assert any("util.py:3: imports blf outside blender/" in p for p in found), found
     assert len(found) == 5, found

@@ -1,17 +1,21 @@
-"""The outputs of three elements pinned to the bytes they had before the source tree was
-reorganised: moving code between files must not change a single output byte.
+"""The outputs of three elements, and the section images of one, pinned to the bytes
+they had before the source tree was reorganised: moving code between files must not
+change a single output byte. ``report.json`` is pinned byte for byte too, with the
+values of ``timings_s`` (not its keys) set to 0.
 
 ``python3 addon/tests/test_golden_outputs.py --record`` rewrites
 ``data/golden_outputs.json`` (only when an output is meant to change, with the reason in
-the commit). The hashes are of this machine kind's build (Debian 12, GCC 12, x86-64):
-floating-point results may differ in the last bit on another compiler or processor, so
-the test is skipped where the recorded platform does not match.
+the commit). The hashes are of one platform's build (the recorded Debian release,
+compiler and processor): floating-point results may differ in the last bit on another
+compiler or processor, so the test is skipped where the platform does not match.
 """
 
 import hashlib
 import json
 import os
 import platform
+import shutil
+import subprocess
 import sys
 
 import pytest
@@ -36,23 +40,40 @@ def platform_key() -> str:
             cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
     except OSError:
         pass
-    return f"{platform.system()} {platform.machine()} {cpu}"
+    debian = ""
+    if os.path.exists("/etc/debian_version"):
+        debian = "Debian " + open("/etc/debian_version", encoding="utf-8").read().strip()
+    gcc = ""
+    if shutil.which("g++"):
+        gcc = "g++ " + subprocess.run(["g++", "-dumpfullversion"], capture_output=True, text=True).stdout.strip()
+    return f"{platform.system()} {platform.machine()} {cpu}; {debian}; {gcc}"
 
 
-def output_hashes(out_dir: str) -> dict:
-    h = {f: hashlib.sha256(open(os.path.join(out_dir, f), "rb").read()).hexdigest() for f in FILES}
+def sha(path: str) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+def output_hashes(out_dir: str, sections: bool = False) -> dict:
+    h = {f: sha(os.path.join(out_dir, f)) for f in FILES}
     with open(os.path.join(out_dir, "report.json"), encoding="utf-8") as fh:
         report = json.load(fh)
-    report.pop("timings_s")
-    h["report.json without timings_s"] = hashlib.sha256(
-        json.dumps(report, sort_keys=True).encode()).hexdigest()
+    report["timings_s"] = {k: 0.0 for k in report["timings_s"]}
+    h["report.json, timings 0"] = hashlib.sha256((json.dumps(report, indent=2) + "\n").encode()).hexdigest()
+    if sections:
+        folder = os.path.join(out_dir, "sections")
+        for f in sorted(os.listdir(folder)):
+            h["sections/" + f] = sha(os.path.join(folder, f))
     return h
 
 
 def generate(case: str, out_dir: str) -> dict:
     proc = run_cli("generate", *CASES[case], "-o", out_dir, "-q")
     assert proc.returncode == 0, proc.stderr
-    return output_hashes(out_dir)
+    if case == "mixed":  # and two random structure cuts of it
+        proc = run_cli("section", out_dir, "--random", "2", "--pixel-um", "1")
+        assert proc.returncode == 0, proc.stderr
+    return output_hashes(out_dir, sections=case == "mixed")
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

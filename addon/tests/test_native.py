@@ -79,6 +79,23 @@ def test_unreachable_fraction_carries_best():
     assert "0.900" in str(err.value)
 
 
+def test_unreachable_bond_carries_the_fraction_it_reached(small_result):
+    """Bond too small for the mesh: the error carries the fraction at the thinnest neck,
+    the number its message gives."""
+    import re
+
+    from vitrify import pipeline, spec
+
+    nat = native.load()
+    r = small_result
+    s = spec.validate(dict(r.spec, bond=dict(r.spec["bond"], volume_fraction=0.01)))
+    with pytest.raises(nat.UnreachableTarget) as err:
+        nat.make_bond(r.mesh, r.element, r.grains, r.packing, pipeline.bond_params(s, nat), s["seed"], 0)
+    said = float(re.search(r"the bond fraction is ([0-9.]+)", str(err.value)).group(1))
+    assert err.value.best == pytest.approx(said, abs=1e-4)
+    assert 0.01 < err.value.best < r.report()["bond_volume_fraction"]
+
+
 @pytest.mark.parametrize("overrides", [
     {"grains": {"shape": "mixed", "count": 60}, "element": {"size_um": 120.0},
      "bond": {"volume_fraction": 0.25}},
@@ -170,15 +187,38 @@ def test_subdivision_masks():
 def test_native_parameters_carry_the_spec_key_names():
     """Every bound parameter field is the spec key of the same name (so the builders
     copy keys by name), except the few that are not plain spec keys."""
+    from vitrify import pipeline
     from vitrify import spec as specmod
 
     nat = native.load()
-    s = specmod.default_spec()
+    # No value at the native default, so a key a builder forgets shows.
+    s = specmod.validate({
+        "grains": {"count": 77, "size_um": 33.0, "size_spread": 0.07, "volume_fraction": 0.31,
+                   "randomization": {"stretch": 0.11, "vertex_jitter": 0.03, "corner_cut_probability": 0.6,
+                                     "corner_cut_depth": [0.2, 0.4], "edge_cut_probability": 0.2,
+                                     "edge_cut_depth": [0.15, 0.45], "cut_tilt_deg": 12.0}},
+        "packing": {"compact_toward": "plane", "plane_axis": "y", "rotations": False, "relax": False,
+                    "relax_sweeps": 77, "min_gap_um": 0.7, "max_sweeps": 1234},
+        "mesh": {"max_tet_volume_um3": 17.0, "max_grain_face_area_um2": 3.0},
+        "bond": {"volume_fraction": 0.13, "tolerance": 0.002, "max_iterations": 7, "adjacency_factor": [1.4, 2.4],
+                 "circle_positions": 8, "skip_occluded": False, "skip_unspannable": False,
+                 "growth": {"alpha1_deg": [40.0], "alpha2_deg": 20.0}}})
     not_keys = {"GrainParams": {"shapes", "randomization"}, "PackingParams": {"box"},
                 "MeshOptions": {"worker"}, "BondParams": {"queries"}}
     tables = {"GrainParams": s["grains"], "GrainRandomization": s["grains"]["randomization"],
               "PackingParams": {**s["packing"], "volume_fraction": 0}, "MeshOptions": s["mesh"],
               "BondParams": {**s["bond"], **s["bond"]["growth"]}}
+    built = {"GrainParams": pipeline.grain_params(s, nat), "PackingParams": pipeline.packing_params(s, nat),
+             "MeshOptions": pipeline.mesh_options(s, nat), "BondParams": pipeline.bond_params(s, nat)}
+    built["GrainRandomization"] = built["GrainParams"].randomization
     for cls, table in tables.items():
         fields = {a for a in dir(getattr(nat, cls)) if not a.startswith("_")} - not_keys.get(cls, set())
         assert fields <= set(table), (cls, fields - set(table))
+        # and the builders set every one of them to the spec's value
+        for f in fields:
+            got, want = getattr(built[cls], f), table[f]
+            if f == "volume_fraction" and cls == "PackingParams":
+                want = s["grains"]["volume_fraction"]
+            got = list(got) if isinstance(got, (tuple, list)) else got
+            want = list(want) if isinstance(want, (tuple, list)) else want
+            assert got == pytest.approx(want) if not isinstance(want, str) else got == want, (cls, f, got, want)

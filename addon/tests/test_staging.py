@@ -94,6 +94,13 @@ def test_a_failure_while_writing_leaves_the_old_set(tmp_path):
         with pytest.raises(RuntimeError, match="report.json was not written"):
             s.commit()
     assert state(tmp_path) == "old"
+    with StagedSet(str(tmp_path), MARKER) as s:
+        s.path("b.dat")  # named, never written
+        s.write_text("a.dat", "new")
+        s.write_text(MARKER, "new")
+        with pytest.raises(RuntimeError, match="b.dat not written"):
+            s.commit()
+    assert state(tmp_path) == "old"
 
 
 def test_files_of_an_older_set_not_rewritten_go_at_the_commit(tmp_path):
@@ -147,6 +154,8 @@ def test_atomic_path_replaces_on_success_and_keeps_the_old_file_on_failure(tmp_p
     with pytest.raises(RuntimeError, match="nothing was written"):
         with atomic_path(str(dest)):
             pass
+    with pytest.raises(FileNotFoundError, match="nosuchdir/out.json"):
+        write_atomic(str(tmp_path / "nosuchdir" / "out.json"), "x")  # the user's path, not a temporary one
     write_atomic(str(dest), "new")
     assert dest.read_bytes() == b"new"
     assert os.listdir(tmp_path) == ["out.png"]

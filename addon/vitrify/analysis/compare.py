@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from ..io.staging import write_atomic
+from ..io.staging import atomic_path, write_atomic
 
 DISTRIBUTIONS = [("equivalent_diameter_um", "equivalent diameter of grain sections (µm)"),
                  ("section_area_um2", "grain section area (µm²)"),
@@ -121,7 +121,8 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
         ax.legend()
         fig.tight_layout()
         png = f"{stem}_{key}.png"
-        fig.savefig(os.path.join(out_dir, png))
+        with atomic_path(os.path.join(out_dir, png)) as tmp:
+            fig.savefig(tmp)
         plt.close(fig)
         figures.append((png, label))
     def fmt(v):

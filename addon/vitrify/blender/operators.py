@@ -61,7 +61,10 @@ def _save_recovery_copy() -> str:
     name = os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "untitled"
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}-{stamp}-{os.getpid()}.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path, copy=True, check_existing=False)
+    from ..io.staging import atomic_path
+
+    with atomic_path(path) as tmp:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
     return path
 
 
@@ -272,7 +275,10 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
         path = os.path.join(folder, f"blender_{s.section_axis}.png")
         from PIL import Image as PILImage
 
-        PILImage.fromarray(im.grey()).save(path)
+        from ..io.staging import atomic_path
+
+        with atomic_path(path) as tmp:
+            PILImage.fromarray(im.grey()).save(tmp)
         name = "Vitrify section"
         old = bpy.data.images.get(name)
         if old is not None:
@@ -351,7 +357,8 @@ class _SpecFile:
         try:
             self.transfer(s, path)
         except (InputError, OSError) as exc:
-            report_error(self, path, exc)
+            # Loading, a spec error is the file's; saving, it is in the fields.
+            report_error(self, path if self.reads_file or isinstance(exc, OSError) else "", exc)
             return {"CANCELLED"}
         return {"FINISHED"}
 
@@ -361,6 +368,7 @@ class VITRIFY_OT_load_spec(_SpecFile, bpy.types.Operator):
 
     bl_idname = "vitrify.load_spec"
     bl_label = "Load"
+    reads_file = True
 
     def transfer(self, s, path):
         from ..spec import load
@@ -375,6 +383,7 @@ class VITRIFY_OT_save_spec(_SpecFile, bpy.types.Operator):
 
     bl_idname = "vitrify.save_spec"
     bl_label = "Save"
+    reads_file = False
 
     def transfer(self, s, path):
         from ..io.staging import write_atomic

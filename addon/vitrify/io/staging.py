@@ -17,6 +17,7 @@ marker or the destination's name, so it is never mistaken for output.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import secrets
@@ -64,8 +65,12 @@ class StagedSet:
 
     def commit(self) -> dict[str, str]:
         """Move the staged files into place, the marker last; returns name -> path."""
-        if self.marker not in self.names or not os.path.exists(os.path.join(self.staging, self.marker)):
+        if self.marker not in self.names:
             raise RuntimeError(f"{self.marker} was not written: nothing is committed")
+        # Everything must be there before anything of the old set goes.
+        missing = [n for n in self.names if not os.path.isfile(os.path.join(self.staging, n))]
+        if missing:
+            raise RuntimeError(f"{', '.join(missing)} not written: nothing is committed")
         final = os.path.join(self.out_dir, self.marker)
         if os.path.exists(final):
             os.remove(final)
@@ -95,6 +100,8 @@ def atomic_path(path: str) -> Iterator[str]:
     by it) to write to; renamed onto ``path`` when the block ends without an error,
     removed when it raises."""
     folder, base = os.path.split(os.path.abspath(path))
+    if not os.path.isdir(folder):  # say so with the user's path, not the temporary one
+        raise FileNotFoundError(errno.ENOENT, "no such folder for the file", path)
     stem, ext = os.path.splitext(base)
     # Not mkstemp: its file is private (0600); the writer creates this one, so the
     # result has the permissions any new file gets.
