@@ -15,14 +15,10 @@ namespace vitrify::binding {
 void bind_geometry(py::module_& m) {
   m.def("mass_properties", [](const FloatArray& v, const IndexArray& t) {
     const MassProperties mp = mass_properties(to_mesh(v, t));
-    py::array_t<double> inertia({3, 3});
-    auto r = inertia.mutable_unchecked<2>();
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) r(i, j) = mp.inertia(i, j);
     py::dict d;
     d["volume"] = mp.volume;
     d["centroid"] = vec3(mp.centroid);
-    d["inertia"] = inertia;
+    d["inertia"] = matrix_array(mp.inertia);
     return d;
   }, py::arg("vertices"), py::arg("triangles"), "Volume, centroid and inertia (unit density).");
   m.def("check_mesh", [](const FloatArray& v, const IndexArray& t) {

@@ -70,12 +70,9 @@ void bind_packing(py::module_& m) {
 
   py::class_<Packing>(m, "Packing")
       .def_property_readonly("rotations", [](const Packing& p) {
-        py::array_t<double> a({static_cast<py::ssize_t>(p.poses.size()), py::ssize_t{3}, py::ssize_t{3}});
-        auto r = a.mutable_unchecked<3>();
-        for (std::size_t i = 0; i < p.poses.size(); ++i)
-          for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) r(static_cast<py::ssize_t>(i), j, k) = p.poses[i].rotation(j, k);
-        return a;
+        std::vector<Mat3> r;
+        for (const Pose& q : p.poses) r.push_back(q.rotation);
+        return matrices_array(r);
       })
       .def_property_readonly("translations", [](const Packing& p) {
         std::vector<Vec3> t;

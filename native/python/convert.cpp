@@ -39,6 +39,23 @@ Aabb to_box(const BoxPair& b) {
 
 py::array_t<double> vertices_array(const std::vector<Vec3>& v) { return coordinates_array<3>(v); }
 
+py::array_t<double> matrices_array(const std::vector<Mat3>& ms) {
+  py::array_t<double> a({static_cast<py::ssize_t>(ms.size()), py::ssize_t{3}, py::ssize_t{3}});
+  auto r = a.mutable_unchecked<3>();
+  for (std::size_t i = 0; i < ms.size(); ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) r(static_cast<py::ssize_t>(i), j, k) = ms[i](j, k);
+  return a;
+}
+
+py::array_t<double> matrix_array(const Mat3& m) {
+  py::array_t<double> a({py::ssize_t{3}, py::ssize_t{3}});
+  auto r = a.mutable_unchecked<2>();
+  for (int j = 0; j < 3; ++j)
+    for (int k = 0; k < 3; ++k) r(j, k) = m(j, k);
+  return a;
+}
+
 py::array_t<std::int32_t> triangles_array(const std::vector<Triangle>& t) { return rows_array(t); }
 
 py::tuple vec3(const Vec3& v) { return py::make_tuple(v.x, v.y, v.z); }

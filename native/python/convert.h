@@ -54,6 +54,10 @@ py::array_t<T> rows_array(const std::vector<std::array<T, N>>& rows) {
 py::array_t<double> vertices_array(const std::vector<Vec3>& v);
 py::array_t<std::int32_t> triangles_array(const std::vector<Triangle>& t);
 
+// (3, 3) float64 matrix; (N, 3, 3) for a list of them.
+py::array_t<double> matrix_array(const Mat3& m);
+py::array_t<double> matrices_array(const std::vector<Mat3>& ms);
+
 // (N,) array of a vector.
 template <class T>
 py::array_t<T> vector_array(const std::vector<T>& v) {
