@@ -42,7 +42,8 @@ sys.path.insert(0, os.path.join(ROOT, "addon"))
 from vitrify.analysis import bond_contacts as bcm  # noqa: E402
 from vitrify.analysis import images, twin  # noqa: E402
 from vitrify.ct import volume  # noqa: E402
-from vitrify.io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE  # noqa: E402
+from vitrify.analysis.sections import section_image  # noqa: E402
+from vitrify.io.regions import tet_regions  # noqa: E402
 from vitrify.io.staging import StagedSet  # noqa: E402
 from vitrify.io.vtu import read_vtu  # noqa: E402
 
@@ -146,39 +147,19 @@ def element_bridge_pairs(points, tets, cells) -> tuple[np.ndarray, int]:
 
 
 def voxelise(points, tets, cells, voxel_um: float):
-    """Phase codes and grain labels (grain id + 1) at the centres of the voxels of
-    edge voxel_um that fit in the element's box, from the tetrahedron holding each
-    centre (barycentric test on the nearest tetrahedra by centroid)."""
-    from scipy.spatial import cKDTree
-
+    """Phase codes and grain labels (grain id + 1), (z, y, x), at the centres of the
+    voxels of edge voxel_um that fit in the element's box: a stack of section images
+    (analysis.sections.section_image, each pixel labelled by the tetrahedron its centre
+    lies in) at the voxel centres' heights."""
+    region = tet_regions(cells["grain_id"], cells["bridge_id"])
     lo, hi = points.min(axis=0), points.max(axis=0)
-    n = np.floor((hi - lo) / voxel_um).astype(int)
-    axes = [lo[a] + (np.arange(n[a]) + 0.5) * voxel_um for a in range(3)]
-    zz, yy, xx = np.meshgrid(axes[2], axes[1], axes[0], indexing="ij")  # (z, y, x) order
-    centres = np.stack([xx.ravel(), yy.ravel(), zz.ravel()], axis=1)
-    v = points[tets]
-    tree = cKDTree(v.mean(axis=1))
-    inv = np.linalg.inv(np.transpose(v[:, 1:] - v[:, :1], (0, 2, 1)))
-    owner = np.full(len(centres), -1, np.int64)
-    todo = np.arange(len(centres))
-    for k in (8, 32, 128):
-        for s in range(0, len(todo), 200_000):
-            idx = todo[s:s + 200_000]
-            _, near = tree.query(centres[idx], k=k)
-            lam = np.einsum("nkij,nkj->nki", inv[near], centres[idx, None, :] - v[near, 0])
-            inside = (lam >= -1e-9).all(axis=2) & (lam.sum(axis=2) <= 1 + 1e-9)
-            hit = inside.any(axis=1)
-            owner[idx[hit]] = near[hit, inside[hit].argmax(axis=1)]
-        todo = np.nonzero(owner < 0)[0]
-        if not len(todo):
-            break
-    if len(todo):  # on a face shared by slivers: the nearest tetrahedron
-        owner[todo] = tree.query(centres[todo], k=1)[1]
-    gid, bid = cells["grain_id"][owner], cells["bridge_id"][owner]
-    phase = np.where(gid >= 0, REGION_GRAIN, np.where(bid >= 0, REGION_BOND, REGION_PORE)).astype(np.uint8)
-    labels = np.where(gid >= 0, gid + 1, 0).astype(np.int32)
-    shape = (n[2], n[1], n[0])
-    return phase.reshape(shape), labels.reshape(shape), int(len(todo))
+    nz = int(np.floor((hi[2] - lo[2]) / voxel_um))
+    phase, labels = [], []
+    for k in range(nz):
+        im = section_image(points, tets, region, cells["grain_id"], 2, lo[2] + (k + 0.5) * voxel_um, voxel_um)
+        phase.append(im.region[::-1])  # row 0 of an image is its largest y
+        labels.append(np.where(im.grain >= 0, im.grain + 1, 0)[::-1])
+    return np.stack(phase), np.stack(labels).astype(np.int32)
 
 
 def model_element_side(folder: str, voxel_um: float, min_neck: int) -> dict:
@@ -195,7 +176,7 @@ def model_element_side(folder: str, voxel_um: float, min_neck: int) -> dict:
            "uncut_partners_mean": float(p.mean())}
     say(f"model element: {len(tets)} tetrahedra, {len(pairs)} bridges with cells on two grains, "
         f"uncut grains {len(uncut)}: {p.mean():.2f} partners")
-    phase, labels, fallback = voxelise(points, tets, cells, voxel_um)
+    phase, labels = voxelise(points, tets, cells, voxel_um)
     frac = np.bincount(phase.ravel(), minlength=3) / phase.size
     bc = bcm.bond_contacts(phase, labels, min_neck)
     s = bcm.summary(bc, voxel_um)
@@ -209,7 +190,7 @@ def model_element_side(folder: str, voxel_um: float, min_neck: int) -> dict:
     got_inner = {k for k in got_keys if k // base in inner and k % base in inner}
     out["voxelised"] = {"shape_zyx": list(phase.shape), "voxel_um": voxel_um,
                         "fractions": {"pore": float(frac[0]), "grain": float(frac[1]), "bond": float(frac[2])},
-                        "centres_by_nearest_tet": fallback, **s,
+                        **s,
                         "inner_pairs_model_bridges": len(true_inner),
                         "inner_pairs_measured_bridges": len(got_inner),
                         "inner_pairs_both": len(true_inner & got_inner)}
