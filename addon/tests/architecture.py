@@ -54,10 +54,9 @@ def modules(root: str, package: str) -> dict[str, str]:
     return out
 
 
-def imports(name: str, path: str, known: set[str]) -> list[tuple[str, str, int]]:
+def imports(name: str, path: str, tree: ast.AST, known: set[str]) -> list[tuple[str, str, int]]:
     """(imported module, imported name or '', line) for every import in the file,
     resolved to the package's modules where they are one."""
-    tree = ast.parse(open(path, encoding="utf-8").read(), path)
     is_pkg = path.endswith("__init__.py")
     pkg = name if is_pkg else name.rpartition(".")[0]
     out = []
@@ -77,9 +76,8 @@ def imports(name: str, path: str, known: set[str]) -> list[tuple[str, str, int]]
     return out
 
 
-def dynamic_imports(path: str) -> list[int]:
+def dynamic_imports(tree: ast.AST) -> list[int]:
     """Lines that call importlib.import_module or __import__."""
-    tree = ast.parse(open(path, encoding="utf-8").read(), path)
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Call):
@@ -105,9 +103,11 @@ def problems(root: str, package: str = "vitrify") -> list[str]:
         mine = part(m, package)
         if mine not in LAYERS and m != package:
             found.append(f"{where}: {mine} belongs to no layer (add it to LAYERS)")
-        for line in dynamic_imports(path):
+        with open(path, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read(), path)
+        for line in dynamic_imports(tree):
             found.append(f"{where}:{line}: imports dynamically (importlib / __import__): import statically")
-        for target, name, line in imports(m, path, known):
+        for target, name, line in imports(m, path, tree, known):
             top = target.split(".")[0]
             if top in BLENDER_MODULES and mine != "blender":
                 found.append(f"{where}:{line}: imports {top} outside blender/")

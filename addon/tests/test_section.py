@@ -6,6 +6,7 @@ import pytest
 
 from vitrify import native
 from vitrify.analysis import plane_cut
+from vitrify.io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE, tet_regions
 
 
 def grid_mesh(n=6, size=6.0):
@@ -123,14 +124,14 @@ def test_bad_plane_is_a_clear_error(axis, position, message):
 def test_real_element_cut_is_closed_and_adds_up(small_result):
     r = small_result
     m = r.mesh
-    region = plane_cut.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
+    region = tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
     lo, hi = r.element.box
     mid = 0.5 * (lo[1] + hi[1]) + 0.123
     sec = plane_cut.cut(m.points, m.tets, m.neighbours, region, np.asarray(m.grain), "y", mid, regions=(0, 1, 2))
     total = 0.0
     for reg in (0, 1, 2):
         s = sec.surface.select(sec.surface.region == reg)
-        closed_and_oriented(s, manifold=reg == plane_cut.REGION_GRAIN)
+        closed_and_oriented(s, manifold=reg == REGION_GRAIN)
         total += enclosed_volume(s)
     area = (hi[0] - lo[0]) * (hi[2] - lo[2])
     assert cap_area(sec.surface) == pytest.approx(area, rel=1e-9)
@@ -140,8 +141,8 @@ def test_real_element_cut_is_closed_and_adds_up(small_result):
 def test_region_boundary_matches_the_native_bond_surface(small_result):
     r = small_result
     m = r.mesh
-    region = plane_cut.tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
-    b = plane_cut.boundary(m.points, m.tets, m.neighbours, region, np.asarray(r.bond.cell_bridge), plane_cut.REGION_BOND)
+    region = tet_regions(np.asarray(m.grain), np.asarray(r.bond.cell_bridge))
+    b = plane_cut.boundary(m.points, m.tets, m.neighbours, region, np.asarray(r.bond.cell_bridge), REGION_BOND)
     closed_and_oriented(b, manifold=False)
     v, t, ids = native.load().bond_surface(m, r.bond.cell_bridge)
     v, t = np.asarray(v), np.asarray(t)
@@ -153,4 +154,4 @@ def test_region_boundary_matches_the_native_bond_surface(small_result):
     assert area(b.vertices, b.triangles) == pytest.approx(area(v, t), rel=1e-12)
     assert enclosed_volume(b) == pytest.approx(
         r.report()["bond_volume_fraction"] * np.prod(np.subtract(r.element.box[1], r.element.box[0])), rel=1e-9)
-    assert set(np.unique(b.other)) <= {-1, plane_cut.REGION_PORE, plane_cut.REGION_GRAIN}
+    assert set(np.unique(b.other)) <= {-1, REGION_PORE, REGION_GRAIN}

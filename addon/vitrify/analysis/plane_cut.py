@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE, tet_regions  # noqa: F401 - part of the cut's API
+from ..io.regions import REGION_BOND, REGION_GRAIN
 
 AXES = {"x": 0, "y": 1, "z": 2}
 

@@ -10,6 +10,7 @@ import bpy
 import numpy as np
 
 from ..analysis import plane_cut
+from ..io.regions import REGION_BOND, REGION_GRAIN
 from . import materials
 from .scene import mesh_object, remove_data
 
@@ -39,17 +40,17 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
     region = t.region
     label = np.where(t.grain_id >= 0, t.grain_id, t.bridge_id).astype(np.int32)
     sec = plane_cut.cut(t.points, t.tets, t.neighbours, region, label, axis, position, keep == "above",
-                      regions=(plane_cut.REGION_GRAIN, plane_cut.REGION_BOND))
+                      regions=(REGION_GRAIN, REGION_BOND))
     s = sec.surface
     mats = materials.ensure()
     created = []
     try:
         objs = []
         for reg, name, attr, surface_mat, cap_mat in (
-                (plane_cut.REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
-                (plane_cut.REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
+                (REGION_GRAIN, "Grains (cut)", "grain_id", mats.grain, mats.grain_cap),
+                (REGION_BOND, "Bond (cut)", "bridge_id", mats.bond, mats.bond_cap)):
             # The bond's faces against grains coincide with the grains' own: shown once.
-            shown = (s.region == reg) & ~((s.region == plane_cut.REGION_BOND) & (s.other == plane_cut.REGION_GRAIN))
+            shown = (s.region == reg) & ~((s.region == REGION_BOND) & (s.other == REGION_GRAIN))
             part = s.select(shown)
             obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
                               material_index=part.cap.astype(np.int32))
@@ -60,7 +61,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
         # The 2D section: the caps alone, grains grey and bond black (pores stay empty).
         caps = s.select(s.cap)
         flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region},
-                           material_index=(caps.region == plane_cut.REGION_BOND).astype(np.int32))
+                           material_index=(caps.region == REGION_BOND).astype(np.int32))
         created.append(flat)
         flat.data.materials.append(mats.section_grain)
         flat.data.materials.append(mats.section_bond)

@@ -60,10 +60,11 @@ def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
 def visible_bond(data):
     """The bond cells' boundary minus the faces against grain cells."""
     from ..analysis import plane_cut
+    from ..io.regions import REGION_BOND, REGION_GRAIN
 
     t = data.tets
-    b = plane_cut.boundary(t.points, t.tets, t.neighbours, t.region, t.bridge_id, plane_cut.REGION_BOND)
-    return b.select(b.other != plane_cut.REGION_GRAIN)
+    b = plane_cut.boundary(t.points, t.tets, t.neighbours, t.region, t.bridge_id, REGION_BOND)
+    return b.select(b.other != REGION_GRAIN)
 
 
 def box_object(box, name: str = "Box") -> bpy.types.Object:

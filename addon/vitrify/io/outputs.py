@@ -13,6 +13,7 @@ import time
 from .. import __version__
 from .element_arrays import element_arrays
 from .ply import ply_bytes
+from .regions import tet_regions
 from .staging import StagedSet
 from .vtu import vtu_bytes
 
@@ -33,11 +34,9 @@ def element_grains_ply(element) -> bytes:
 def element_vtu(result) -> bytes:
     """The tetrahedral mesh with cell data region (0 pore, 1 grain, 2 bond), grain_id
     and bridge_id (-1 where none)."""
-    import numpy as np
-
     grain = result.mesh.grain
     bridge = result.bond.cell_bridge
-    region = np.where(grain >= 0, 1, np.where(bridge >= 0, 2, 0)).astype(np.int32)
+    region = tet_regions(grain, bridge)
     return vtu_bytes(result.mesh.points, result.mesh.tets,
                      {"region": region, "grain_id": grain, "bridge_id": bridge})
 
@@ -94,8 +93,5 @@ def write_outputs(result, out_dir: str) -> dict[str, str]:
         staged.write_bytes("element.vtu", element_vtu(result))
         staged.write_bytes("bridges.ply", bridges_ply(result))
         staged.write_bytes("bond.ply", bond_ply(result))
-        report = result.report()
-        report["timings_s"]["write"] = time.perf_counter() - t0
-        report["timings_s"]["total"] = sum(v for k, v in report["timings_s"].items() if "." not in k and k != "total")
-        staged.write_json(REPORT, report, indent=2)
+        staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
         return staged.commit()

@@ -33,7 +33,8 @@ class Result:
         return {"grain": float(vol[grain].sum()), "bond": float(vol[bond].sum()),
                 "pore": float(vol[~grain & ~bond].sum()), "total": float(vol.sum())}
 
-    def report(self) -> dict:
+    def report(self, after_timings: dict | None = None) -> dict:
+        """report.json; ``after_timings`` adds the times of steps after the run."""
         st = self.packing.stats
         octants = st.octant_grain_fractions
         in_box = self.element.grains
@@ -90,7 +91,7 @@ class Result:
                 "mean_end_circle_radius_um": (statistics.fmean([(b.ri + b.rj) / 2 for b in self.bond.bridges])
                                               if len(self.bond.bridges) else 0.0),
             },
-            "timings_s": _with_total(self.timings_s),
+            "timings_s": _with_total(self.timings_s, after_timings or {}),
         }
 
 
@@ -100,8 +101,12 @@ _PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fr
                    "relax_sweeps", "relax_moves_accepted", "relax_moves_tried", "face_clearance_violations")
 
 
-def _with_total(timings: dict) -> dict:
-    """Stage times and their sum (sub-stage keys, with a dot, are parts of a stage)."""
+def _with_total(timings: dict, after: dict) -> dict:
+    """Stage times, their sum, then the times of steps after the run (``after``, e.g.
+    writing the files), which the sum includes (sub-stage keys, with a dot, are parts
+    of a stage)."""
     out = dict(timings)
-    out["total"] = sum(v for k, v in timings.items() if "." not in k and k != "total")
+    both = {**timings, **after}
+    out["total"] = sum(v for k, v in both.items() if "." not in k and k != "total")
+    out.update(after)
     return out
