@@ -38,7 +38,25 @@ void bind_bond(py::module_& m) {
                       else if (q == "embree") p.queries = BondParams::Queries::Embree;
                       else if (q == "plain") p.queries = BondParams::Queries::Plain;
                       else throw py::value_error("queries must be 'auto', 'embree' or 'plain', got '" + q + "'");
-                    });
+                    })
+      .def_property("model", [](const BondParams& p) { return p.model == BondParams::Model::Paper ? "paper" : "solid"; },
+                    [](BondParams& p, const std::string& name) {
+                      if (name == "paper") p.model = BondParams::Model::Paper;
+                      else if (name == "solid") p.model = BondParams::Model::Solid;
+                      else throw py::value_error("model must be 'paper' or 'solid', got '" + name + "'");
+                    })
+      .def_readwrite("width", &BondParams::attachment_width)
+      .def_readwrite("thickness", &BondParams::attachment_thickness)
+      .def_readwrite("rotations", &BondParams::rotations);
+  py::class_<BridgeMeasures>(m, "BridgeMeasures")
+      .def_readonly("length_um", &BridgeMeasures::length)
+      .def_readonly("neck_radius_um", &BridgeMeasures::neck_radius)
+      .def_readonly("volume_um3", &BridgeMeasures::volume)
+      .def_readonly("body_volume_um3", &BridgeMeasures::body_volume)
+      .def_readonly("contact_area_i_um2", &BridgeMeasures::contact_area_i)
+      .def_readonly("contact_area_j_um2", &BridgeMeasures::contact_area_j)
+      .def_readonly("angle_i_deg", &BridgeMeasures::angle_i_deg)
+      .def_readonly("angle_j_deg", &BridgeMeasures::angle_j_deg);
   py::class_<Bridge>(m, "Bridge")
       .def_readonly("grain_i", &Bridge::grain_i)
       .def_readonly("grain_j", &Bridge::grain_j)
@@ -51,6 +69,9 @@ void bind_bond(py::module_& m) {
       .def_readonly("bond_volume_fraction", &BondIteration::fraction);
   py::class_<BondResult>(m, "BondResult")
       .def_readonly("bridges", &BondResult::bridges)
+      .def_readonly("measures", &BondResult::measures)
+      .def_readonly("body_volume", &BondResult::body_volume)
+      .def_readonly("bond_volume", &BondResult::bond_volume)
       .def_property_readonly("cell_bridge", [](const BondResult& r) { return vector_array(r.cell_bridge); })
       .def_readonly("iterations", &BondResult::iterations)
       .def_readonly("converged", &BondResult::converged)

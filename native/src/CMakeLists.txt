@@ -21,6 +21,7 @@ add_library(vitrify_core STATIC
   geometry/distance.cpp
   geometry/hull.cpp
   geometry/clip.cpp
+  geometry/convex_polytope.cpp
   geometry/bounding_sphere.cpp
   geometry/collision.cpp
   geometry/mesh_collision.cpp
@@ -37,6 +38,7 @@ add_library(vitrify_core STATIC
   bond/grain_scene.cpp
   bond/bridges.cpp
   bond/bond.cpp
+  bond/solid.cpp
   util.cpp
 )
 target_include_directories(vitrify_core PUBLIC ${VITRIFY_PUBLIC_INCLUDE_DIR} PRIVATE ${VITRIFY_PRIVATE_INCLUDE_DIR})

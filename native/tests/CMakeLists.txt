@@ -16,6 +16,7 @@ add_executable(vitrify_tests
   test_tetmesh.cpp
   test_grain_scene.cpp
   test_bond.cpp
+  test_bond_solid.cpp
   test_nonconvex.cpp
 )
 # The tests reach the core's private headers too (GJK, predicates, the PLC, the

@@ -48,8 +48,22 @@ struct BondIteration {
   double fraction = 0.0;  // V_n
 };
 
+// Per bridge, of the solid model (BondParams::Model::Solid): what the report lists.
+struct BridgeMeasures {
+  double length = 0.0;          // between the axis exits x_i and x_j (eqs. 3-4)
+  double neck_radius = 0.0;     // narrowest radius of the profile between x_i and x_j
+  double volume = 0.0;          // of this bridge's solid, outside the grains, in the box
+  double body_volume = 0.0;     // of which in the surface of revolution (eqs. 13-16)
+  double contact_area_i = 0.0;  // grain surface inside this bridge's solid, grain_i
+  double contact_area_j = 0.0;  // and grain_j
+  double angle_i_deg = 0.0;     // between the axis and the grain's face normal at x_i
+  double angle_j_deg = 0.0;     // and at x_j
+};
+
 struct BondResult {
   std::vector<Bridge> bridges;
+  std::vector<BridgeMeasures> measures;  // solid model: one per bridge
+  double body_volume = 0.0;              // solid model: the union of the bodies outside the grains
   std::vector<std::int32_t> cell_bridge;  // per tet: bridge index, or -1
   std::vector<BondIteration> iterations;
   bool converged = false;

@@ -51,6 +51,16 @@ struct BondParams {
   // kEmbreeMinTriangles faces on (measured: docs/bond.md). All give the same results.
   enum class Queries { Auto, Embree, Plain };
   Queries queries = Queries::Auto;
+  // Which bond the iteration shapes (docs/bond.md). Paper: the cells inside each
+  // bridge's profile and Algorithm 2's cell layers, so the bond depends on the mesh.
+  // Solid: a solid defined without the mesh, each bridge's surface of revolution
+  // (eqs. 13-16, N_r = rotations) joined to each grain by an attachment that follows
+  // Algorithm 2's angle rules with sizes in units of the bridge's neck radius; its
+  // volume is computed exactly from convex pieces (bond/solid.h).
+  enum class Model { Paper, Solid };
+  Model model = Model::Paper;
+  double attachment_width = 0.5;      // Solid: spread on the grain per growth step, x neck radius
+  double attachment_thickness = 0.5;  // Solid: film thickness per layer, x neck radius
 };
 
 // Below this many triangles per grain the plain loops beat Embree's per-query cost.
@@ -65,6 +75,7 @@ struct Bridge {
   double adjacency_factor = 0.0;   // R of eq. 1 drawn for this pair
   Vec3 ci{}, cj{};                 // grain centers, ends of the axis (eq. 2)
   Vec3 xi{}, xj{};                 // where the axis leaves each grain (eqs. 3-4)
+  Vec3 ni{}, nj{};                 // the grains' outward unit face normals there
   Vec3 circle_i{}, circle_j{};     // centers of the end circles (eq. 5)
   double ri = 0.0, rj = 0.0;       // their radii (eqs. 6-12)
   Vec3 normal{};                   // a unit vector perpendicular to the axis (p_i = circle_i + ri * normal)

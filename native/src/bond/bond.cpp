@@ -3,11 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <numeric>
 #include <string>
 #include <unordered_map>
 
 #include "bond/grain_scene.h"
+#include "bond/solid.h"
 #include "geometry/spatial_grid.h"
 #include "util.h"
 #include "vitrify/parallel.h"
@@ -416,23 +419,37 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   // Section 3.8: f_1 = 0.5; f_2 = 0.75 or 0.25; then the secant method (eq. 21),
   // stopping when |V_n - V_target| < epsilon (eq. 22) or after max_iterations.
   t0 = Clock::now();
-  const std::shared_ptr<const BondTopology> topology = bond_topology(mesh);
   const double target = params.volume_fraction;
-  auto evaluate = [&](double f) {
-    BondCells cells = evaluate_bond(mesh, *topology, result.bridges, params, f, threads);
-    const double v = cells.volume / vbox;
-    result.cell_bridge = std::move(cells.cell_bridge);
-    result.cells_in_several_bridges = cells.contested;
+  std::function<double(double)> evaluate;
+  std::shared_ptr<const BondTopology> topology;
+  std::unique_ptr<SolidModel> solid;
+  if (params.model == BondParams::Model::Paper) {
+    topology = bond_topology(mesh);
+    evaluate = [&](double f) {
+      BondCells cells = evaluate_bond(mesh, *topology, result.bridges, params, f, threads);
+      result.cell_bridge = std::move(cells.cell_bridge);
+      result.cells_in_several_bridges = cells.contested;
+      return cells.volume / vbox;
+    };
+  } else {
+    solid = std::make_unique<SolidModel>(element, grains, poses, ids, centers);
+    evaluate = [&](double f) { return solid->evaluate(result.bridges, params, f, threads) / vbox; };
+  }
+  auto step = [&](double f) {
+    const double v = evaluate(f);
     result.iterations.push_back({f, v});
     report.report(std::min(1.0, static_cast<double>(result.iterations.size()) / params.max_iterations));
     return v;
   };
   auto done = [&](double v) { return std::abs(v - target) < params.tolerance; };  // eq. 22
   auto out_of_iterations = [&] { return static_cast<int>(result.iterations.size()) >= params.max_iterations; };
-  double f_prev = 0.5, v_prev = evaluate(f_prev);
+  const std::string lower_it = params.model == BondParams::Model::Paper
+                                   ? "; fewer bridges (bond.adjacency_factor), a finer mesh or less bond growth lower it"
+                                   : "; fewer bridges (bond.adjacency_factor) or smaller attachments (bond.attachment) lower it";
+  double f_prev = 0.5, v_prev = step(f_prev);
   double f = v_prev < target ? 0.75 : 0.25;
   while (!done(result.iterations.back().fraction) && !out_of_iterations()) {
-    const double v = evaluate(f);
+    const double v = step(f);
     if (done(v) || out_of_iterations()) break;
     if (v == v_prev)
       throw UnreachableTarget("bond volume fraction " + fmt(target, 3) +
@@ -443,13 +460,13 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     if (f_next == f)  // pinned at a bound: the target lies beyond what the bridges can give
       throw UnreachableTarget("bond volume fraction " + fmt(target, 3) + " could not be reached: with the middle radius at " +
                                 fmt(f, 2) + " of the end circles the bond fraction is " + fmt(v, 4) +
-                                (f <= kMinFactor ? "; fewer bridges (bond.adjacency_factor), a finer mesh or less bond growth lower it"
-                                                 : "; more bridges (bond.adjacency_factor) raise it"),
+                                (f <= kMinFactor ? lower_it : "; more bridges (bond.adjacency_factor) raise it"),
                             v);
     f_prev = f;
     v_prev = v;
     f = f_next;
   }
+  if (solid) solid->finish(result, mesh, params, threads);
   const BondIteration& last = result.iterations.back();
   result.converged = std::abs(last.fraction - target) < params.tolerance;
   // The cells must be those of the last factor evaluated (they are: evaluate() sets them).

@@ -216,6 +216,14 @@ double init_bridges(std::vector<Bridge>& bridges, const std::vector<int>& ids, c
                                std::to_string(b.grain_j) + " does not pass from one grain into the other");
     b.xi = hi.point;
     b.xj = hj.point;
+    auto face_normal = [&](std::size_t k, std::int32_t tri) {
+      const TriMesh& g = scene.grain(k);
+      const Triangle& t = g.triangles[static_cast<std::size_t>(tri)];
+      const Vec3& a = g.vertices[static_cast<std::size_t>(t[0])];
+      return normalized(cross(g.vertices[static_cast<std::size_t>(t[1])] - a, g.vertices[static_cast<std::size_t>(t[2])] - a));
+    };
+    b.ni = face_normal(ki, hi.triangle);
+    b.nj = face_normal(kj, hj.triangle);
     const Vec3 axis = normalized(b.cj - b.ci);  // the circles' plane normal (eq. 6)
     Vec3 u, w;
     orthonormal_basis(axis, u, w);

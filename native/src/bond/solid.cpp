@@ -1,0 +1,382 @@
+// The bond solid and its exact volume (see bond/solid.h).
+#include "bond/solid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numeric>
+
+#include "vitrify/parallel.h"
+
+namespace vitrify {
+
+namespace {
+
+bool overlaps(const Aabb& a, const Aabb& b) {
+  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y && a.lo.z <= b.hi.z &&
+         b.lo.z <= a.hi.z;
+}
+
+std::vector<Plane> box_planes(const Aabb& box) {
+  return {{{-1, 0, 0}, -box.lo.x}, {{1, 0, 0}, box.hi.x}, {{0, -1, 0}, -box.lo.y},
+          {{0, 1, 0}, box.hi.y},   {{0, 0, -1}, -box.lo.z}, {{0, 0, 1}, box.hi.z}};
+}
+
+// A regular N-gon of circumradius r about `center` in the plane spanned by the unit
+// vectors u, v; vertex k at angle 2 pi k / N from u (eq. 16), counter-clockwise about u x v.
+std::vector<Vec3> ring(const Vec3& center, const Vec3& u, const Vec3& v, double r, int n) {
+  std::vector<Vec3> out(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const double phi = 2.0 * kPi * k / n;
+    out[static_cast<std::size_t>(k)] = center + (u * std::cos(phi) + v * std::sin(phi)) * r;
+  }
+  return out;
+}
+
+// The profile's t of a point (eq. 17 with the end circles as ends).
+double axial(const Bridge& b, const Vec3& p) {
+  double t, d;
+  bridge_coordinates(b, p, t, d);
+  return t;
+}
+
+bool inside_convex(const SolidGrain& g, const ConvexPolytope& p) {
+  if (!g.convex) return false;
+  for (const auto& f : p.faces)
+    for (const Vec3& q : f)
+      for (const Plane& pl : g.planes)
+        if (dot(pl.normal, q) > pl.offset) return false;
+  return true;
+}
+
+void add_piece(std::vector<SolidPiece>& out, ConvexPolytope shape, const std::vector<Plane>& box, std::int32_t bridge,
+               std::int32_t group, const SolidGrain& gi, const SolidGrain& gj) {
+  if (inside_convex(gi, shape) || inside_convex(gj, shape)) return;  // inside a grain: adds nothing
+  shape = clip(shape, box);
+  if (shape.empty() || shape.volume() <= 0.0) return;
+  SolidPiece p;
+  p.planes = shape.planes();
+  p.bounds = shape.bounds();
+  p.shape = std::move(shape);
+  p.bridge = bridge;
+  p.group = group;
+  out.push_back(std::move(p));
+}
+
+// The overlap graph: for each piece the later pieces whose boxes overlap it, not of
+// its own group (those are disjoint by construction).
+std::vector<std::vector<std::int32_t>> overlap_graph(const std::vector<SolidPiece>& pieces) {
+  std::vector<std::int32_t> order(pieces.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+    const double xa = pieces[static_cast<std::size_t>(a)].bounds.lo.x, xb = pieces[static_cast<std::size_t>(b)].bounds.lo.x;
+    return xa != xb ? xa < xb : a < b;
+  });
+  std::vector<std::vector<std::int32_t>> adj(pieces.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const SolidPiece& a = pieces[static_cast<std::size_t>(order[k])];
+    for (std::size_t m = k + 1; m < order.size(); ++m) {
+      const SolidPiece& b = pieces[static_cast<std::size_t>(order[m])];
+      if (b.bounds.lo.x > a.bounds.hi.x) break;
+      if (a.bridge == b.bridge && a.group == b.group) continue;
+      if (!overlaps(a.bounds, b.bounds)) continue;
+      const std::int32_t lo = std::min(order[k], order[m]), hi = std::max(order[k], order[m]);
+      adj[static_cast<std::size_t>(lo)].push_back(hi);
+    }
+  }
+  for (auto& a : adj) std::sort(a.begin(), a.end());
+  return adj;
+}
+
+// Inclusion-exclusion over the union of the pieces: calls visit(intersection, sign)
+// for every set of pieces with a common interior, sign (-1)^(size + 1), grouped by
+// the set's first piece `root` so that roots can run in parallel.
+using Visit = std::function<void(const ConvexPolytope&, double volume, int sign)>;
+void visit_groups(const std::vector<SolidPiece>& pieces, const std::vector<std::vector<std::int32_t>>& adj,
+                  std::size_t root, double empty_volume, const Visit& visit) {
+  std::function<void(const ConvexPolytope&, double, const std::vector<std::int32_t>&, int)> rec =
+      [&](const ConvexPolytope& poly, double volume, const std::vector<std::int32_t>& cand, int sign) {
+        visit(poly, volume, sign);
+        const Aabb box = poly.bounds();
+        for (std::size_t k = 0; k < cand.size(); ++k) {
+          const SolidPiece& c = pieces[static_cast<std::size_t>(cand[k])];
+          if (!overlaps(box, c.bounds)) continue;
+          ConvexPolytope next = clip(poly, c.planes);
+          const double v = next.volume();
+          if (next.empty() || v <= empty_volume) continue;
+          // Later candidates that also overlap c.
+          std::vector<std::int32_t> rest;
+          const auto& ac = adj[static_cast<std::size_t>(cand[k])];
+          std::set_intersection(cand.begin() + static_cast<std::ptrdiff_t>(k) + 1, cand.end(), ac.begin(), ac.end(),
+                                std::back_inserter(rest));
+          rec(next, v, rest, -sign);
+        }
+      };
+  rec(pieces[root].shape, pieces[root].shape.volume(), adj[root], 1);
+}
+
+double empty_threshold(const std::vector<SolidPiece>& pieces) {
+  double v = 0.0;
+  for (const SolidPiece& p : pieces) v = std::max(v, p.shape.volume());
+  return 1e-13 * v;
+}
+
+}  // namespace
+
+SolidGrain solid_grain(int id, TriMesh mesh, bool convex, const Vec3& center) {
+  SolidGrain g;
+  g.id = id;
+  g.convex = convex;
+  g.center = center;
+  g.bounds = {{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+  for (const Vec3& p : mesh.vertices) {
+    g.bounds.lo = cwise_min(g.bounds.lo, p);
+    g.bounds.hi = cwise_max(g.bounds.hi, p);
+  }
+  if (convex)
+    for (const Triangle& t : mesh.triangles) {
+      const Vec3& a = mesh.vertices[static_cast<std::size_t>(t[0])];
+      const Vec3 n = cross(mesh.vertices[static_cast<std::size_t>(t[1])] - a, mesh.vertices[static_cast<std::size_t>(t[2])] - a);
+      if (norm2(n) == 0.0) continue;
+      const Vec3 u = normalized(n);
+      g.planes.push_back({u, dot(u, a)});
+    }
+  g.mesh = std::move(mesh);
+  return g;
+}
+
+void attachment_steps(const BondParams& params, double angle_deg, int& steps, int& layers) {
+  steps = layers = 0;
+  for (double a1 : params.alpha1_deg)
+    if (angle_deg < a1) {
+      ++steps;
+      if (a1 <= params.alpha2_deg) ++layers;
+    }
+}
+
+double neck_radius(const Bridge& b) {
+  const double t0 = axial(b, b.xi), t1 = axial(b, b.xj);
+  double r = std::min(profile_radius(b.profile, t0), profile_radius(b.profile, t1));
+  for (const Vec2& q : b.profile)
+    if (q.x > t0 && q.x < t1) r = std::min(r, q.y);
+  return r;
+}
+
+std::vector<SolidPiece> bridge_pieces(const Bridge& b, std::int32_t index, const BondParams& params, const Aabb& box,
+                                      const SolidGrain& gi, const SolidGrain& gj) {
+  std::vector<SolidPiece> out;
+  const std::vector<Plane> bp = box_planes(box);
+  const int n = params.rotations;
+  const Vec3 axis = b.circle_j - b.circle_i;
+  const Vec3 a = normalized(axis);
+  const Vec3 u = b.normal, v = cross(a, b.normal);
+  // The body: one frustum per profile edge (eqs. 14-16).
+  for (std::size_t k = 0; k + 1 < b.profile.size(); ++k) {
+    const Vec2 p = b.profile[k], q = b.profile[k + 1];
+    add_piece(out, prismatoid(ring(b.circle_i + axis * p.x, u, v, p.y, n), ring(b.circle_i + axis * q.x, u, v, q.y, n)),
+              bp, index, 0, gi, gj);
+  }
+  // The attachments (Algorithm 2 with lengths, solid.h).
+  const double rn = neck_radius(b);
+  for (int end = 0; end < 2; ++end) {
+    const Vec3 x = end == 0 ? b.xi : b.xj;
+    const Vec3 nrm = end == 0 ? b.ni : b.nj;
+    const Vec3 dir = end == 0 ? a : a * -1.0;  // toward the partner grain
+    const double c = dot(nrm, dir);
+    const double angle = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / kPi;
+    int steps, layers;
+    attachment_steps(params, angle, steps, layers);
+    // A grazing axis (cos below 0.05, 87 degrees) has no face to spread on.
+    if (steps == 0 || c < 0.05 || rn <= 0.0) continue;
+    const double rc = profile_radius(b.profile, axial(b, x));
+    const double R = rc + steps * params.attachment_width * rn;
+    const double H = (1 + layers) * params.attachment_thickness * rn;
+    // Rings in planes parallel to the face, centred on the axis; the azimuths start
+    // at the body's `normal` projected into the face, so that for a face normal to
+    // the axis the rings line up with the body's.
+    Vec3 fu = b.normal - nrm * dot(b.normal, nrm);
+    if (norm2(fu) < 1e-12) {
+      Vec3 t1, t2;
+      orthonormal_basis(nrm, t1, t2);
+      fu = t1;
+    }
+    fu = normalized(fu);
+    const Vec3 fv = cross(nrm, fu);
+    auto centre = [&](double s) { return x + dir * (s / c); };  // the axis at height s above the face
+    const double rt = std::min(R, profile_radius(b.profile, axial(b, centre(H))));
+    const std::vector<Vec3> low = ring(centre(-H), fu, fv, R, n), mid = ring(x, fu, fv, R, n),
+                            top = ring(centre(H), fu, fv, rt, n);
+    add_piece(out, prismatoid(low, mid), bp, index, 1 + end, gi, gj);
+    add_piece(out, prismatoid(mid, top), bp, index, 1 + end, gi, gj);
+  }
+  return out;
+}
+
+double grain_overlap(const ConvexPolytope& p, const SolidGrain& g) {
+  const Aabb pb = p.bounds();
+  if (!overlaps(pb, g.bounds)) return 0.0;
+  if (g.convex) return clip(p, g.planes).volume();
+  // The indicator of a closed, outward mesh is the signed sum of the tetrahedra from
+  // an interior point to its triangles, so the overlap is the signed sum of each
+  // tetrahedron's overlap with the convex piece.
+  const std::vector<Plane> planes = p.planes();
+  double v = 0.0;
+  for (const Triangle& t : g.mesh.triangles) {
+    const Vec3& a = g.mesh.vertices[static_cast<std::size_t>(t[0])];
+    const Vec3& b = g.mesh.vertices[static_cast<std::size_t>(t[1])];
+    const Vec3& c = g.mesh.vertices[static_cast<std::size_t>(t[2])];
+    const Aabb tb{cwise_min(cwise_min(a, b), cwise_min(c, g.center)), cwise_max(cwise_max(a, b), cwise_max(c, g.center))};
+    if (!overlaps(tb, pb)) continue;
+    v += signed_tet_overlap(g.center, a, b, c, planes);
+  }
+  return v;
+}
+
+double solid_volume(const std::vector<SolidPiece>& pieces, const std::vector<SolidGrain>& grains, int threads) {
+  const auto adj = overlap_graph(pieces);
+  const double eps = empty_threshold(pieces);
+  std::vector<double> part(pieces.size(), 0.0);
+  parallel_for(pieces.size(), threads, [&](std::size_t root) {
+    // Every set visited from this root lies inside the root piece.
+    std::vector<const SolidGrain*> near;
+    for (const SolidGrain& g : grains)
+      if (overlaps(pieces[root].bounds, g.bounds)) near.push_back(&g);
+    double sum = 0.0;
+    visit_groups(pieces, adj, root, eps, [&](const ConvexPolytope& poly, double v, int sign) {
+      for (const SolidGrain* g : near) v -= grain_overlap(poly, *g);  // grains are disjoint
+      sum += sign * v;
+    });
+    part[root] = sum;
+  });
+  return std::accumulate(part.begin(), part.end(), 0.0);  // in piece order: the same for any thread count
+}
+
+double solid_contact_area(const std::vector<SolidPiece>& pieces, const SolidGrain& grain) {
+  const auto adj = overlap_graph(pieces);
+  const double eps = empty_threshold(pieces);
+  double area = 0.0;
+  for (std::size_t root = 0; root < pieces.size(); ++root)
+    visit_groups(pieces, adj, root, eps, [&](const ConvexPolytope& poly, double, int sign) {
+      const Aabb pb = poly.bounds();
+      if (!overlaps(pb, grain.bounds)) return;
+      const std::vector<Plane> planes = poly.planes();
+      for (const Triangle& t : grain.mesh.triangles) {
+        std::vector<Vec3> tri{grain.mesh.vertices[static_cast<std::size_t>(t[0])],
+                              grain.mesh.vertices[static_cast<std::size_t>(t[1])],
+                              grain.mesh.vertices[static_cast<std::size_t>(t[2])]};
+        const Aabb tb{cwise_min(cwise_min(tri[0], tri[1]), tri[2]), cwise_max(cwise_max(tri[0], tri[1]), tri[2])};
+        if (!overlaps(tb, pb)) continue;
+        for (const Plane& pl : planes) {
+          tri = clip_polygon(tri, pl);
+          if (tri.size() < 3) break;
+        }
+        area += sign * polygon_area(tri);
+      }
+    });
+  return area;
+}
+
+SolidModel::SolidModel(const Element& element, const std::vector<Grain>& grains, const std::vector<Pose>& poses,
+                       const std::vector<int>& ids, const std::vector<Vec3>& centers)
+    : box_(element.box) {
+  std::vector<std::size_t> by_id;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const auto id = static_cast<std::size_t>(grains[i].id);
+    if (id >= by_id.size()) by_id.resize(id + 1, SIZE_MAX);
+    by_id[id] = i;
+  }
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const std::size_t i = by_id.at(static_cast<std::size_t>(ids[k]));
+    grains_.push_back(solid_grain(ids[k], grains[i].mesh.transformed(poses[i]), grains[i].convex, centers[k]));
+    const auto id = static_cast<std::size_t>(ids[k]);
+    if (id >= index_of_id_.size()) index_of_id_.resize(id + 1, SIZE_MAX);
+    index_of_id_[id] = k;
+  }
+}
+
+double SolidModel::evaluate(std::vector<Bridge>& bridges, const BondParams& params, double factor, int threads) {
+  std::vector<std::vector<SolidPiece>> per(bridges.size());
+  parallel_for(bridges.size(), threads, [&](std::size_t n) {
+    Bridge& b = bridges[n];
+    b.rm = factor * std::min(b.ri, b.rj);
+    b.profile = bridge_profile(b.ri, b.rj, factor, params.subdivisions);
+    per[n] = bridge_pieces(b, static_cast<std::int32_t>(n), params, box_,
+                           grains_[index_of_id_[static_cast<std::size_t>(b.grain_i)]],
+                           grains_[index_of_id_[static_cast<std::size_t>(b.grain_j)]]);
+  });
+  pieces_.clear();
+  for (auto& p : per)
+    for (auto& q : p) pieces_.push_back(std::move(q));
+  return solid_volume(pieces_, grains_, threads);
+}
+
+void SolidModel::finish(BondResult& result, const TetMesh& mesh, const BondParams& params, int threads) const {
+  const std::size_t nb = result.bridges.size();
+  std::vector<std::vector<SolidPiece>> own(nb);
+  std::vector<SolidPiece> bodies;
+  for (const SolidPiece& p : pieces_) {
+    own[static_cast<std::size_t>(p.bridge)].push_back(p);
+    if (p.group == 0) bodies.push_back(p);
+  }
+  result.body_volume = solid_volume(bodies, grains_, threads);
+  result.measures.assign(nb, {});
+  parallel_for(nb, threads, [&](std::size_t n) {
+    const Bridge& b = result.bridges[n];
+    BridgeMeasures& m = result.measures[n];
+    const SolidGrain& gi = grains_[index_of_id_[static_cast<std::size_t>(b.grain_i)]];
+    const SolidGrain& gj = grains_[index_of_id_[static_cast<std::size_t>(b.grain_j)]];
+    m.length = distance(b.xi, b.xj);
+    m.neck_radius = neck_radius(b);
+    m.volume = solid_volume(own[n], grains_, 1);
+    std::vector<SolidPiece> body;
+    for (const SolidPiece& p : own[n])
+      if (p.group == 0) body.push_back(p);
+    m.body_volume = solid_volume(body, grains_, 1);
+    m.contact_area_i = solid_contact_area(own[n], gi);
+    m.contact_area_j = solid_contact_area(own[n], gj);
+    const Vec3 a = normalized(b.circle_j - b.circle_i);
+    m.angle_i_deg = std::acos(std::clamp(dot(b.ni, a), -1.0, 1.0)) * 180.0 / kPi;
+    m.angle_j_deg = std::acos(std::clamp(-dot(b.nj, a), -1.0, 1.0)) * 180.0 / kPi;
+  });
+  (void)params;
+  // Pore cells by their centres: a uniform grid over the centres, visited per piece
+  // in piece (so bridge) order, the first bridge taking a cell.
+  result.cell_bridge.assign(mesh.tets.size(), -1);
+  const double h = 8.0;
+  const Vec3 lo = box_.lo;
+  const int nx = std::max(1, static_cast<int>(std::ceil((box_.hi.x - lo.x) / h)));
+  const int ny = std::max(1, static_cast<int>(std::ceil((box_.hi.y - lo.y) / h)));
+  const int nz = std::max(1, static_cast<int>(std::ceil((box_.hi.z - lo.z) / h)));
+  auto cell_of = [&](double v, double o, int n) { return std::clamp(static_cast<int>((v - o) / h), 0, n - 1); };
+  std::vector<std::vector<std::int32_t>> grid(static_cast<std::size_t>(nx) * ny * nz);
+  std::vector<Vec3> centre(mesh.tets.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (mesh.grain[t] >= 0) continue;
+    centre[t] = mesh.centroid(t);
+    const std::size_t c = (static_cast<std::size_t>(cell_of(centre[t].z, lo.z, nz)) * ny +
+                           static_cast<std::size_t>(cell_of(centre[t].y, lo.y, ny))) * nx +
+                          static_cast<std::size_t>(cell_of(centre[t].x, lo.x, nx));
+    grid[c].push_back(static_cast<std::int32_t>(t));
+  }
+  for (const SolidPiece& p : pieces_) {
+    const int x0 = cell_of(p.bounds.lo.x, lo.x, nx), x1 = cell_of(p.bounds.hi.x, lo.x, nx);
+    const int y0 = cell_of(p.bounds.lo.y, lo.y, ny), y1 = cell_of(p.bounds.hi.y, lo.y, ny);
+    const int z0 = cell_of(p.bounds.lo.z, lo.z, nz), z1 = cell_of(p.bounds.hi.z, lo.z, nz);
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          for (std::int32_t t : grid[(static_cast<std::size_t>(z) * ny + static_cast<std::size_t>(y)) * nx + static_cast<std::size_t>(x)]) {
+            std::int32_t& owner = result.cell_bridge[static_cast<std::size_t>(t)];
+            if (owner >= 0 && owner <= p.bridge) continue;
+            bool in = true;
+            for (const Plane& pl : p.planes)
+              if (dot(pl.normal, centre[static_cast<std::size_t>(t)]) > pl.offset) {
+                in = false;
+                break;
+              }
+            if (in) owner = p.bridge;
+          }
+  }
+}
+
+}  // namespace vitrify
