@@ -55,6 +55,8 @@ def tetgen_worker(native) -> str:
 
 def bond_params(spec: dict, native) -> Any:
     b = spec["bond"]
-    p = _copy(native.BondParams(), b, ("volume_fraction", "tolerance", "max_iterations", "adjacency_factor",
-                                       "circle_positions", "skip_occluded", "skip_unspannable"))
+    p = _copy(native.BondParams(), b, ("model", "volume_fraction", "tolerance", "max_iterations",
+                                       "adjacency_factor", "circle_positions", "skip_occluded",
+                                       "skip_unspannable"))
+    _copy(p, b["attachment"], ("width", "thickness"))
     return _copy(p, b["growth"], ("alpha1_deg", "alpha2_deg"))

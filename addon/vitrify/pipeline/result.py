@@ -49,7 +49,7 @@ class Result:
         histogram: dict[str, int] = {}
         for n in sorted(per_grain.values()):
             histogram[str(n)] = histogram.get(str(n), 0) + 1
-        return {
+        report = {
             "version": __version__,
             "spec": self.spec,
             "seed": self.spec["seed"],
@@ -93,6 +93,41 @@ class Result:
             },
             "timings_s": _with_total(self.timings_s, after_timings or {}),
         }
+        if self.spec["bond"]["model"] == "solid":
+            # The solid's exact volume is the bond fraction; the cells only label the mesh.
+            report["bond_volume_fraction"] = self.bond.bond_volume / vbox
+            report["mesh_bond_volume_fraction"] = volumes["bond"] / vbox
+            report["pore_volume_fraction"] = 1.0 - self.element.grain_fraction - self.bond.bond_volume / vbox
+            report["bond"].update(solid_report(self.bond))
+        return report
+
+
+def solid_report(bond) -> dict:
+    """The solid model's per-bridge numbers and their distributions."""
+    m = bond.measures
+    total = bond.bond_volume
+    bridges = [{"grain_i": b.grain_i, "grain_j": b.grain_j, "length_um": x.length_um,
+                "neck_radius_um": x.neck_radius_um, "volume_um3": x.volume_um3,
+                "body_volume_um3": x.body_volume_um3, "contact_area_i_um2": x.contact_area_i_um2,
+                "contact_area_j_um2": x.contact_area_j_um2, "angle_i_deg": x.angle_i_deg,
+                "angle_j_deg": x.angle_j_deg} for b, x in zip(bond.bridges, m)]
+
+    def dist(key):
+        vals = sorted(v[key] for v in bridges)
+        if not vals:
+            return {}
+        return {"min": vals[0], "median": statistics.median(vals), "max": vals[-1],
+                "mean": statistics.fmean(vals)}
+
+    return {
+        "model": "solid",
+        "volume_um3": total,
+        "share_in_bodies": bond.body_volume / total if total > 0 else 0.0,
+        "share_in_attachments": 1.0 - bond.body_volume / total if total > 0 else 0.0,
+        "distributions": {k: dist(k) for k in ("length_um", "neck_radius_um", "volume_um3",
+                                                "contact_area_i_um2", "contact_area_j_um2")},
+        "per_bridge": bridges,
+    }
 
 
 # report.json's "packing" section: native PackingStats fields of the same names.

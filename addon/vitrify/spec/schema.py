@@ -126,6 +126,10 @@ SCHEMA: dict[str, Any] = {
                                       "um^2", 0.0, 1e6),
     },
     "bond": {
+        "model": Field("str", "paper", "paper: the cells inside each bridge's profile plus Algorithm 2's "
+                       "cell layers (the published procedure; the bond depends on the mesh). solid: the bridges "
+                       "and their attachments as a solid defined without the mesh, its volume computed exactly "
+                       "(docs/bond.md).", choices=("paper", "solid")),
         "volume_fraction": _f(0.20, "Bond volume fraction in the element.", "", 0.0, 1.0, True, True),
         "tolerance": _f(0.001, "The iteration stops when the bond fraction is this close to the target "
                         "(eq. 22).", "", 0.0, 0.05, True),
@@ -144,6 +148,12 @@ SCHEMA: dict[str, Any] = {
                                 "one step per threshold angle alpha1; [] for none.", "deg", 0.0, 180.0, True),
             "alpha2_deg": _f(30.0, "IntroduceAdditionalLayer runs in the steps with alpha1 <= alpha2.",
                              "deg", 0.0, 180.0),
+        },
+        "attachment": {
+            "width": _f(0.5, "solid model: how far the attachment spreads on the grain face per growth "
+                        "step, in units of the bridge's neck radius.", "", 0.0, 10.0),
+            "thickness": _f(0.5, "solid model: the attachment's thickness per layer (one, plus one per "
+                            "step with alpha1 <= alpha2), in units of the neck radius.", "", 0.0, 10.0),
         },
     },
 }

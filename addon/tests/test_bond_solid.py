@@ -1,0 +1,82 @@
+"""The solid bond model (bond.model = "solid"): defined without the mesh, so the same
+bridges and the same bond at any mesh resolution; its exact volume is the report's
+bond fraction."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from vitrify.pipeline import run
+from vitrify.spec import SpecError, default_spec, validate
+
+
+def _small(model="solid", tet=40.0, bond=0.20):
+    spec = default_spec()
+    spec["bond"]["volume_fraction"] = bond
+    spec["element"]["size_um"] = 110.0
+    spec["grains"]["count"] = 40
+    spec["mesh"]["max_tet_volume_um3"] = tet
+    spec["bond"]["model"] = model
+    return validate(spec)
+
+
+@pytest.fixture(scope="module")
+def two_meshes():
+    return run(_small(tet=40.0)), run(_small(tet=20.0))
+
+
+def test_same_bridges_and_bond_at_two_mesh_resolutions(two_meshes):
+    coarse, fine = two_meshes
+    assert coarse.mesh.num_tets < 0.8 * fine.mesh.num_tets  # the meshes differ
+    a, b = coarse.bond, fine.bond
+    assert [(x.grain_i, x.grain_j) for x in a.bridges] == [(x.grain_i, x.grain_j) for x in b.bridges]
+    assert len(a.bridges) > 20
+    # The iteration sees only the solid: the same factors and volumes, bit for bit.
+    assert [(i.factor, i.bond_volume_fraction) for i in a.iterations] == \
+        [(i.factor, i.bond_volume_fraction) for i in b.iterations]
+    for x, y in zip(a.measures, b.measures):
+        assert x.volume_um3 == y.volume_um3 and x.neck_radius_um == y.neck_radius_um
+    spec = coarse.spec["bond"]
+    report = coarse.report()
+    assert abs(report["bond_volume_fraction"] - spec["volume_fraction"]) < spec["tolerance"]
+    assert report["bond"]["model"] == "solid"
+    assert len(report["bond"]["per_bridge"]) == len(a.bridges)
+
+
+def test_per_bridge_volumes_add_up(two_meshes):
+    coarse, _ = two_meshes
+    b = coarse.bond
+    own = sum(m.volume_um3 for m in b.measures)
+    bodies = sum(m.body_volume_um3 for m in b.measures)
+    # Bridges overlap a little, so the union is at most the sum of their own solids,
+    # and the bodies are part of it.
+    assert b.body_volume <= b.bond_volume <= own * (1 + 1e-12)
+    assert b.body_volume <= bodies * (1 + 1e-12)
+    for m in b.measures:
+        assert 0 <= m.body_volume_um3 <= m.volume_um3 * (1 + 1e-12) + 1e-9
+        assert m.neck_radius_um > 0 and m.length_um > 0
+
+
+def test_mesh_labels_approximate_the_solid(two_meshes):
+    # The mesh is labelled by cell centres, so its bond volume converges to the
+    # solid's as the mesh is refined but is not equal to it.
+    coarse, fine = two_meshes
+    exact = coarse.bond.bond_volume
+    errs = [abs(r.region_volumes()["bond"] - exact) / exact for r in (coarse, fine)]
+    assert errs[0] < 0.05 and errs[1] < 0.05
+
+
+def test_paper_model_is_unchanged_by_the_new_keys():
+    spec = _small(model="paper", bond=0.3)
+    solid_keys = copy.deepcopy(spec)
+    solid_keys["bond"]["attachment"]["width"] = 3.0  # the paper's model does not read it
+    a, b = run(spec), run(validate(solid_keys))
+    assert np.array_equal(a.bond.cell_bridge, b.bond.cell_bridge)
+
+
+def test_bad_model_is_refused_with_the_key():
+    spec = default_spec()
+    spec["bond"]["model"] = "voxels"
+    with pytest.raises(SpecError, match="bond.model"):
+        validate(spec)
