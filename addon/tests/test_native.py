@@ -202,12 +202,13 @@ def test_native_parameters_carry_the_spec_key_names():
         "mesh": {"max_tet_volume_um3": 17.0, "max_grain_face_area_um2": 3.0},
         "bond": {"volume_fraction": 0.13, "tolerance": 0.002, "max_iterations": 7, "adjacency_factor": [1.4, 2.4],
                  "circle_positions": 8, "skip_occluded": False, "skip_unspannable": False,
-                 "growth": {"alpha1_deg": [40.0], "alpha2_deg": 20.0}}})
+                 "growth": {"alpha1_deg": [40.0], "alpha2_deg": 20.0}, "model": "solid",
+                 "attachment": {"width": 0.7, "thickness": 0.3}}})
     not_keys = {"GrainParams": {"shapes", "randomization"}, "PackingParams": {"box"},
                 "MeshOptions": {"worker"}, "BondParams": {"queries"}}
     tables = {"GrainParams": s["grains"], "GrainRandomization": s["grains"]["randomization"],
               "PackingParams": {**s["packing"], "volume_fraction": 0}, "MeshOptions": s["mesh"],
-              "BondParams": {**s["bond"], **s["bond"]["growth"]}}
+              "BondParams": {**s["bond"], **s["bond"]["growth"], **s["bond"]["attachment"]}}
     built = {"GrainParams": pipeline.grain_params(s, nat), "PackingParams": pipeline.packing_params(s, nat),
              "MeshOptions": pipeline.mesh_options(s, nat), "BondParams": pipeline.bond_params(s, nat)}
     built["GrainRandomization"] = built["GrainParams"].randomization

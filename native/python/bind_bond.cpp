@@ -46,8 +46,7 @@ void bind_bond(py::module_& m) {
                       else throw py::value_error("model must be 'paper' or 'solid', got '" + name + "'");
                     })
       .def_readwrite("width", &BondParams::attachment_width)
-      .def_readwrite("thickness", &BondParams::attachment_thickness)
-      .def_readwrite("rotations", &BondParams::rotations);
+      .def_readwrite("thickness", &BondParams::attachment_thickness);
   py::class_<BridgeMeasures>(m, "BridgeMeasures")
       .def_readonly("length_um", &BridgeMeasures::length)
       .def_readonly("neck_radius_um", &BridgeMeasures::neck_radius)
