@@ -9,6 +9,7 @@
 
 #include "bond/solid.h"
 #include "geometry/convex_polytope.h"
+#include "mesh_shapes.h"
 
 namespace vitrify {
 namespace {
@@ -24,14 +25,6 @@ std::vector<Vec3> regular_ring(const Vec3& c, const Vec3& u, const Vec3& v, doub
 
 // Area of a regular n-gon of circumradius r.
 double ngon_area(double r, int n) { return 0.5 * n * std::sin(2 * kPi / n) * r * r; }
-
-TriMesh box_mesh(const Vec3& lo, const Vec3& hi) {
-  TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
-  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-  return m;
-}
 
 SolidPiece piece(ConvexPolytope shape, int bridge, int group = 0) {
   SolidPiece p;
@@ -87,7 +80,7 @@ TEST(SolidVolume, MatchesMonteCarloForOverlappingPiecesAndGrains) {
   std::uniform_real_distribution<double> U(0, 1);
   for (bool convex : {true, false}) {
     const std::vector<SolidPiece> pieces = random_frusta(rng, 6);
-    const std::vector<SolidGrain> grains{solid_grain(0, box_mesh({4, 4, 4}, {9, 9, 9}), convex, {6.5, 6.5, 6.5})};
+    const std::vector<SolidGrain> grains{solid_grain(0, testing::make_box({4, 4, 4}, {9, 9, 9}), convex, {6.5, 6.5, 6.5})};
     const double exact = solid_volume(pieces, grains, 1);
     // An independent estimate: points in a box around everything, inside some piece's
     // half-spaces and outside the cube.
@@ -112,14 +105,14 @@ TEST(SolidVolume, MatchesMonteCarloForOverlappingPiecesAndGrains) {
 TEST(SolidVolume, IndependentOfPieceOrderAndThreads) {
   std::mt19937_64 rng(3);
   std::vector<SolidPiece> pieces = random_frusta(rng, 8);
-  const std::vector<SolidGrain> grains{solid_grain(0, box_mesh({4, 4, 4}, {9, 9, 9}), false, {6.5, 6.5, 6.5})};
+  const std::vector<SolidGrain> grains{solid_grain(0, testing::make_box({4, 4, 4}, {9, 9, 9}), false, {6.5, 6.5, 6.5})};
   const double v1 = solid_volume(pieces, grains, 1);
   EXPECT_EQ(v1, solid_volume(pieces, grains, 2));  // bit for bit
   std::shuffle(pieces.begin(), pieces.end(), rng);
   for (std::size_t k = 0; k < pieces.size(); ++k) pieces[k].bridge = static_cast<int>(k);
   EXPECT_NEAR(solid_volume(pieces, grains, 2), v1, 1e-10 * v1);
   // The cone decomposition of a non-convex grain agrees with clipping by a convex one.
-  const std::vector<SolidGrain> convex{solid_grain(0, box_mesh({4, 4, 4}, {9, 9, 9}), true, {6.5, 6.5, 6.5})};
+  const std::vector<SolidGrain> convex{solid_grain(0, testing::make_box({4, 4, 4}, {9, 9, 9}), true, {6.5, 6.5, 6.5})};
   EXPECT_NEAR(solid_volume(pieces, convex, 1), v1, 1e-10 * v1);
 }
 
@@ -142,8 +135,8 @@ TEST(AttachmentSteps, FollowAlgorithmTwosAngleRules) {
 // integral of the N-gon area of the larger radius.
 TEST(BridgePieces, TwoCubesFaceToFaceMatchQuadrature) {
   const double gap = 6, half = 10;
-  const SolidGrain gi = solid_grain(0, box_mesh({-2 * half, -half, -half}, {0, half, half}), true, {-half, 0, 0});
-  const SolidGrain gj = solid_grain(1, box_mesh({gap, -half, -half}, {gap + 2 * half, half, half}), true, {gap + half, 0, 0});
+  const SolidGrain gi = solid_grain(0, testing::make_box({-2 * half, -half, -half}, {0, half, half}), true, {-half, 0, 0});
+  const SolidGrain gj = solid_grain(1, testing::make_box({gap, -half, -half}, {gap + 2 * half, half, half}), true, {gap + half, 0, 0});
   Bridge b;
   b.grain_i = 0;
   b.grain_j = 1;

@@ -398,6 +398,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   std::vector<int> ids;
   std::vector<Vec3> centers;
   std::vector<TriMesh> world;
+  std::vector<bool> convex;
   std::vector<double> radius;
   std::unordered_map<int, std::size_t> index_of_id;
   for (std::size_t i = 0; i < grains.size(); ++i) index_of_id[grains[i].id] = i;
@@ -409,6 +410,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     // c_i of eq. 1: the centroid, or a point inside a bent grain (Grain::centre).
     centers.push_back(poses[i].apply(grains[i].center));
     world.push_back(grains[i].mesh.transformed(poses[i]));
+    convex.push_back(grains[i].convex);
     radius.push_back(grains[i].bounding_sphere.radius);
   }
   result.bridges = find_bridges(ids, centers, r_bs_max, params, seed);
@@ -432,7 +434,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
       return cells.volume / vbox;
     };
   } else {
-    solid = std::make_unique<SolidModel>(element, grains, poses, ids, centers);
+    solid = std::make_unique<SolidModel>(element.box, ids, world, convex, centers);
     evaluate = [&](double f) { return solid->evaluate(result.bridges, params, f, threads) / vbox; };
   }
   auto step = [&](double f) {
@@ -466,7 +468,7 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     v_prev = v;
     f = f_next;
   }
-  if (solid) solid->finish(result, mesh, params, threads);
+  if (solid) solid->finish(result, mesh, threads);
   const BondIteration& last = result.iterations.back();
   result.converged = std::abs(last.fraction - target) < params.tolerance;
   // The cells must be those of the last factor evaluated (they are: evaluate() sets them).

@@ -128,11 +128,7 @@ SolidGrain solid_grain(int id, TriMesh mesh, bool convex, const Vec3& center) {
   g.id = id;
   g.convex = convex;
   g.center = center;
-  g.bounds = {{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
-  for (const Vec3& p : mesh.vertices) {
-    g.bounds.lo = cwise_min(g.bounds.lo, p);
-    g.bounds.hi = cwise_max(g.bounds.hi, p);
-  }
+  g.bounds = mesh.bounds();
   if (convex)
     for (const Triangle& t : mesh.triangles) {
       const Vec3& a = mesh.vertices[static_cast<std::size_t>(t[0])];
@@ -276,18 +272,11 @@ double solid_contact_area(const std::vector<SolidPiece>& pieces, const SolidGrai
   return area;
 }
 
-SolidModel::SolidModel(const Element& element, const std::vector<Grain>& grains, const std::vector<Pose>& poses,
-                       const std::vector<int>& ids, const std::vector<Vec3>& centers)
-    : box_(element.box) {
-  std::vector<std::size_t> by_id;
-  for (std::size_t i = 0; i < grains.size(); ++i) {
-    const auto id = static_cast<std::size_t>(grains[i].id);
-    if (id >= by_id.size()) by_id.resize(id + 1, SIZE_MAX);
-    by_id[id] = i;
-  }
+SolidModel::SolidModel(const Aabb& box, const std::vector<int>& ids, const std::vector<TriMesh>& world,
+                       const std::vector<bool>& convex, const std::vector<Vec3>& centers)
+    : box_(box) {
   for (std::size_t k = 0; k < ids.size(); ++k) {
-    const std::size_t i = by_id.at(static_cast<std::size_t>(ids[k]));
-    grains_.push_back(solid_grain(ids[k], grains[i].mesh.transformed(poses[i]), grains[i].convex, centers[k]));
+    grains_.push_back(solid_grain(ids[k], world[k], convex[k], centers[k]));
     const auto id = static_cast<std::size_t>(ids[k]);
     if (id >= index_of_id_.size()) index_of_id_.resize(id + 1, SIZE_MAX);
     index_of_id_[id] = k;
@@ -310,7 +299,7 @@ double SolidModel::evaluate(std::vector<Bridge>& bridges, const BondParams& para
   return solid_volume(pieces_, grains_, threads);
 }
 
-void SolidModel::finish(BondResult& result, const TetMesh& mesh, const BondParams& params, int threads) const {
+void SolidModel::finish(BondResult& result, const TetMesh& mesh, int threads) const {
   const std::size_t nb = result.bridges.size();
   std::vector<std::vector<SolidPiece>> own(nb);
   std::vector<SolidPiece> bodies;
@@ -338,7 +327,6 @@ void SolidModel::finish(BondResult& result, const TetMesh& mesh, const BondParam
     m.angle_i_deg = std::acos(std::clamp(dot(b.ni, a), -1.0, 1.0)) * 180.0 / kPi;
     m.angle_j_deg = std::acos(std::clamp(-dot(b.nj, a), -1.0, 1.0)) * 180.0 / kPi;
   });
-  (void)params;
   // Pore cells by their centres: a uniform grid over the centres, visited per piece
   // in piece (so bridge) order, the first bridge taking a cell.
   result.cell_bridge.assign(mesh.tets.size(), -1);

@@ -25,9 +25,7 @@
 #include "geometry/convex_polytope.h"
 #include "vitrify/bond.h"
 #include "vitrify/bridges.h"
-#include "vitrify/element.h"
 #include "vitrify/geometry/trimesh.h"
-#include "vitrify/grains.h"
 #include "vitrify/tetmesh.h"
 
 namespace vitrify {
@@ -77,14 +75,15 @@ double grain_overlap(const ConvexPolytope& p, const SolidGrain& g);
 // volume for each factor of the iteration, and the per-bridge measures at the end.
 class SolidModel {
  public:
-  // `ids` and `centers` are the element's grains in bridge order (make_bond).
-  SolidModel(const Element& element, const std::vector<Grain>& grains, const std::vector<Pose>& poses,
-             const std::vector<int>& ids, const std::vector<Vec3>& centers);
+  // The element's grains as make_bond holds them: ids, posed meshes, whether each is
+  // convex, and their centres c_i.
+  SolidModel(const Aabb& box, const std::vector<int>& ids, const std::vector<TriMesh>& world,
+             const std::vector<bool>& convex, const std::vector<Vec3>& centers);
   // Sets every bridge's profile for factor f (eq. 20) and returns the solid's volume.
   double evaluate(std::vector<Bridge>& bridges, const BondParams& params, double factor, int threads);
   // Measures of the last evaluation; the mesh's pore cells whose centres lie in a
   // bridge's solid are labelled with it (the lowest such bridge).
-  void finish(BondResult& result, const TetMesh& mesh, const BondParams& params, int threads) const;
+  void finish(BondResult& result, const TetMesh& mesh, int threads) const;
 
  private:
   Aabb box_{};

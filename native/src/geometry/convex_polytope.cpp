@@ -123,8 +123,10 @@ double polygon_area(const std::vector<Vec3>& poly) {
   return 0.5 * norm(face_normal(poly));
 }
 
-ConvexPolytope clip(const ConvexPolytope& p, const Plane& plane, double snap) {
-  if (p.empty()) return p;
+namespace {
+
+// -1: wholly inside the half-space, 1: wholly outside, 0: cut.
+int side(const ConvexPolytope& p, const Plane& plane, double snap) {
   const double inv = 1.0 / norm(plane.normal);
   bool any_out = false, any_in = false;
   for (const auto& f : p.faces)
@@ -132,9 +134,19 @@ ConvexPolytope clip(const ConvexPolytope& p, const Plane& plane, double snap) {
       const double d = plane_value(plane, v, inv);
       any_out |= d > snap;
       any_in |= d < -snap;
+      if (any_out && any_in) return 0;
     }
-  if (!any_out) return p;
-  if (!any_in) return {};
+  return any_out ? 1 : -1;
+}
+
+}  // namespace
+
+ConvexPolytope clip(const ConvexPolytope& p, const Plane& plane, double snap) {
+  if (p.empty()) return p;
+  const int s = side(p, plane, snap);
+  if (s < 0) return p;
+  if (s > 0) return {};
+  const double inv = 1.0 / norm(plane.normal);
   ConvexPolytope out;
   std::vector<Vec3> cut;  // points of the new cap
   const Vec3 n = plane.normal * inv;
@@ -176,24 +188,6 @@ ConvexPolytope clip(const ConvexPolytope& p, const Plane& plane, double snap) {
   if (out.faces.size() < 4) return {};
   return out;
 }
-
-namespace {
-
-// -1: wholly inside the half-space, 1: wholly outside, 0: cut.
-int side(const ConvexPolytope& p, const Plane& plane, double snap) {
-  const double inv = 1.0 / norm(plane.normal);
-  bool any_out = false, any_in = false;
-  for (const auto& f : p.faces)
-    for (const Vec3& v : f) {
-      const double d = plane_value(plane, v, inv);
-      any_out |= d > snap;
-      any_in |= d < -snap;
-      if (any_out && any_in) return 0;
-    }
-  return any_out ? 1 : -1;
-}
-
-}  // namespace
 
 ConvexPolytope clip(const ConvexPolytope& p, const std::vector<Plane>& planes, double snap) {
   // Copies only when a plane cuts: most planes of a neighbouring piece do not.
