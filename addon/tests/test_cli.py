@@ -60,7 +60,7 @@ def test_grains_ply_one_closed_component_per_grain(paper_run):
     assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)
 
 
-OUTPUTS = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply")
+OUTPUTS = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply", "bond.png")
 
 
 def test_same_seed_identical_bytes_any_thread_count(tmp_path):
@@ -75,6 +75,55 @@ def test_same_seed_identical_bytes_any_thread_count(tmp_path):
     proc = run_cli("generate", str(spec), "-o", str(tmp_path / "d"), "--seed", "4", "-q")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "d" / "grains.ply").read_bytes() != outs[0]["grains.ply"]
+
+
+def test_bond_figure_beside_the_report(paper_run):
+    """bond.png is a PNG of two panels whose bars are the report's numbers: the
+    bridges-per-grain bars are its histogram, the neck bars count every bridge."""
+    from PIL import Image
+
+    from vitrify.io import figures
+
+    img = Image.open(paper_run / "bond.png")
+    assert img.format == "PNG" and img.size == (840, 340)
+    report = json.loads((paper_run / "report.json").read_text())
+    seen = {}
+
+    # Re-draw from a stand-in of the run with the report's numbers and read the bars back.
+    import matplotlib.figure
+
+    saved = matplotlib.figure.Figure.savefig
+
+    def capture(fig, *a, **k):
+        left, right = fig.axes
+        seen["per_grain"] = {int(round(p.get_x() + p.get_width() / 2)): int(p.get_height()) for p in left.patches}
+        seen["necks"] = int(sum(p.get_height() for p in right.patches))
+        return saved(fig, *a, **k)
+
+    class Run:
+        spec = report["spec"]
+
+        class bond:
+            bridges = [type("B", (), {"neck_radius_um": 1.0 + 0.01 * k})() for k in range(report["bridges"])]
+            iterations = []
+
+        @staticmethod
+        def bridges_per_grain():
+            return report["bridges_per_grain"]
+
+        @staticmethod
+        def bond_fraction():
+            return report["bond_volume_fraction"]
+
+    matplotlib.figure.Figure.savefig = capture
+    try:
+        png = figures.bond_figure_png(Run)
+    finally:
+        matplotlib.figure.Figure.savefig = saved
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    want = {int(k): v for k, v in report["bridges_per_grain"].items()}
+    assert {k: v for k, v in seen["per_grain"].items() if v} == want
+    assert seen["necks"] == report["bridges"]
 
 
 def test_meshio_reads_every_output_and_volumes_add_up(paper_run):

@@ -60,7 +60,9 @@ void bind_bond(py::module_& m) {
       .def_readonly("grain_i", &Bridge::grain_i)
       .def_readonly("grain_j", &Bridge::grain_j)
       .def_readonly("ri", &Bridge::ri)
-      .def_readonly("rj", &Bridge::rj);
+      .def_readonly("rj", &Bridge::rj)
+      .def_property_readonly("neck_radius_um", &bridge_neck_radius,
+                             "narrowest profile radius between the two axis exits");
   py::bind_vector<std::vector<Bridge>>(m, "BridgeList");
   // One step of the iteration (eq. 20), as report.json's bond_iterations lists it.
   py::class_<BondIteration>(m, "BondIteration")

@@ -163,7 +163,7 @@ TEST(BridgePieces, TwoCubesFaceToFaceMatchQuadrature) {
     // so every collar has all three growth steps and one extra layer.
     const double len = distance(b.circle_i, b.circle_j);
     auto body = [&](double x) { return profile_radius(b.profile, (x + 5) / len); };
-    const double rn = neck_radius(b);
+    const double rn = bridge_neck_radius(b);
     const double R_i = body(0) + 3 * params.attachment_width * rn, R_j = body(gap) + 3 * params.attachment_width * rn;
     const double H = 2 * params.attachment_thickness * rn;
     const double rt_i = std::min(R_i, body(H)), rt_j = std::min(R_j, body(gap - H));

@@ -1,5 +1,5 @@
 """Writes a run's files (grains.ply, grains.json, element.vtu, bridges.ply, bond.ply,
-report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
+bond.png, report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
 first and moved in last, so a directory with a ``report.json`` always holds a
 complete, consistent set of outputs, and a failed run leaves the previous outputs
 untouched.
@@ -12,6 +12,7 @@ import time
 
 from .. import __version__
 from .element_arrays import element_arrays
+from .figures import FIGURE, bond_figure_png
 from .ply import ply_bytes
 from .regions import tet_regions
 from .staging import StagedSet
@@ -93,5 +94,6 @@ def write_outputs(result, out_dir: str) -> dict[str, str]:
         staged.write_bytes("element.vtu", element_vtu(result))
         staged.write_bytes("bridges.ply", bridges_ply(result))
         staged.write_bytes("bond.ply", bond_ply(result))
+        staged.write_bytes(FIGURE, bond_figure_png(result))
         staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
         return staged.commit()

@@ -33,6 +33,26 @@ class Result:
         return {"grain": float(vol[grain].sum()), "bond": float(vol[bond].sum()),
                 "pore": float(vol[~grain & ~bond].sum()), "total": float(vol.sum())}
 
+    def bridges_per_grain(self) -> dict[str, int]:
+        """How many grains in the box have 0, 1, 2, ... bridges (keys as strings)."""
+        per_grain = {g.id: 0 for g in self.element.grains}
+        for b in self.bond.bridges:
+            per_grain[b.grain_i] += 1
+            per_grain[b.grain_j] += 1
+        histogram: dict[str, int] = {}
+        for n in sorted(per_grain.values()):
+            histogram[str(n)] = histogram.get(str(n), 0) + 1
+        return histogram
+
+    def bond_fraction(self) -> float:
+        """The bond volume fraction as report.json gives it: the solid's exact volume
+        (solid model) or the bond cells' volume (paper model), over the box."""
+        lo, hi = self.element.box
+        vbox = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
+        if self.spec["bond"]["model"] == "solid":
+            return self.bond.bond_volume / vbox
+        return self.region_volumes()["bond"] / vbox
+
     def report(self, after_timings: dict | None = None) -> dict:
         """report.json; ``after_timings`` adds the times of steps after the run."""
         st = self.packing.stats
@@ -42,13 +62,7 @@ class Result:
         lo, hi = self.element.box
         vbox = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
         volumes = self.region_volumes()
-        per_grain = {g.id: 0 for g in in_box}
-        for b in self.bond.bridges:
-            per_grain[b.grain_i] += 1
-            per_grain[b.grain_j] += 1
-        histogram: dict[str, int] = {}
-        for n in sorted(per_grain.values()):
-            histogram[str(n)] = histogram.get(str(n), 0) + 1
+        histogram = self.bridges_per_grain()
         report = {
             "version": __version__,
             "spec": self.spec,

@@ -96,6 +96,12 @@ std::vector<Vec2> bridge_profile(double ri, double rj, double factor, int rounds
 // control points (eq. 19).
 double profile_radius(const std::vector<Vec2>& profile, double t);
 
+// A bridge's neck: the narrowest radius of its profile between the two points where
+// the axis leaves the grains (eqs. 3-4), i.e. of the part of the bridge that lies
+// between the grains. The middle control point of eq. 13 can lie inside a grain, so
+// this is the visible neck, not f min(r_i, r_j).
+double bridge_neck_radius(const Bridge& b);
+
 // Eqs. 17-18: the parameter t of p along the bridge (0 at circle_i, 1 at circle_j)
 // and its distance d to the axis. The paper normalises t by |c_j - c_i| from
 // circle_i; with the end circles at the grain centers (c = 0 in eq. 5) the two agree,

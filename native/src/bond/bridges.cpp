@@ -51,6 +51,16 @@ double profile_radius(const std::vector<Vec2>& p, double t) {
   return l.y + (r.y - l.y) / (r.x - l.x) * (t - l.x);  // eq. 19
 }
 
+double bridge_neck_radius(const Bridge& b) {
+  double t0, t1, d;
+  bridge_coordinates(b, b.xi, t0, d);
+  bridge_coordinates(b, b.xj, t1, d);
+  double r = std::min(profile_radius(b.profile, t0), profile_radius(b.profile, t1));
+  for (const Vec2& q : b.profile)
+    if (q.x > t0 && q.x < t1) r = std::min(r, q.y);
+  return r;
+}
+
 void bridge_coordinates(const Bridge& b, const Vec3& p, double& t, double& d) {
   const Vec3 axis = b.circle_j - b.circle_i;
   const double len2 = norm2(axis);

@@ -150,14 +150,6 @@ void attachment_steps(const BondParams& params, double angle_deg, int& steps, in
     }
 }
 
-double neck_radius(const Bridge& b) {
-  const double t0 = axial(b, b.xi), t1 = axial(b, b.xj);
-  double r = std::min(profile_radius(b.profile, t0), profile_radius(b.profile, t1));
-  for (const Vec2& q : b.profile)
-    if (q.x > t0 && q.x < t1) r = std::min(r, q.y);
-  return r;
-}
-
 std::vector<SolidPiece> bridge_pieces(const Bridge& b, std::int32_t index, const BondParams& params, const Aabb& box,
                                       const SolidGrain& gi, const SolidGrain& gj) {
   std::vector<SolidPiece> out;
@@ -173,7 +165,7 @@ std::vector<SolidPiece> bridge_pieces(const Bridge& b, std::int32_t index, const
               bp, index, 0, gi, gj);
   }
   // The attachments (Algorithm 2 with lengths, solid.h).
-  const double rn = neck_radius(b);
+  const double rn = bridge_neck_radius(b);
   for (int end = 0; end < 2; ++end) {
     const Vec3 x = end == 0 ? b.xi : b.xj;
     const Vec3 nrm = end == 0 ? b.ni : b.nj;
@@ -315,7 +307,7 @@ void SolidModel::finish(BondResult& result, const TetMesh& mesh, int threads) co
     const SolidGrain& gi = grains_[index_of_id_[static_cast<std::size_t>(b.grain_i)]];
     const SolidGrain& gj = grains_[index_of_id_[static_cast<std::size_t>(b.grain_j)]];
     m.length = distance(b.xi, b.xj);
-    m.neck_radius = neck_radius(b);
+    m.neck_radius = bridge_neck_radius(b);
     m.volume = solid_volume(own[n], grains_, 1);
     std::vector<SolidPiece> body;
     for (const SolidPiece& p : own[n])

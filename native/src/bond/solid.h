@@ -53,9 +53,6 @@ struct SolidPiece {
 // normal makes `angle_deg` with the axis (Algorithm 2's alpha1 and alpha2 tests).
 void attachment_steps(const BondParams& params, double angle_deg, int& steps, int& layers);
 
-// The narrowest profile radius between the two axis exits.
-double neck_radius(const Bridge& b);
-
 // The pieces of bridge `index` (its profile set for the factor), in the box; pieces
 // wholly inside a convex grain of the bridge are left out (they add nothing).
 std::vector<SolidPiece> bridge_pieces(const Bridge& b, std::int32_t index, const BondParams& params, const Aabb& box,
