@@ -89,6 +89,16 @@ void bind_bond(py::module_& m) {
         py::arg("mesh"), py::arg("element"), py::arg("grains"), py::arg("packing"), py::arg("params"),
         py::arg("seed"), py::arg("threads") = 0, py::arg("progress") = ProgressCallback{},
         py::call_guard<py::gil_scoped_release>());
+  m.def("make_solid_bond",
+        [](const Element& element, const std::vector<Grain>& grains, const Packing& packing, const BondParams& params,
+           std::uint64_t seed, int threads, const ProgressCallback& progress) {
+          return make_solid_bond(element, grains, packing.poses, params, seed, threads, progress);
+        },
+        py::arg("element"), py::arg("grains"), py::arg("packing"), py::arg("params"), py::arg("seed"),
+        py::arg("threads") = 0, py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>(),
+        "The solid bond model without a mesh; label_bond_cells labels a mesh afterwards.");
+  m.def("label_bond_cells", &label_bond_cells, py::arg("bond"), py::arg("mesh"), py::call_guard<py::gil_scoped_release>(),
+        "Label the mesh's pore cells whose centres lie in a bridge's solid (solid model).");
   m.def("bridge_surfaces", [](const std::vector<Bridge>& bridges, int rotations) {
     std::vector<Vec3> v;
     std::vector<Triangle> t;

@@ -250,5 +250,32 @@ TEST_F(PaperElement, UnreachableBondIsAnError) {
   EXPECT_THROW(make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1), UnreachableTarget);
 }
 
+// The solid model needs no mesh: bridges, iteration and measures without one, then
+// the cells of any mesh labelled, are make_bond's result bit for bit.
+TEST_F(PaperElement, SolidBondWithoutTheMeshIsMakeBonds) {
+  BondParams p;
+  p.model = BondParams::Model::Solid;
+  p.volume_fraction = 0.15;
+  const BondResult a = make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1);
+  BondResult b = make_solid_bond(*element_, *grains_, packing_->poses, p, 1);
+  EXPECT_TRUE(b.cell_bridge.empty());
+  ASSERT_EQ(a.iterations.size(), b.iterations.size());
+  for (std::size_t k = 0; k < a.iterations.size(); ++k) {
+    EXPECT_EQ(a.iterations[k].factor, b.iterations[k].factor);
+    EXPECT_EQ(a.iterations[k].fraction, b.iterations[k].fraction);
+  }
+  ASSERT_EQ(a.measures.size(), b.measures.size());
+  for (std::size_t k = 0; k < a.measures.size(); ++k) EXPECT_EQ(a.measures[k].volume, b.measures[k].volume);
+  EXPECT_NEAR(b.bond_fraction, 0.15, p.tolerance);
+  label_bond_cells(b, *mesh_);
+  EXPECT_EQ(a.cell_bridge, b.cell_bridge);
+  // The paper's model grows in cells: it needs the mesh.
+  p.model = BondParams::Model::Paper;
+  p.volume_fraction = 0.2;
+  EXPECT_THROW(make_solid_bond(*element_, *grains_, packing_->poses, p, 1), std::invalid_argument);
+  BondResult paper = make_bond(*mesh_, *element_, *grains_, packing_->poses, p, 1);
+  EXPECT_THROW(label_bond_cells(paper, *mesh_), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vitrify

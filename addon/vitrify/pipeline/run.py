@@ -1,5 +1,6 @@
 """Runs the pipeline stages in order: spec -> grains -> packing -> element (box cut)
--> tetrahedral mesh -> bond.
+-> tetrahedral mesh -> bond (the paper's model grows the bond in the mesh's cells);
+with the solid bond model the bond comes before the mesh, which it then labels.
 
 Pure Python over the native core; no ``bpy``. Each stage takes only the outputs of
 the stages before it. Progress goes to an optional callback
@@ -62,22 +63,40 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     t = time.perf_counter()
     element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
+    bp = bond_params(spec, native)
+    solid = spec["bond"]["model"] == "solid"
+    if solid:
+        # The solid bond is defined without the mesh: bridges and iteration first,
+        # then the mesh, whose cells it labels.
+        bond = _bond_stage(native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed,
+                                                                           threads, cb))
     if not cb("mesh", 0.0):
         raise native.Cancelled("cancelled by the caller")
-
     t = time.perf_counter()
     mesh = native.mesh_element(element, mesh_options(spec, native), cb)
     timings["mesh"] = time.perf_counter() - t
     if not cb("mesh", 1.0):
         raise native.Cancelled("cancelled by the caller")
+    if solid:
+        t = time.perf_counter()
+        native.label_bond_cells(bond, mesh)
+        # Part of the bond stage, though it runs after the mesh.
+        timings["bond.labels"] = time.perf_counter() - t
+        timings["bond"] += timings["bond.labels"]
+    else:
+        bond = _bond_stage(native, timings, lambda: native.make_bond(mesh, element, grains, packing, bp, seed,
+                                                                     threads, cb))
+    return Result(spec, grains, packing, element, mesh, bond, timings, source)
 
+
+def _bond_stage(native, timings: dict, make):
     t = time.perf_counter()
     try:
-        bond = native.make_bond(mesh, element, grains, packing, bond_params(spec, native), seed, threads, cb)
+        bond = make()
     except native.UnreachableTarget as exc:
         raise SpecError("bond.volume_fraction", str(exc)) from None
     timings["bond"] = time.perf_counter() - t
     timings["bond.init"] = bond.init_seconds
     timings["bond.cells"] = bond.cells_seconds
     timings["bond.queries"] = bond.queries_seconds
-    return Result(spec, grains, packing, element, mesh, bond, timings, source)
+    return bond

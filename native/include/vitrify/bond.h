@@ -60,6 +60,8 @@ struct BridgeMeasures {
   double angle_j_deg = 0.0;     // and at x_j
 };
 
+class SolidModel;  // private to the bond stage
+
 struct BondResult {
   std::vector<Bridge> bridges;
   std::vector<BridgeMeasures> measures;  // solid model: one per bridge
@@ -71,6 +73,7 @@ struct BondResult {
   int cells_in_several_bridges = 0;  // profile cells claimed by more than one bridge (resolved by depth)
   double init_seconds = 0.0, cells_seconds = 0.0;
   double queries_seconds = 0.0;  // of init_seconds: the axis and circle queries (eqs. 3-12)
+  std::shared_ptr<const SolidModel> solid;  // solid model: its last evaluation, for label_bond_cells
 };
 
 // The boundary of the bond cells: every face of a bond cell whose other side is not
@@ -89,5 +92,13 @@ BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& c
 BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains,
                      const std::vector<Pose>& poses, const BondParams& params, std::uint64_t seed, int threads = 0,
                      const ProgressCallback& progress = {});
+
+// The solid model (params.model == Solid) needs no mesh: the same bridges, iteration
+// and measures as make_bond, with cell_bridge empty. label_bond_cells then labels
+// any mesh of the element (make_bond with the solid model is the two in a row).
+BondResult make_solid_bond(const Element& element, const std::vector<Grain>& grains, const std::vector<Pose>& poses,
+                           const BondParams& params, std::uint64_t seed, int threads = 0,
+                           const ProgressCallback& progress = {});
+void label_bond_cells(BondResult& result, const TetMesh& mesh);
 
 }  // namespace vitrify

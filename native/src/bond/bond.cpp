@@ -376,17 +376,26 @@ void validate(const BondParams& p) {
 
 }  // namespace
 
-BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains,
-                     const std::vector<Pose>& poses, const BondParams& params, std::uint64_t seed, int threads,
-                     const ProgressCallback& progress) {
+namespace {
+
+// Both models; `mesh` is null for the solid model without a mesh (make_solid_bond).
+BondResult bond_iteration(const TetMesh* mesh, const Element& element, const std::vector<Grain>& grains,
+                          const std::vector<Pose>& poses, const BondParams& params, std::uint64_t seed, int threads,
+                          const ProgressCallback& progress) {
   validate(params);
   if (grains.size() != poses.size()) throw std::invalid_argument("bond: one pose per grain is required");
   Progress report(progress, "bond");
   BondResult result;
   const double vbox = element.box.volume();
+  // The pore space as the bond will see it: the mesh's for the paper's cells, the
+  // clipped grains' exact volume for the solid.
   double grain_volume = 0;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (mesh.grain[t] >= 0) grain_volume += mesh.volume(t);
+  if (mesh) {
+    for (std::size_t t = 0; t < mesh->tets.size(); ++t)
+      if (mesh->grain[t] >= 0) grain_volume += mesh->volume(t);
+  } else {
+    grain_volume = element.grain_fraction * vbox;
+  }
   const double pore_fraction = 1.0 - grain_volume / vbox;
   if (params.volume_fraction >= pore_fraction)
     throw UnreachableTarget("bond volume fraction " + fmt(params.volume_fraction, 3) +
@@ -424,17 +433,18 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   const double target = params.volume_fraction;
   std::function<double(double)> evaluate;
   std::shared_ptr<const BondTopology> topology;
-  std::unique_ptr<SolidModel> solid;
+  std::shared_ptr<SolidModel> solid;
   if (params.model == BondParams::Model::Paper) {
-    topology = bond_topology(mesh);
+    if (!mesh) throw std::invalid_argument("bond: the paper model grows the bond in the mesh's cells and needs the mesh");
+    topology = bond_topology(*mesh);
     evaluate = [&](double f) {
-      BondCells cells = evaluate_bond(mesh, *topology, result.bridges, params, f, threads);
+      BondCells cells = evaluate_bond(*mesh, *topology, result.bridges, params, f, threads);
       result.cell_bridge = std::move(cells.cell_bridge);
       result.cells_in_several_bridges = cells.contested;
       return cells.volume / vbox;
     };
   } else {
-    solid = std::make_unique<SolidModel>(element.box, ids, world, convex, centers);
+    solid = std::make_shared<SolidModel>(element.box, ids, world, convex, centers);
     evaluate = [&](double f) { return solid->evaluate(result.bridges, params, f, threads) / vbox; };
   }
   auto step = [&](double f) {
@@ -468,7 +478,10 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
     v_prev = v;
     f = f_next;
   }
-  if (solid) solid->finish(result, mesh, threads);
+  if (solid) {
+    solid->measure(result, threads);
+    result.solid = solid;
+  }
   const BondIteration& last = result.iterations.back();
   result.converged = std::abs(last.fraction - target) < params.tolerance;
   // The cells must be those of the last factor evaluated (they are: evaluate() sets them).
@@ -477,6 +490,28 @@ BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vec
   result.cells_seconds = seconds_since(t0);
   report.report(1.0);
   return result;
+}
+
+}  // namespace
+
+BondResult make_bond(const TetMesh& mesh, const Element& element, const std::vector<Grain>& grains,
+                     const std::vector<Pose>& poses, const BondParams& params, std::uint64_t seed, int threads,
+                     const ProgressCallback& progress) {
+  BondResult result = bond_iteration(&mesh, element, grains, poses, params, seed, threads, progress);
+  if (result.solid) label_bond_cells(result, mesh);
+  return result;
+}
+
+BondResult make_solid_bond(const Element& element, const std::vector<Grain>& grains, const std::vector<Pose>& poses,
+                           const BondParams& params, std::uint64_t seed, int threads, const ProgressCallback& progress) {
+  if (params.model != BondParams::Model::Solid)
+    throw std::invalid_argument("make_solid_bond: the bond model must be the solid model");
+  return bond_iteration(nullptr, element, grains, poses, params, seed, threads, progress);
+}
+
+void label_bond_cells(BondResult& result, const TetMesh& mesh) {
+  if (!result.solid) throw std::invalid_argument("label_bond_cells: the result is not of the solid model");
+  result.solid->label(result, mesh);
 }
 
 BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& cell_bridge) {

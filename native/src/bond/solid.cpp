@@ -291,7 +291,7 @@ double SolidModel::evaluate(std::vector<Bridge>& bridges, const BondParams& para
   return solid_volume(pieces_, grains_, threads);
 }
 
-void SolidModel::finish(BondResult& result, const TetMesh& mesh, int threads) const {
+void SolidModel::measure(BondResult& result, int threads) const {
   const std::size_t nb = result.bridges.size();
   std::vector<std::vector<SolidPiece>> own(nb);
   std::vector<SolidPiece> bodies;
@@ -319,6 +319,9 @@ void SolidModel::finish(BondResult& result, const TetMesh& mesh, int threads) co
     m.angle_i_deg = std::acos(std::clamp(dot(b.ni, a), -1.0, 1.0)) * 180.0 / kPi;
     m.angle_j_deg = std::acos(std::clamp(-dot(b.nj, a), -1.0, 1.0)) * 180.0 / kPi;
   });
+}
+
+void SolidModel::label(BondResult& result, const TetMesh& mesh) const {
   // Pore cells by their centres: a uniform grid over the centres, visited per piece
   // in piece (so bridge) order, the first bridge taking a cell.
   result.cell_bridge.assign(mesh.tets.size(), -1);

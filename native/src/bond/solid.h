@@ -78,9 +78,11 @@ class SolidModel {
              const std::vector<bool>& convex, const std::vector<Vec3>& centers);
   // Sets every bridge's profile for factor f (eq. 20) and returns the solid's volume.
   double evaluate(std::vector<Bridge>& bridges, const BondParams& params, double factor, int threads);
-  // Measures of the last evaluation; the mesh's pore cells whose centres lie in a
-  // bridge's solid are labelled with it (the lowest such bridge).
-  void finish(BondResult& result, const TetMesh& mesh, int threads) const;
+  // Measures of the last evaluation (BondResult::measures, body_volume).
+  void measure(BondResult& result, int threads) const;
+  // The mesh's pore cells whose centres lie in a bridge's solid of the last
+  // evaluation are labelled with it (the lowest such bridge); the others -1.
+  void label(BondResult& result, const TetMesh& mesh) const;
 
  private:
   Aabb box_{};
