@@ -42,10 +42,9 @@ double axial(const Bridge& b, const Vec3& p) {
 
 bool inside_convex(const SolidGrain& g, const ConvexPolytope& p) {
   if (!g.convex) return false;
-  for (const auto& f : p.faces)
-    for (const Vec3& q : f)
-      for (const Plane& pl : g.planes)
-        if (dot(pl.normal, q) > pl.offset) return false;
+  for (const Vec3& q : p.vertices)
+    for (const Plane& pl : g.planes)
+      if (dot(pl.normal, q) > pl.offset) return false;
   return true;
 }
 

@@ -83,6 +83,9 @@ class SolidModel {
   // The mesh's pore cells whose centres lie in a bridge's solid of the last
   // evaluation are labelled with it (the lowest such bridge); the others -1.
   void label(BondResult& result, const TetMesh& mesh) const;
+  // The last evaluation's pieces and the grains.
+  const std::vector<SolidPiece>& pieces() const { return pieces_; }
+  const std::vector<SolidGrain>& grains() const { return grains_; }
 
  private:
   Aabb box_{};

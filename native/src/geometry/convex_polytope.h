@@ -4,6 +4,7 @@
 // everything here is closed-form (no sampling, no mesh).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "vitrify/geometry/clip.h"
@@ -12,8 +13,11 @@
 namespace vitrify {
 
 struct ConvexPolytope {
-  // Each face a convex polygon, counter-clockwise seen from outside.
-  std::vector<std::vector<Vec3>> faces;
+  // Shared vertices, and each face a convex polygon of vertex indices,
+  // counter-clockwise seen from outside. A clip computes each vertex's distance to
+  // the plane once and each cut edge's new point once, for both faces of the edge.
+  std::vector<Vec3> vertices;
+  std::vector<std::vector<std::int32_t>> faces;
 
   bool empty() const { return faces.size() < 4; }
   double volume() const;
@@ -22,6 +26,8 @@ struct ConvexPolytope {
   std::vector<Plane> planes() const;
   // True if p lies inside every face plane (within tol, absolute length).
   bool contains(const Vec3& p, double tol = 0.0) const;
+  // Face k's corners.
+  std::vector<Vec3> face_points(std::size_t k) const;
 };
 
 // The convex hull of two parallel, homothetic convex polygons with corresponding
