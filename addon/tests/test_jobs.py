@@ -95,4 +95,63 @@ def test_report_has_the_total_time(small_spec, tmp_path):
     job = jobs.Job(small_spec, str(tmp_path)).start()
     assert job.wait(600) and job.error is None
     t = job.data.report["timings_s"]
-    assert t["total"] >= t["mesh"] + t["bond"] and "write" in t
+    # The run's wall time plus writing: at least its longest stage (mesh and bond
+    # overlap with the solid model) and the writing.
+    assert t["total"] >= max(t["mesh"], t["bond"]) + t["write"] and "write" in t
+    assert t["total"] >= t["grains"] + t["packing"] + t["cut"]
+
+
+def _tetgen_workers() -> list[int]:
+    """Running vitrify-tetgen processes that are children of this test process."""
+    import os
+
+    me, found = os.getpid(), []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                cmd = fh.read()
+        except OSError:
+            continue
+        if int(fields[1]) == me and b"vitrify-tetgen" in cmd and fields[0] != "Z":
+            found.append(int(pid))
+    return found
+
+
+@pytest.mark.parametrize("stage", ["mesh", "bond"])
+def test_solid_model_cancel_stops_both_concurrent_stages(small_spec, tmp_path, stage):
+    """With the solid model the mesh runs beside the bond: a cancel in either ends the
+    run with Cancelled, writes nothing and leaves no TetGen worker running."""
+    s = spec.validate(dict(small_spec, bond=dict(small_spec["bond"], model="solid"),
+                           mesh={"max_tet_volume_um3": 2.0}))
+    job = jobs.Job(s, str(tmp_path / "out"))
+    seen = []
+    original = job._progress
+
+    def progress(st, f):
+        seen.append(st)
+        if st == stage and f > 0:
+            job.cancel()
+        return original(st, f)
+
+    job._progress = progress
+    job.start()
+    assert job.wait(600)
+    assert isinstance(job.error, native.load().Cancelled), job.error
+    assert stage in seen
+    assert not (tmp_path / "out" / "report.json").exists()
+    assert _tetgen_workers() == []
+
+
+def test_solid_model_bond_error_stops_the_mesh(small_spec):
+    """An unreachable bond fraction (below what the thinnest bridges hold) while the
+    mesh runs: the spec error reaches the caller and the worker is gone."""
+    s = spec.validate(dict(small_spec, bond=dict(small_spec["bond"], model="solid", volume_fraction=0.01),
+                           mesh={"max_tet_volume_um3": 2.0}))
+    job = jobs.Job(s).start()
+    assert job.wait(600)
+    assert isinstance(job.error, spec.SpecError) and "bond.volume_fraction" in str(job.error), job.error
+    assert _tetgen_workers() == []

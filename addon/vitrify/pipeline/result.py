@@ -151,11 +151,14 @@ _PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fr
 
 
 def _with_total(timings: dict, after: dict) -> dict:
-    """Stage times, their sum, then the times of steps after the run (``after``, e.g.
-    writing the files), which the sum includes (sub-stage keys, with a dot, are parts
-    of a stage)."""
-    out = dict(timings)
-    both = {**timings, **after}
-    out["total"] = sum(v for k, v in both.items() if "." not in k and k != "total")
+    """Stage times, the total, then the times of steps after the run (``after``, e.g.
+    writing the files). The total is the run's wall time (``run``; stages can overlap)
+    plus the steps after it; sub-stage keys, with a dot, are parts of a stage."""
+    out = {k: v for k, v in timings.items() if k != "run"}
+    if "run" in timings:
+        out["total"] = timings["run"] + sum(after.values())
+    else:
+        both = {**timings, **after}
+        out["total"] = sum(v for k, v in both.items() if "." not in k and k != "total")
     out.update(after)
     return out

@@ -10,6 +10,8 @@ the stages before it. Progress goes to an optional callback
 
 from __future__ import annotations
 
+import os
+import threading
 import time
 from typing import Callable
 
@@ -34,6 +36,7 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
             return progress(stage, fraction) is not False
     seed = spec["seed"]
     timings: dict[str, float] = {}
+    start = time.perf_counter()
 
     t = time.perf_counter()
     if spec["grains"]["source"] == "convex":
@@ -64,29 +67,89 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
     bp = bond_params(spec, native)
-    solid = spec["bond"]["model"] == "solid"
-    if solid:
-        # The solid bond is defined without the mesh: bridges and iteration first,
-        # then the mesh, whose cells it labels.
-        bond = _bond_stage(native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed,
-                                                                           threads, cb))
+    options = mesh_options(spec, native)
     if not cb("mesh", 0.0):
         raise native.Cancelled("cancelled by the caller")
-    t = time.perf_counter()
-    mesh = native.mesh_element(element, mesh_options(spec, native), cb)
-    timings["mesh"] = time.perf_counter() - t
-    if not cb("mesh", 1.0):
-        raise native.Cancelled("cancelled by the caller")
-    if solid:
+    if spec["bond"]["model"] == "solid":
+        # The solid bond is defined without the mesh, so the two run side by side: the
+        # mesh in its TetGen worker process (one core), the bond here; the mesh's
+        # cells are labelled once both are done. Neither result depends on the other
+        # or on the timing.
+        # One core fewer for the bond while the worker meshes (all but one when threads is 0).
+        bond_threads = threads if threads > 0 else max(1, (os.cpu_count() or 1) - 1)
+        mesh, bond = _mesh_beside_bond(native, timings, element, options, cb, lambda bond_cb: _bond_stage(
+            native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed, bond_threads,
+                                                            bond_cb)))
         t = time.perf_counter()
         native.label_bond_cells(bond, mesh)
         # Part of the bond stage, though it runs after the mesh.
         timings["bond.labels"] = time.perf_counter() - t
         timings["bond"] += timings["bond.labels"]
     else:
+        t = time.perf_counter()
+        mesh = native.mesh_element(element, options, cb)
+        timings["mesh"] = time.perf_counter() - t
+        if not cb("mesh", 1.0):
+            raise native.Cancelled("cancelled by the caller")
         bond = _bond_stage(native, timings, lambda: native.make_bond(mesh, element, grains, packing, bp, seed,
                                                                      threads, cb))
+    # The stages' wall time: with the solid model mesh and bond overlap, so it is less
+    # than their sum.
+    timings["run"] = time.perf_counter() - start
     return Result(spec, grains, packing, element, mesh, bond, timings, source)
+
+
+def _mesh_beside_bond(native, timings: dict, element, options, cb, bond_stage):
+    """The mesh in a thread (its native call releases the GIL and waits for the TetGen
+    worker) while ``bond_stage(progress)`` runs in the caller's thread. Progress calls
+    from the two are serialised; when either stage fails or is cancelled, the other
+    is cancelled at its next progress call (the mesh stops its worker process) and
+    joined before the error goes on, so nothing is left running."""
+    lock, stop = threading.Lock(), threading.Event()
+    out: dict = {}
+
+    def progress(stage, fraction):
+        if stop.is_set():
+            return False
+        with lock:
+            ok = cb(stage, fraction)
+        if not ok:
+            stop.set()
+        return ok
+
+    def mesh_job():
+        t = time.perf_counter()
+        try:
+            out["mesh"] = native.mesh_element(element, options, progress)
+            timings["mesh"] = time.perf_counter() - t
+        except BaseException as exc:  # handed to the caller's thread
+            out["error"] = exc
+            stop.set()
+
+    worker = threading.Thread(target=mesh_job, name="vitrify-mesh")
+    worker.start()
+    try:
+        bond = bond_stage(progress)
+    except BaseException:
+        stop.set()
+        _join(worker)
+        raise
+    _join(worker)
+    if "error" in out:
+        raise out["error"]
+    if not progress("mesh", 1.0):
+        raise native.Cancelled("cancelled by the caller")
+    return out["mesh"], bond
+
+
+def _join(thread) -> None:
+    """Join, also across a Ctrl-C: the thread stops at its next progress call."""
+    while True:
+        try:
+            thread.join()
+            return
+        except BaseException:
+            continue
 
 
 def _bond_stage(native, timings: dict, make):
