@@ -73,6 +73,7 @@ void bind_bond(py::module_& m) {
       .def_readonly("measures", &BondResult::measures)
       .def_readonly("body_volume", &BondResult::body_volume)
       .def_readonly("bond_volume", &BondResult::bond_volume)
+      .def_readonly("bond_fraction", &BondResult::bond_fraction, "of the last factor evaluated")
       .def_property_readonly("cell_bridge", [](const BondResult& r) { return vector_array(r.cell_bridge); })
       .def_readonly("iterations", &BondResult::iterations)
       .def_readonly("converged", &BondResult::converged)

@@ -5,7 +5,7 @@ built from (``scene_data``). No ``bpy``."""
 
 from .params import bond_params, box_size, grain_params, mesh_options, packing_params, tetgen_worker
 from .result import Result
-from .run import run
+from .run import build_element, run, solid_bond
 
-__all__ = ["Result", "bond_params", "box_size", "grain_params", "mesh_options", "packing_params", "run",
-           "tetgen_worker"]
+__all__ = ["Result", "bond_params", "box_size", "build_element", "grain_params", "mesh_options", "packing_params",
+           "run", "solid_bond", "tetgen_worker"]

@@ -23,9 +23,7 @@ from .params import bond_params, grain_params, mesh_options, packing_params
 ProgressFn = Callable[[str, float], bool]
 
 
-def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:
-    """Run all stages for a validated spec (see ``spec.validate``)."""
-    native = _load_native()
+def _callback(progress: ProgressFn | None):
     if progress is None:
         def cb(stage, fraction):
             return True
@@ -34,9 +32,16 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
         # not stop the run.
         def cb(stage, fraction):
             return progress(stage, fraction) is not False
+    return cb
+
+
+def build_element(spec: dict, progress: ProgressFn | None = None, threads: int = 0, timings: dict | None = None):
+    """The stages before the mesh and the bond: grains, packing and the box cut.
+    Returns (grains, packing, element, grain source); stage times go into ``timings``."""
+    native = _load_native()
+    cb = _callback(progress)
     seed = spec["seed"]
-    timings: dict[str, float] = {}
-    start = time.perf_counter()
+    timings = {} if timings is None else timings
 
     t = time.perf_counter()
     if spec["grains"]["source"] == "convex":
@@ -66,6 +71,26 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
     t = time.perf_counter()
     element = native.cut_element(grains, packing, params.box, threads)
     timings["cut"] = time.perf_counter() - t
+    return grains, packing, element, source
+
+
+def solid_bond(spec: dict, grains, packing, element, progress: ProgressFn | None = None, threads: int = 0):
+    """The solid bond model for a built element, without a mesh (``bond.model`` must
+    be ``solid``). Raises SpecError naming bond.volume_fraction if it is unreachable."""
+    native = _load_native()
+    cb = _callback(progress)
+    return _bond_stage(native, {}, lambda: native.make_solid_bond(element, grains, packing, bond_params(spec, native),
+                                                                  spec["seed"], threads, cb))
+
+
+def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:
+    """Run all stages for a validated spec (see ``spec.validate``)."""
+    native = _load_native()
+    cb = _callback(progress)
+    seed = spec["seed"]
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    grains, packing, element, source = build_element(spec, progress, threads, timings)
     bp = bond_params(spec, native)
     options = mesh_options(spec, native)
     if not cb("mesh", 0.0):
