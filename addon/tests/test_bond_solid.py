@@ -67,6 +67,39 @@ def test_mesh_labels_approximate_the_solid(two_meshes):
     assert errs[0] < 0.05 and errs[1] < 0.05
 
 
+def test_bond_ply_is_the_solids_surface(two_meshes, tmp_path):
+    """bond.ply is the solid's own surface: meshio reads it, it encloses exactly the
+    solid's volume (divergence theorem; the mesh plays no part), its faces on grains
+    carry their grain, and the same at both mesh resolutions."""
+    import meshio
+
+    from vitrify.io.outputs import write_outputs
+    from vitrify.pipeline import scene_data
+
+    coarse, fine = two_meshes
+    write_outputs(coarse, str(tmp_path / "c"))
+    m = meshio.read(str(tmp_path / "c" / "bond.ply"))
+    tri = m.cells_dict["triangle"]
+    p = m.points
+    vol = np.einsum("ij,ij->i", p[tri[:, 0]], np.cross(p[tri[:, 1]], p[tri[:, 2]])).sum() / 6
+    assert vol == pytest.approx(coarse.bond.bond_volume, rel=1e-9)
+    grain = m.cell_data["grain_id"][0]
+    in_box = {g.id for g in coarse.element.grains}
+    assert set(np.unique(grain[grain >= 0]).tolist()) <= in_box | {g.id for g in coarse.grains}
+    assert 0 < (grain >= 0).sum() < len(grain)
+    # Inside the box.
+    lo, hi = coarse.element.box
+    assert (p >= np.array(lo) - 1e-9).all() and (p <= np.array(hi) + 1e-9).all()
+    # Mesh-independent, like the bond.
+    a, b = coarse.bond_surface, fine.bond_surface
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    # The scene shows its part off the grains, from the result and from the files alike.
+    mem = scene_data.from_result(coarse).bond_surface
+    disk = scene_data.from_directory(str(tmp_path / "c")).bond_surface
+    assert len(mem.triangles) == (grain < 0).sum() == len(disk.triangles)
+    assert np.allclose(mem.vertices[mem.triangles], disk.vertices[disk.triangles], rtol=0, atol=1e-9)
+
+
 def test_paper_model_is_unchanged_by_the_new_keys():
     spec = _small(model="paper", bond=0.3)
     solid_keys = copy.deepcopy(spec)

@@ -120,6 +120,16 @@ void bind_bond(py::module_& m) {
     const BondSurface s = bond_surface(mesh, c);
     return py::make_tuple(vertices_array(s.mesh.vertices), triangles_array(s.mesh.triangles), vector_array(s.bridge));
   }, py::arg("mesh"), py::arg("cell_bridge"), "Boundary of the bond cells: (vertices, triangles, bridge id).");
+  m.def("solid_bond_surface", [](const BondResult& r, int threads) {
+    BondSurface s;
+    {
+      py::gil_scoped_release release;
+      s = solid_bond_surface(r, threads);
+    }
+    return py::make_tuple(vertices_array(s.mesh.vertices), triangles_array(s.mesh.triangles), vector_array(s.bridge),
+                          vector_array(s.grain));
+  }, py::arg("bond"), py::arg("threads") = 0,
+     "The solid bond's surface: (vertices, triangles, bridge id, grain id or -1 where it meets pore or the box).");
   m.def("subdivide", [](const std::vector<std::pair<double, double>>& pts, int rounds) {
     std::vector<Vec2> p;
     for (const auto& [x, y] : pts) p.push_back({x, y});

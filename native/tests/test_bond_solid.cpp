@@ -23,6 +23,26 @@ std::vector<Vec3> regular_ring(const Vec3& c, const Vec3& u, const Vec3& v, doub
   return q;
 }
 
+double divergence_volume(const BondSurface& s) {
+  double v = 0;
+  for (const Triangle& t : s.mesh.triangles)
+    v += dot(s.mesh.vertices[static_cast<std::size_t>(t[0])],
+             cross(s.mesh.vertices[static_cast<std::size_t>(t[1])], s.mesh.vertices[static_cast<std::size_t>(t[2])]));
+  return v / 6;
+}
+
+// Area of the surface's triangles on grain `g`.
+double surface_area(const BondSurface& s, int g) {
+  double a = 0;
+  for (std::size_t k = 0; k < s.mesh.triangles.size(); ++k)
+    if (s.grain[k] == g) {
+      const Triangle& t = s.mesh.triangles[k];
+      const Vec3& p = s.mesh.vertices[static_cast<std::size_t>(t[0])];
+      a += 0.5 * norm(cross(s.mesh.vertices[static_cast<std::size_t>(t[1])] - p, s.mesh.vertices[static_cast<std::size_t>(t[2])] - p));
+    }
+  return a;
+}
+
 // Area of a regular n-gon of circumradius r.
 double ngon_area(double r, int n) { return 0.5 * n * std::sin(2 * kPi / n) * r * r; }
 
@@ -190,6 +210,40 @@ TEST(BridgePieces, TwoCubesFaceToFaceMatchQuadrature) {
     // The collars cover the faces: contact area is the collar's N-gon on each face.
     EXPECT_NEAR(solid_contact_area(pieces, gi), ngon_area(R_i, params.rotations), 1e-9 * R_i * R_i);
     EXPECT_NEAR(solid_contact_area(pieces, gj), ngon_area(R_j, params.rotations), 1e-9 * R_j * R_j);
+    // The surface: its divergence volume is the quadrature's too, and its part on
+    // each grain is the collar's N-gon.
+    const BondSurface s = solid_surface(pieces, {gi, gj}, 1);
+    EXPECT_NEAR(divergence_volume(s), q, 1e-6 * q) << "f = " << f;
+    EXPECT_NEAR(surface_area(s, 0), ngon_area(R_i, params.rotations), 1e-9 * R_i * R_i);
+    EXPECT_NEAR(surface_area(s, 1), ngon_area(R_j, params.rotations), 1e-9 * R_j * R_j);
+  }
+}
+
+// The bond surface encloses exactly the solid: its divergence volume equals the
+// inclusion-exclusion volume (two independent constructions), for overlapping pieces
+// with a convex and a non-convex grain, on 1 and 2 threads.
+TEST(SolidSurface, EnclosesTheSolidsVolume) {
+  std::mt19937_64 rng(11);
+  for (bool convex : {true, false}) {
+    const std::vector<SolidPiece> pieces = random_frusta(rng, 7);
+    const std::vector<SolidGrain> grains{solid_grain(0, testing::make_box({4, 4, 4}, {9, 9, 9}), convex, {6.5, 6.5, 6.5}),
+                                         solid_grain(1, testing::make_box({-6, -6, -6}, {-1, 0, 2}), convex, {-3.5, -3, -2})};
+    const double v = solid_volume(pieces, grains, 1);
+    const BondSurface s = solid_surface(pieces, grains, 1);
+    EXPECT_NEAR(divergence_volume(s), v, 1e-9 * v) << (convex ? "convex" : "non-convex");
+    const BondSurface s2 = solid_surface(pieces, grains, 2);
+    EXPECT_EQ(s.mesh.vertices.size(), s2.mesh.vertices.size());
+    EXPECT_EQ(divergence_volume(s), divergence_volume(s2));
+    // Every triangle on a grain lies on that grain's surface.
+    for (std::size_t t = 0; t < s.mesh.triangles.size(); ++t) {
+      if (s.grain[t] < 0) continue;
+      const Aabb b = grains[static_cast<std::size_t>(s.grain[t])].bounds;
+      for (std::int32_t i : s.mesh.triangles[t]) {
+        const Vec3& p = s.mesh.vertices[static_cast<std::size_t>(i)];
+        const double d = std::min({p.x - b.lo.x, b.hi.x - p.x, p.y - b.lo.y, b.hi.y - p.y, p.z - b.lo.z, b.hi.z - p.z});
+        EXPECT_NEAR(d, 0.0, 1e-9);
+      }
+    }
   }
 }
 

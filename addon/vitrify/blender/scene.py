@@ -58,10 +58,16 @@ def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
 
 
 def visible_bond(data):
-    """The bond cells' boundary minus the faces against grain cells."""
+    """The bond as shown: the solid's surface where it meets pore or the box (solid
+    model), or the bond cells' boundary minus the faces against grain cells."""
+    from types import SimpleNamespace
+
     from ..analysis import plane_cut
     from ..io.regions import REGION_BOND, REGION_GRAIN
 
+    if data.bond_surface is not None:
+        s = data.bond_surface
+        return SimpleNamespace(vertices=s.vertices, triangles=s.triangles, label=s.ids)
     t = data.tets
     b = plane_cut.boundary(t.points, t.tets, t.neighbours, t.region, t.bridge_id, REGION_BOND)
     return b.select(b.other != REGION_GRAIN)

@@ -51,9 +51,15 @@ def bridges_ply(result) -> bytes:
 
 
 def bond_ply(result) -> bytes:
-    """The boundary of the bond cells, oriented out of the bond, per-face bridge_id."""
+    """The bond's surface, oriented out of the bond, per-face bridge_id: with the solid
+    model the solid's own surface (also grain_id, the grain a face lies on or -1 where
+    it meets pore or the box), with the paper's the boundary of the bond cells."""
     from ..native import load
 
+    if result.bond_surface is not None:
+        v, t, ids, grain = result.bond_surface
+        return ply_bytes(v, t, {"bridge_id": ids, "grain_id": grain},
+                         f"Vitrify {__version__}: surface of the bond solid in micrometres")
     v, t, ids = load().bond_surface(result.mesh, result.bond.cell_bridge)
     return ply_bytes(v, t, {"bridge_id": ids}, f"Vitrify {__version__}: surface of the bond cells in micrometres")
 

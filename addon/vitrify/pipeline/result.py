@@ -20,6 +20,9 @@ class Result:
     bond: Any            # native BondResult
     timings_s: dict = field(default_factory=dict)
     grain_source: dict = field(default_factory=lambda: {"source": "convex"})  # library, files drawn
+    # Solid model: the bond solid's surface, (vertices, triangles, bridge id, grain id
+    # or -1 where it meets pore or the box), native.solid_bond_surface.
+    bond_surface: Any = None
 
     def region_volumes(self) -> dict:
         """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""

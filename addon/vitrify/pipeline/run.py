@@ -102,9 +102,16 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
         # or on the timing.
         # One core fewer for the bond while the worker meshes (all but one when threads is 0).
         bond_threads = threads if threads > 0 else max(1, (os.cpu_count() or 1) - 1)
-        mesh, bond = _mesh_beside_bond(native, timings, element, options, cb, lambda bond_cb: _bond_stage(
-            native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed, bond_threads,
-                                                            bond_cb)))
+        def bond_and_surface(bond_cb):
+            bond = _bond_stage(native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed,
+                                                                               bond_threads, bond_cb))
+            t = time.perf_counter()
+            surface = native.solid_bond_surface(bond, bond_threads)
+            timings["bond.surface"] = time.perf_counter() - t
+            timings["bond"] += timings["bond.surface"]
+            return bond, surface
+
+        mesh, (bond, surface) = _mesh_beside_bond(native, timings, element, options, cb, bond_and_surface)
         t = time.perf_counter()
         native.label_bond_cells(bond, mesh)
         # Part of the bond stage, though it runs after the mesh.
@@ -118,10 +125,11 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
             raise native.Cancelled("cancelled by the caller")
         bond = _bond_stage(native, timings, lambda: native.make_bond(mesh, element, grains, packing, bp, seed,
                                                                      threads, cb))
+        surface = None
     # The stages' wall time: with the solid model mesh and bond overlap, so it is less
     # than their sum.
     timings["run"] = time.perf_counter() - start
-    return Result(spec, grains, packing, element, mesh, bond, timings, source)
+    return Result(spec, grains, packing, element, mesh, bond, timings, source, surface)
 
 
 def _mesh_beside_bond(native, timings: dict, element, options, cb, bond_stage):

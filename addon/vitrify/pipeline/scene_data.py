@@ -43,9 +43,15 @@ class SceneData:
     spec: dict
     report: dict = field(default_factory=dict)
     grain_volume: dict = field(default_factory=dict)  # grain id -> volume in the box, um^3
+    # Solid bond model: the solid's surface where it meets pore or the box (ids: bridge)
+    bond_surface: TriSurface | None = None
 
     def bond_volume(self) -> np.ndarray:
-        """Bond volume per bridge (um^3), summed from its tetrahedra."""
+        """Bond volume per bridge (um^3): the solid's exact volumes (solid model),
+        else summed from the bridge's tetrahedra."""
+        per = self.report.get("bond", {}).get("per_bridge")
+        if per is not None:
+            return np.array([b["volume_um3"] for b in per], dtype=float)
         t = self.tets
         p = t.points[t.tets]
         v = np.abs(np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])) / 6
@@ -89,7 +95,17 @@ def from_result(result) -> SceneData:
         tets=TetData(np.asarray(m.points), np.asarray(m.tets, dtype=np.int64), np.asarray(m.neighbours, dtype=np.int64),
                      np.asarray(m.grain, dtype=np.int32), np.asarray(result.bond.cell_bridge, dtype=np.int32)),
         spec=result.spec, report=result.report(),
-        grain_volume={g.id: g.volume for g in result.element.grains})
+        grain_volume={g.id: g.volume for g in result.element.grains},
+        bond_surface=None if result.bond_surface is None else free_surface(*result.bond_surface))
+
+
+def free_surface(vertices, triangles, bridge, grain) -> TriSurface:
+    """The part of a solid bond surface not lying on a grain, its vertices compacted."""
+    keep = np.asarray(grain) < 0
+    tri = np.asarray(triangles, dtype=np.int64)[keep]
+    used, inverse = np.unique(tri, return_inverse=True)
+    return TriSurface(np.asarray(vertices)[used], inverse.reshape(-1, 3).astype(np.int64),
+                      np.asarray(bridge, dtype=np.int32)[keep])
 
 
 FILES = ("report.json", "grains.json", "grains.ply", "bridges.ply", "bond.ply", "element.vtu")
@@ -120,4 +136,15 @@ def from_directory(path: str) -> SceneData:
         grains=TriSurface(gv, gt.astype(np.int64), ga["grain_id"].astype(np.int32)),
         bridges=TriSurface(bv, bt.astype(np.int64), ba["bridge_id"].astype(np.int32)),
         tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
-        spec=report["spec"], report=report, grain_volume=volumes)
+        spec=report["spec"], report=report, grain_volume=volumes, bond_surface=solid_surface_file(path))
+
+
+def solid_surface_file(path: str) -> TriSurface | None:
+    """The solid bond's free surface from DIR/bond.ply, when it is the solid's (its faces
+    carry grain_id); None for the paper's cell boundary."""
+    from ..io.ply import read_ply
+
+    v, t, a = read_ply(os.path.join(path, "bond.ply"))
+    if "grain_id" not in a:
+        return None
+    return free_surface(v, t, a["bridge_id"], a["grain_id"])

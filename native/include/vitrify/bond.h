@@ -82,6 +82,7 @@ struct BondResult {
 struct BondSurface {
   TriMesh mesh;
   std::vector<std::int32_t> bridge;  // per triangle
+  std::vector<std::int32_t> grain;   // per triangle: the grain it lies against, or -1
 };
 BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& cell_bridge);
 
@@ -100,5 +101,10 @@ BondResult make_solid_bond(const Element& element, const std::vector<Grain>& gra
                            const BondParams& params, std::uint64_t seed, int threads = 0,
                            const ProgressCallback& progress = {});
 void label_bond_cells(BondResult& result, const TetMesh& mesh);
+
+// The solid model's bond surface, without a mesh: where the bridges' solid meets pore
+// or the box (grain -1) and where it lies on a grain (that grain's id), oriented out
+// of the bond (SolidModel::surface).
+BondSurface solid_bond_surface(const BondResult& result, int threads = 0);
 
 }  // namespace vitrify

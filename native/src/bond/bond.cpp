@@ -509,6 +509,11 @@ BondResult make_solid_bond(const Element& element, const std::vector<Grain>& gra
   return bond_iteration(nullptr, element, grains, poses, params, seed, threads, progress);
 }
 
+BondSurface solid_bond_surface(const BondResult& result, int threads) {
+  if (!result.solid) throw std::invalid_argument("solid_bond_surface: the result is not of the solid model");
+  return result.solid->surface(threads);
+}
+
 void label_bond_cells(BondResult& result, const TetMesh& mesh) {
   if (!result.solid) throw std::invalid_argument("label_bond_cells: the result is not of the solid model");
   result.solid->label(result, mesh);
@@ -535,6 +540,7 @@ BondSurface bond_surface(const TetMesh& mesh, const std::vector<std::int32_t>& c
       if (dot(n, mesh.points[static_cast<std::size_t>(mesh.tets[t][k])] - pa) > 0) std::swap(b, c);
       out.mesh.triangles.push_back({vertex(a), vertex(b), vertex(c)});
       out.bridge.push_back(cell_bridge[t]);
+      out.grain.push_back(nb >= 0 ? mesh.grain[static_cast<std::size_t>(nb)] : -1);
     }
   }
   return out;

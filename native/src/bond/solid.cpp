@@ -2,6 +2,8 @@
 #include "bond/solid.h"
 
 #include <algorithm>
+#include <cstring>
+#include <unordered_map>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -360,5 +362,275 @@ void SolidModel::label(BondResult& result, const TetMesh& mesh) const {
           }
   }
 }
+
+}  // namespace vitrify
+
+namespace vitrify {
+
+namespace {
+
+using Polygon = std::vector<Vec3>;
+
+// Exact positions as keys (FNV-1a over the bits; -0 hashed as +0, which == equals).
+struct Vec3BitsHash {
+  std::size_t operator()(const Vec3& v) const {
+    std::uint64_t h = 1469598103934665603ull;
+    for (double c : {v.x, v.y, v.z}) {
+      if (c == 0.0) c = 0.0;
+      std::uint64_t b;
+      std::memcpy(&b, &c, sizeof b);
+      h = (h ^ b) * 1099511628211ull;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+
+Plane flipped(const Plane& p) { return {p.normal * -1.0, -p.offset}; }
+
+// Whether the polytope meets the plane (within the clip snap): a piece wholly on one
+// side of a face's plane can neither cover nor touch that face.
+bool reaches_plane(const ConvexPolytope& p, const Plane& pl) {
+  bool below = false, above = false;
+  for (const Vec3& v : p.vertices) {
+    const double d = dot(pl.normal, v) - pl.offset;  // planes of pieces are unit
+    below |= d <= kClipSnap;
+    above |= d >= -kClipSnap;
+    if (below && above) return true;
+  }
+  return false;
+}
+
+// Every corner of the polygon within the clip snap of the plane.
+bool in_plane(const Polygon& poly, const Plane& pl) {
+  const double inv = 1.0 / norm(pl.normal);
+  for (const Vec3& v : poly)
+    if (std::abs((dot(pl.normal, v) - pl.offset) * inv) > kClipSnap) return false;
+  return true;
+}
+
+// Split the convex polygon by the convex region {x : planes}: the parts outside go to
+// `outside` (disjoint convex polygons), the part inside is returned. Planes the
+// polygon lies in are skipped (the caller decides what their coincidence means).
+Polygon split_by(const Polygon& poly, const std::vector<Plane>& planes, double min_area, std::vector<Polygon>& outside) {
+  Polygon inside = poly;
+  for (const Plane& pl : planes) {
+    if (in_plane(inside, pl)) continue;
+    Polygon out = clip_polygon(inside, flipped(pl));
+    inside = clip_polygon(inside, pl);
+    if (out.size() >= 3 && polygon_area(out) > min_area) outside.push_back(std::move(out));
+    if (inside.size() < 3 || polygon_area(inside) <= min_area) return {};
+  }
+  return inside;
+}
+
+// The part of the polygon inside the region, if any (no splitting).
+bool overlaps_region(const Polygon& poly, const std::vector<Plane>& planes, double min_area) {
+  // First the planes the polygon lies wholly outside of: most regions near a face
+  // miss it, and that needs no clipping.
+  for (const Plane& pl : planes) {
+    bool all_out = true;
+    for (const Vec3& v : poly)
+      if (dot(pl.normal, v) - pl.offset <= kClipSnap) {
+        all_out = false;
+        break;
+      }
+    if (all_out) return false;
+  }
+  Polygon p = poly;
+  for (const Plane& pl : planes) {
+    if (in_plane(p, pl)) continue;
+    p = clip_polygon(p, pl);
+    if (p.size() < 3) return false;
+  }
+  return polygon_area(p) > min_area;
+}
+
+// Removes from `frags` what lies inside the region. `coplanar` tells, for a region
+// having a plane the fragments lie in, whether that contact removes them (true) or
+// leaves them (false); without such a plane the region's interior is removed.
+void remove_region(std::vector<Polygon>& frags, const std::vector<Plane>& planes, const Vec3& n, bool remove_on_same,
+                   bool remove_on_opposite, double min_area) {
+  if (frags.empty()) return;
+  int contact = 0;  // +1: a plane of the region is the fragments' plane, same orientation; -1 opposite
+  for (const Plane& pl : planes)
+    if (in_plane(frags[0], pl)) contact = dot(pl.normal, n) > 0 ? 1 : -1;
+  if ((contact > 0 && !remove_on_same) || (contact < 0 && !remove_on_opposite)) return;
+  std::vector<Polygon> next;
+  for (const Polygon& f : frags) {
+    if (!overlaps_region(f, planes, min_area)) {
+      next.push_back(f);
+      continue;
+    }
+    split_by(f, planes, min_area, next);  // the inside part is dropped
+  }
+  frags = std::move(next);
+}
+
+void emit(const std::vector<Polygon>& frags, bool reverse, std::int32_t bridge, std::int32_t grain, BondSurface& out) {
+  for (const Polygon& f : frags) {
+    const auto base = static_cast<std::int32_t>(out.mesh.vertices.size());
+    out.mesh.vertices.insert(out.mesh.vertices.end(), f.begin(), f.end());
+    for (std::size_t k = 1; k + 1 < f.size(); ++k) {
+      const std::int32_t a = base, b = base + static_cast<std::int32_t>(k), c = base + static_cast<std::int32_t>(k + 1);
+      out.mesh.triangles.push_back(reverse ? Triangle{a, c, b} : Triangle{a, b, c});
+      out.bridge.push_back(bridge);
+      out.grain.push_back(grain);
+    }
+  }
+}
+
+// A non-convex grain as signed tetrahedra from its interior point: the fragments
+// with winding number 0 are outside it (the others are removed).
+void remove_nonconvex(std::vector<Polygon>& frags, const SolidGrain& g, const Aabb& fb, double min_area) {
+  std::vector<std::pair<Polygon, int>> wound;
+  for (Polygon& f : frags) wound.push_back({std::move(f), 0});
+  for (const Triangle& t : g.mesh.triangles) {
+    const Vec3& a = g.mesh.vertices[static_cast<std::size_t>(t[0])];
+    const Vec3& b = g.mesh.vertices[static_cast<std::size_t>(t[1])];
+    const Vec3& c = g.mesh.vertices[static_cast<std::size_t>(t[2])];
+    const Vec3& o = g.center;
+    const Aabb tb{cwise_min(cwise_min(a, b), cwise_min(c, o)), cwise_max(cwise_max(a, b), cwise_max(c, o))};
+    if (!overlaps(tb, fb)) continue;
+    // As signed_tet_overlap: (o, a, b, c) right-handed for a triangle facing away from o.
+    const double orient = dot(a - o, cross(b - o, c - o));
+    if (orient == 0.0) continue;
+    const int sign = orient > 0 ? 1 : -1;
+    ConvexPolytope tet;
+    tet.vertices = {o, a, b, c};
+    if (orient > 0) tet.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    else tet.faces = {{0, 1, 2}, {0, 3, 1}, {0, 2, 3}, {1, 3, 2}};
+    const std::vector<Plane> planes = tet.planes();
+    std::vector<std::pair<Polygon, int>> next;
+    for (auto& [f, w] : wound) {
+      if (!overlaps_region(f, planes, min_area)) {
+        next.push_back({std::move(f), w});
+        continue;
+      }
+      std::vector<Polygon> out;
+      Polygon in = split_by(f, planes, min_area, out);
+      for (Polygon& p : out) next.push_back({std::move(p), w});
+      if (!in.empty()) next.push_back({std::move(in), w + sign});
+    }
+    wound = std::move(next);
+  }
+  frags.clear();
+  for (auto& [f, w] : wound)
+    if (w == 0) frags.push_back(std::move(f));
+}
+
+}  // namespace
+
+BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vector<SolidGrain>& grains, int threads) {
+  const std::size_t np = pieces.size();
+  double max_area = 0.0;
+  for (const SolidPiece& p : pieces)
+    for (std::size_t k = 0; k < p.shape.faces.size(); ++k) max_area = std::max(max_area, polygon_area(p.shape.face_points(k)));
+  const double min_area = 1e-14 * max_area;  // below it a fragment is rounding, not surface
+  // Free surface: each piece face, minus the other pieces' interiors (a face shared
+  // with a piece on its other side is inside the union; of two coincident faces of
+  // pieces on the same side the lower piece keeps it), minus the grains.
+  // Every other piece whose box overlaps, of any bridge or group (pieces of one body
+  // share their ring faces).
+  std::vector<std::vector<std::int32_t>> near(np);
+  {
+    std::vector<std::int32_t> order(np);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+      const double xa = pieces[static_cast<std::size_t>(a)].bounds.lo.x, xb = pieces[static_cast<std::size_t>(b)].bounds.lo.x;
+      return xa != xb ? xa < xb : a < b;
+    });
+    for (std::size_t i = 0; i < np; ++i) {
+      const SolidPiece& a = pieces[static_cast<std::size_t>(order[i])];
+      for (std::size_t j = i + 1; j < np; ++j) {
+        const SolidPiece& b = pieces[static_cast<std::size_t>(order[j])];
+        if (b.bounds.lo.x > a.bounds.hi.x) break;
+        if (!overlaps(a.bounds, b.bounds)) continue;
+        near[static_cast<std::size_t>(order[i])].push_back(order[j]);
+        near[static_cast<std::size_t>(order[j])].push_back(order[i]);
+      }
+    }
+    for (auto& v : near) std::sort(v.begin(), v.end());
+  }
+  std::vector<BondSurface> per(np);
+  parallel_for(np, threads, [&](std::size_t k) {
+    const SolidPiece& P = pieces[k];
+    for (std::size_t fi = 0; fi < P.shape.faces.size(); ++fi) {
+      std::vector<Polygon> frags{P.shape.face_points(fi)};
+      const Vec3 n = P.planes[fi].normal;
+      Aabb fb{frags[0][0], frags[0][0]};
+      for (const Vec3& v : frags[0]) fb.lo = cwise_min(fb.lo, v), fb.hi = cwise_max(fb.hi, v);
+      for (std::int32_t q : near[k]) {
+        if (frags.empty()) break;
+        const SolidPiece& Q = pieces[static_cast<std::size_t>(q)];
+        if (!overlaps(Q.bounds, fb) || !reaches_plane(Q.shape, P.planes[fi])) continue;
+        remove_region(frags, Q.planes, n, static_cast<std::size_t>(q) < k, true, min_area);
+      }
+      for (const SolidGrain& g : grains) {
+        if (frags.empty()) break;
+        if (!overlaps(g.bounds, fb)) continue;
+        if (g.convex) remove_region(frags, g.planes, n, true, true, min_area);
+        else remove_nonconvex(frags, g, fb, min_area);
+      }
+      emit(frags, false, P.bridge, -1, per[k]);
+    }
+  });
+  // Contact surface: each grain triangle's part inside the union, facing into the
+  // grain (out of the bond), with the lowest piece that covers it.
+  std::vector<BondSurface> contact(grains.size());
+  parallel_for(grains.size(), threads, [&](std::size_t gi) {
+    const SolidGrain& g = grains[gi];
+    std::vector<std::size_t> close;
+    for (std::size_t q = 0; q < np; ++q)
+      if (overlaps(pieces[q].bounds, g.bounds)) close.push_back(q);
+    if (close.empty()) return;
+    for (const Triangle& t : g.mesh.triangles) {
+      Polygon tri{g.mesh.vertices[static_cast<std::size_t>(t[0])], g.mesh.vertices[static_cast<std::size_t>(t[1])],
+                  g.mesh.vertices[static_cast<std::size_t>(t[2])]};
+      Aabb tb{tri[0], tri[0]};
+      for (const Vec3& v : tri) tb.lo = cwise_min(tb.lo, v), tb.hi = cwise_max(tb.hi, v);
+      const Vec3 tn = cross(tri[1] - tri[0], tri[2] - tri[0]);
+      if (norm2(tn) == 0.0) continue;
+      const Vec3 un = normalized(tn);
+      const Plane plane{un, dot(un, tri[0])};
+      std::vector<Polygon> rest{tri};
+      for (std::size_t q : close) {
+        if (rest.empty()) break;
+        if (!overlaps(pieces[q].bounds, tb) || !reaches_plane(pieces[q].shape, plane)) continue;
+        std::vector<Polygon> next, inside;
+        for (const Polygon& f : rest) {
+          if (!overlaps_region(f, pieces[q].planes, min_area)) {
+            next.push_back(f);
+            continue;
+          }
+          Polygon in = split_by(f, pieces[q].planes, min_area, next);
+          if (!in.empty()) inside.push_back(std::move(in));
+        }
+        emit(inside, true, pieces[q].bridge, g.id, contact[gi]);
+        rest = std::move(next);
+      }
+    }
+  });
+  // One vertex per position (the fragments of a face split by a plane share their cut
+  // points exactly), in order of first use: the same surface for any thread count.
+  BondSurface out;
+  std::unordered_map<Vec3, std::int32_t, Vec3BitsHash> index;
+  for (auto* parts : {&per, &contact})
+    for (const BondSurface& s : *parts) {
+      std::vector<std::int32_t> id(s.mesh.vertices.size());
+      for (std::size_t v = 0; v < id.size(); ++v) {
+        auto [it, inserted] = index.try_emplace(s.mesh.vertices[v], static_cast<std::int32_t>(out.mesh.vertices.size()));
+        if (inserted) out.mesh.vertices.push_back(s.mesh.vertices[v]);
+        id[v] = it->second;
+      }
+      for (const Triangle& t : s.mesh.triangles)
+        out.mesh.triangles.push_back({id[static_cast<std::size_t>(t[0])], id[static_cast<std::size_t>(t[1])],
+                                      id[static_cast<std::size_t>(t[2])]});
+      out.bridge.insert(out.bridge.end(), s.bridge.begin(), s.bridge.end());
+      out.grain.insert(out.grain.end(), s.grain.begin(), s.grain.end());
+    }
+  return out;
+}
+
+BondSurface SolidModel::surface(int threads) const { return solid_surface(pieces_, grains_, threads); }
 
 }  // namespace vitrify

@@ -68,6 +68,12 @@ double solid_contact_area(const std::vector<SolidPiece>& pieces, const SolidGrai
 // Volume of the part of the polytope inside the grain.
 double grain_overlap(const ConvexPolytope& p, const SolidGrain& g);
 
+// The surface of the union of the pieces minus the grains, oriented out of it: the
+// pieces' faces where they bound it (grain -1) and the grains' triangles inside it
+// (grain id), as convex polygons fanned into triangles. Its divergence volume is
+// solid_volume's.
+BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vector<SolidGrain>& grains, int threads = 0);
+
 // The solid model's side of make_bond: the element's grains once, the bond solid's
 // volume for each factor of the iteration, and the per-bridge measures at the end.
 class SolidModel {
@@ -83,6 +89,8 @@ class SolidModel {
   // The mesh's pore cells whose centres lie in a bridge's solid of the last
   // evaluation are labelled with it (the lowest such bridge); the others -1.
   void label(BondResult& result, const TetMesh& mesh) const;
+  // The bond solid's surface of the last evaluation (solid_surface).
+  BondSurface surface(int threads) const;
   // The last evaluation's pieces and the grains.
   const std::vector<SolidPiece>& pieces() const { return pieces_; }
   const std::vector<SolidGrain>& grains() const { return grains_; }
