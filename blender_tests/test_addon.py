@@ -349,3 +349,26 @@ def test_preview_needs_an_extracted_ct_library(addon, tmp_path):
     with pytest.raises(RuntimeError, match="not extracted yet"):
         bpy.ops.vitrify.preview_grains()
     assert "Vitrify grain preview" not in bpy.data.collections
+
+
+def test_solid_bond_scene_shows_the_solids_surface(addon, tmp_path):
+    """With bond.model = "solid" the Bond object is the solid's surface off the grains
+    (from bond.ply, not the cells), and its per-bridge volumes are the exact ones."""
+    from vitrify.io import outputs
+    from vitrify import pipeline, spec
+    from vitrify.io.ply import read_ply
+
+    s = spec.load(SMALL_SPEC_PATH)
+    s["bond"]["model"] = "solid"
+    out = str(tmp_path / "solid")
+    outputs.write_outputs(pipeline.run(spec.validate(s)), out)
+    coll = build_from(out)
+    report = json.loads(open(os.path.join(out, "report.json")).read())
+    bond = bpy.data.objects["Bond"]
+    _, t, a = read_ply(os.path.join(out, "bond.ply"))
+    assert len(bond.data.polygons) == int((a["grain_id"] < 0).sum()) > 0
+    assert set(face_ids(bond, "bridge_id")) <= set(range(report["bridges"]))
+    box = coll["vitrify_box_um"]
+    vbox = (box[3] - box[0]) * (box[4] - box[1]) * (box[5] - box[2])
+    assert sum(bond["vitrify_bond_volumes_um3"]) >= report["bond_volume_fraction"] * vbox * (1 - 1e-12)
+    assert [b["volume_um3"] for b in report["bond"]["per_bridge"]] == list(bond["vitrify_bond_volumes_um3"])

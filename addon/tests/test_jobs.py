@@ -147,9 +147,9 @@ def test_solid_model_cancel_stops_both_concurrent_stages(small_spec, tmp_path, s
 
 
 def test_solid_model_bond_error_stops_the_mesh(small_spec):
-    """An unreachable bond fraction (below what the thinnest bridges hold) while the
+    """An unreachable bond fraction (no grains close enough for a bridge) while the
     mesh runs: the spec error reaches the caller and the worker is gone."""
-    s = spec.validate(dict(small_spec, bond=dict(small_spec["bond"], model="solid", volume_fraction=0.01),
+    s = spec.validate(dict(small_spec, bond=dict(small_spec["bond"], model="solid", adjacency_factor=[0.1, 0.1]),
                            mesh={"max_tet_volume_um3": 2.0}))
     job = jobs.Job(s).start()
     assert job.wait(600)

@@ -124,6 +124,13 @@ double empty_threshold(const std::vector<SolidPiece>& pieces) {
 
 }  // namespace
 
+std::vector<Vec2> solid_profile(double ri, double rj, double factor, int rounds) {
+  if (factor >= kThinningFactor) return bridge_profile(ri, rj, factor, rounds);
+  std::vector<Vec2> p = bridge_profile(ri, rj, kThinningFactor, rounds);
+  for (Vec2& q : p) q.y *= factor / kThinningFactor;
+  return p;
+}
+
 SolidGrain solid_grain(int id, TriMesh mesh, bool convex, const Vec3& center) {
   SolidGrain g;
   g.id = id;
@@ -222,19 +229,52 @@ double grain_overlap(const ConvexPolytope& p, const SolidGrain& g) {
 }
 
 double solid_volume(const std::vector<SolidPiece>& pieces, const std::vector<SolidGrain>& grains, int threads) {
+  // The union as disjoint convex parts: each piece minus the later pieces it overlaps,
+  // V = sum_k vol(P_k - (P_k+1 u ...)), minus the grains. Subtracting a convex piece
+  // splits a part by that piece's planes in turn: the part outside a plane stays, the
+  // rest goes on to the next plane, what is inside them all goes. Inclusion-exclusion
+  // over the sets of overlapping pieces gives the same sum (measured to 1e-13 on the
+  // paper's element) but its number of sets doubles with each piece a point lies in:
+  // wide attachments of many bridges at one grain took minutes; this grows with the
+  // number of overlaps only. Each share in piece order: the same for any thread count.
   const auto adj = overlap_graph(pieces);
   const double eps = empty_threshold(pieces);
   std::vector<double> part(pieces.size(), 0.0);
   parallel_for(pieces.size(), threads, [&](std::size_t root) {
-    // Every set visited from this root lies inside the root piece.
+    std::vector<ConvexPolytope> parts{pieces[root].shape};
+    for (std::int32_t j : adj[root]) {
+      const SolidPiece& q = pieces[static_cast<std::size_t>(j)];
+      std::vector<ConvexPolytope> next;
+      for (ConvexPolytope& p : parts) {
+        if (!overlaps(p.bounds(), q.bounds)) {
+          next.push_back(std::move(p));
+          continue;
+        }
+        const ConvexPolytope common = clip(p, q.planes);
+        if (common.empty() || common.volume() <= eps) {
+          next.push_back(std::move(p));
+          continue;
+        }
+        ConvexPolytope rest = std::move(p);
+        for (const Plane& pl : q.planes) {
+          ConvexPolytope out = clip(rest, Plane{pl.normal * -1.0, -pl.offset});
+          if (!out.empty() && out.volume() > eps) next.push_back(std::move(out));
+          rest = clip(rest, pl);
+          if (rest.empty() || rest.volume() <= eps) break;
+        }
+      }
+      parts = std::move(next);
+      if (parts.empty()) break;
+    }
     std::vector<const SolidGrain*> near;
     for (const SolidGrain& g : grains)
       if (overlaps(pieces[root].bounds, g.bounds)) near.push_back(&g);
     double sum = 0.0;
-    visit_groups(pieces, adj, root, eps, [&](const ConvexPolytope& poly, double v, int sign) {
-      for (const SolidGrain* g : near) v -= grain_overlap(poly, *g);  // grains are disjoint
-      sum += sign * v;
-    });
+    for (const ConvexPolytope& p : parts) {
+      double v = p.volume();
+      for (const SolidGrain* g : near) v -= grain_overlap(p, *g);  // grains are disjoint
+      sum += v;
+    }
     part[root] = sum;
   });
   return std::accumulate(part.begin(), part.end(), 0.0);  // in piece order: the same for any thread count
@@ -281,7 +321,7 @@ double SolidModel::evaluate(std::vector<Bridge>& bridges, const BondParams& para
   parallel_for(bridges.size(), threads, [&](std::size_t n) {
     Bridge& b = bridges[n];
     b.rm = factor * std::min(b.ri, b.rj);
-    b.profile = bridge_profile(b.ri, b.rj, factor, params.subdivisions);
+    b.profile = solid_profile(b.ri, b.rj, factor, params.subdivisions);
     per[n] = bridge_pieces(b, static_cast<std::int32_t>(n), params, box_,
                            grains_[index_of_id_[static_cast<std::size_t>(b.grain_i)]],
                            grains_[index_of_id_[static_cast<std::size_t>(b.grain_j)]]);

@@ -49,6 +49,16 @@ struct SolidPiece {
   std::int32_t group = 0;  // 0: body; 1, 2: attachment at grain_i, grain_j. Pieces of one group are disjoint.
 };
 
+// The body's profile for neck factor f. From f = 1/2, the paper's first iterate, up it
+// is eq. 14's profile of eq. 13's polygon; below it, that profile of f = 1/2 scaled
+// toward the axis by f / (1/2), end circles included. The paper's ends keep the end
+// circles' radii for every f, so the cones between the exits and the neck hold a
+// fraction of the element no small f can remove (0.20 for octahedra at 40 % grain);
+// here a bridge with less glass thins as a whole and keeps its shape, f stays the one
+// iterated parameter, and every fraction down to the attachments' is reachable.
+constexpr double kThinningFactor = 0.5;
+std::vector<Vec2> solid_profile(double ri, double rj, double factor, int rounds);
+
 // The attachment's number of growth steps and of extra layers at a grain whose face
 // normal makes `angle_deg` with the axis (Algorithm 2's alpha1 and alpha2 tests).
 void attachment_steps(const BondParams& params, double angle_deg, int& steps, int& layers);
