@@ -26,7 +26,6 @@ import argparse
 import copy
 import json
 import os
-import re
 import shutil
 import sys
 import time
@@ -35,57 +34,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
 
 from vitrify import spec as specs  # noqa: E402
+from vitrify.analysis import bond_grid  # noqa: E402
 from vitrify.io.staging import StagedSet  # noqa: E402
-from vitrify.pipeline import build_element, solid_bond  # noqa: E402
 from vitrify.spec import presets  # noqa: E402
 
 SHAPES = ("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed", "ct")
-NEAREST = re.compile(r"the bond fraction is ([0-9.eE+-]+)")
-
-
-def cell_spec(shape: str, grain: float, bond: float, ct: dict | None) -> dict:
-    s = specs.default_spec()
-    s["grains"]["volume_fraction"] = grain
-    s["bond"]["volume_fraction"] = bond
-    s["bond"]["model"] = "solid"
-    if shape == "ct":
-        s["grains"]["source"] = "ct"
-        s["grains"]["ct"].update(ct or {})
-    else:
-        s["grains"]["shape"] = shape
-    return specs.validate(s)
-
-
-def classify(target: float, message: str) -> dict:
-    """A refusal: the nearest reachable fraction from the message, and which side."""
-    m = NEAREST.search(message)
-    nearest = float(m.group(1)) if m else None
-    side = None if nearest is None else ("floor" if nearest > target else "ceiling")
-    return {"outcome": "refused", "nearest": nearest, "side": side, "message": message}
-
-
-def run_row(shape: str, grain: float, bonds: list[float], ct: dict | None, threads: int) -> list[dict]:
-    row = []
-    try:
-        g, p, e, _ = build_element(cell_spec(shape, grain, bonds[0], ct), threads=threads)
-    except specs.SpecError as exc:
-        return [{"shape": shape, "grain": grain, "bond": b, "outcome": "packing", "message": str(exc)} for b in bonds]
-    for b in bonds:
-        s = cell_spec(shape, grain, b, ct)
-        t = time.perf_counter()
-        cell = {"shape": shape, "grain": grain, "bond": b, "grain_in_box": e.grain_fraction}
-        try:
-            r = solid_bond(s, g, p, e, threads=threads)
-            cell.update({"outcome": "reached" if r.converged else "not converged", "reached": r.bond_fraction,
-                         "factor": r.iterations[-1].factor, "iterations": len(r.iterations),
-                         "bridges": len(r.bridges)})
-        except specs.SpecError as exc:
-            cell.update(classify(b, str(exc)))
-        cell["seconds"] = time.perf_counter() - t
-        row.append(cell)
-        print(f"{shape:12s} grain {grain:.2f} bond {b:.2f}: {cell['outcome']}"
-              f" {cell.get('reached', cell.get('nearest'))}", flush=True)
-    return row
 
 
 def draw(cells: list[dict], shapes, grains, bonds, path: str) -> None:
@@ -154,11 +107,17 @@ def main(argv=None) -> int:
     os.makedirs(a.output, exist_ok=True)
     ct = ct_library(a.output, a.ct_slices) if "ct" in shapes else None
     cells, t0 = [], time.perf_counter()
+    base = specs.default_spec()
+
+    def show(c):
+        print(f"{c['shape']:12s} grain {c['grain']:.2f} bond {c['bond']:.2f}: {c['outcome']}"
+              f" {c.get('reached', c.get('nearest'))}", flush=True)
+
     for shape in shapes:
         for gf in grains:
             row_bonds = [b for b in bonds if b <= 1.0 - gf - a.min_pores + 1e-12]
             if row_bonds:
-                cells += run_row(shape, gf, row_bonds, copy.deepcopy(ct), a.threads)
+                cells += bond_grid.row(base, shape, gf, row_bonds, copy.deepcopy(ct), a.threads, log=show)
     summary = {"element": "the paper's first (125 grains of 46 um, 160 um box, seed 1), bond.model = solid",
                "shapes": shapes, "grain_fractions": grains, "bond_fractions": bonds, "min_pores": a.min_pores,
                "ct_slices": a.ct_slices if ct else None, "seconds": time.perf_counter() - t0,

@@ -135,3 +135,17 @@ def test_ct_element_same_seed_same_files_with_one_or_two_threads(sub_stack, tmp_
             assert a == b
         else:
             assert files[0][name] == files[1][name], name
+
+
+@needs_data
+def test_ct_grains_grid_cells_are_met_or_refused(ct_case, sub_stack):
+    """The reachable-composition grid with the CT grains (test_bond_grid.py has the
+    convex shapes): the solid bond on this element at 0.05 to 0.25 bond."""
+    from test_bond_grid import check
+
+    from vitrify.analysis import bond_grid
+
+    base = ct_spec(sub_stack)
+    cells = bond_grid.row(base, "ct", base["grains"]["volume_fraction"], [0.05, 0.15, 0.25])
+    check(cells, base["bond"]["tolerance"])
+    assert all(c["outcome"] == "reached" for c in cells), cells
