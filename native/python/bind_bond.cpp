@@ -1,6 +1,7 @@
 // Stage 5: the bond (bridges, eqs. 1-16; cells, growth and the iteration, eqs. 17-22).
 #include <pybind11/functional.h>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <tuple>
@@ -61,6 +62,16 @@ void bind_bond(py::module_& m) {
       .def_readonly("grain_j", &Bridge::grain_j)
       .def_readonly("ri", &Bridge::ri)
       .def_readonly("rj", &Bridge::rj)
+      .def_property_readonly("axis_um", [](const Bridge& b) {
+        auto t = [](const Vec3& v) { return std::array<double, 3>{v.x, v.y, v.z}; };
+        return py::make_tuple(t(b.circle_i), t(b.circle_j));
+      }, "the end circles' centres (eq. 5): the axis of the surface of revolution")
+      .def_property_readonly("exits_um", [](const Bridge& b) {
+        auto t = [](const Vec3& v) { return std::array<double, 3>{v.x, v.y, v.z}; };
+        return py::make_tuple(t(b.xi), t(b.xj));
+      }, "where the axis leaves each grain (eqs. 3-4)")
+      .def_property_readonly("normal", [](const Bridge& b) { return std::array<double, 3>{b.normal.x, b.normal.y, b.normal.z}; },
+                             "a unit vector perpendicular to the axis (eq. 16's first rotation)")
       .def_property_readonly("neck_radius_um", &bridge_neck_radius,
                              "narrowest profile radius between the two axis exits");
   py::bind_vector<std::vector<Bridge>>(m, "BridgeList");
