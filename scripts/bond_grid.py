@@ -60,7 +60,8 @@ def draw(cells: list[dict], shapes, grains, bonds, path: str) -> None:
                 ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor=colours[c["outcome"]],
                                                           edgecolor="k", lw=0.5))
                 if c["outcome"] == "reached":
-                    ax.text(j, i, f"f {c['factor']:.2f}", ha="center", va="center", fontsize=7)
+                    ax.text(j, i, f"f {c['factor']:.2f}" if "factor" in c else f"{c['reached']:.3f}", ha="center",
+                            va="center", fontsize=7)
                 elif c["outcome"] == "refused" and c.get("nearest") is not None:
                     ax.text(j, i, f"{'≥' if c['side'] == 'floor' else '≤'}{c['nearest']:.3f}", ha="center",
                             va="center", fontsize=7)
@@ -100,20 +101,27 @@ def main(argv=None) -> int:
     ap.add_argument("--min-pores", type=float, default=0.10)
     ap.add_argument("--ct-slices", type=int, default=60)
     ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--cells", nargs="+", metavar="LOG",
+                    help="draw the cells earlier runs printed (JSON lines) instead of computing; the shapes and "
+                         "fractions still say what the picture shows")
     a = ap.parse_args(argv)
     shapes = a.shapes.split(",")
     grains = [float(x) for x in a.grain_fractions.split(",")]
     bonds = [float(x) for x in a.bond_fractions.split(",")]
     os.makedirs(a.output, exist_ok=True)
-    ct = ct_library(a.output, a.ct_slices) if "ct" in shapes else None
+    ct = ct_library(a.output, a.ct_slices) if "ct" in shapes and not a.cells else None
     cells, t0 = [], time.perf_counter()
     base = specs.default_spec()
+    if a.cells:
+        for name in a.cells:
+            with open(name, encoding="utf-8") as fh:
+                cells += [json.loads(line) for line in fh if line.startswith("{")]
+        shapes = [x for x in shapes if any(c["shape"] == x for c in cells)]
 
-    def show(c):
-        print(f"{c['shape']:12s} grain {c['grain']:.2f} bond {c['bond']:.2f}: {c['outcome']}"
-              f" {c.get('reached', c.get('nearest'))}", flush=True)
+    def show(c):  # one JSON line per cell: --cells re-plots them
+        print(json.dumps(c), flush=True)
 
-    for shape in shapes:
+    for shape in shapes if not a.cells else ():
         for gf in grains:
             row_bonds = [b for b in bonds if b <= 1.0 - gf - a.min_pores + 1e-12]
             if row_bonds:
