@@ -60,8 +60,7 @@ def draw(cells: list[dict], shapes, grains, bonds, path: str) -> None:
                 ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor=colours[c["outcome"]],
                                                           edgecolor="k", lw=0.5))
                 if c["outcome"] == "reached":
-                    ax.text(j, i, f"f {c['factor']:.2f}" if "factor" in c else f"{c['reached']:.3f}", ha="center",
-                            va="center", fontsize=7)
+                    ax.text(j, i, f"{c['reached']:.3f}", ha="center", va="center", fontsize=7)
                 elif c["outcome"] == "refused" and c.get("nearest") is not None:
                     ax.text(j, i, f"{'≥' if c['side'] == 'floor' else '≤'}{c['nearest']:.3f}", ha="center",
                             va="center", fontsize=7)

@@ -50,7 +50,10 @@ def row(base: dict, shape: str, grain: float, bonds: list[float], ct: dict | Non
     try:
         g, p, e, _ = build_element(cell_spec(base, shape, grain, bonds[0], ct), threads=threads)
     except specs.SpecError as exc:
-        return [{"shape": shape, "grain": grain, "bond": b, "outcome": "packing", "message": str(exc)} for b in bonds]
+        cells = [{"shape": shape, "grain": grain, "bond": b, "outcome": "packing", "message": str(exc)} for b in bonds]
+        for c in cells if log else ():
+            log(c)
+        return cells
     cells = []
     for b in bonds:
         s = cell_spec(base, shape, grain, b, ct)
