@@ -155,3 +155,48 @@ def test_solid_model_bond_error_stops_the_mesh(small_spec):
     assert job.wait(600)
     assert isinstance(job.error, spec.SpecError) and "bond.volume_fraction" in str(job.error), job.error
     assert _tetgen_workers() == []
+
+
+def test_solid_model_mesh_error_reaches_the_caller_not_cancelled(small_spec, monkeypatch):
+    """A mesh failure while the bond runs beside it cancels the bond; the caller gets
+    the mesh's error, not 'cancelled'."""
+    from vitrify import pipeline
+
+    nat = native.load()
+
+    def failing_mesh(element, options, progress=None):
+        import time as _t
+
+        _t.sleep(0.2)
+        raise nat.MeshingError("invalid PLC: test")
+
+    monkeypatch.setattr(nat, "mesh_element", failing_mesh)
+    s = spec.validate(dict(small_spec, bond=dict(small_spec["bond"], model="solid")))
+    with pytest.raises(nat.MeshingError, match="invalid PLC: test"):
+        pipeline.run(s)
+
+
+def test_ctrl_c_while_the_mesh_finishes_cancels_it(monkeypatch):
+    """An interrupt while the caller waits for the mesh thread sets the stop flag, waits
+    for the thread to end and then goes on as KeyboardInterrupt."""
+    import threading
+
+    import importlib
+
+    run_module = importlib.import_module("vitrify.pipeline.run")
+    stop = threading.Event()
+    worker = threading.Thread(target=lambda: stop.wait(5))
+    worker.start()
+    calls = []
+    real_join = worker.join
+
+    def join(timeout=None):
+        if not calls:
+            calls.append(1)
+            raise KeyboardInterrupt
+        return real_join(timeout)
+
+    monkeypatch.setattr(worker, "join", join)
+    with pytest.raises(KeyboardInterrupt):
+        run_module._join(worker, stop)
+    assert stop.is_set() and not worker.is_alive()

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "bond/solid.h"
@@ -82,6 +83,25 @@ TEST(ConvexPolytope, FrustumVolumeIsTheClosedForm) {
   EXPECT_NEAR(clip(f, Plane{{0, 0, 1}, h / 2}).volume(), h / 2 * (a1 + std::sqrt(a1 * am) + am) / 3, 1e-12 * f.volume());
   EXPECT_TRUE(clip(f, Plane{{0, 0, 1}, -1}).empty());
   EXPECT_DOUBLE_EQ(clip(f, Plane{{0, 0, 1}, h + 1}).volume(), f.volume());
+}
+
+// A plane through a face within the snap, slightly tilted: the face lies on the cut
+// and must not be kept beside the cap (it would count that area twice).
+TEST(ConvexPolytope, FaceOnTheCutPlaneIsNotKeptBesideTheCap) {
+  const ConvexPolytope cube = prismatoid({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}});
+  ASSERT_NEAR(cube.volume(), 1.0, 1e-15);
+  const Vec3 n = normalized(Vec3{1.8e-8, 1.8e-8, 1});
+  const ConvexPolytope c = clip(cube, Plane{n, dot(n, Vec3{0, 0, 1 + 0.9e-8})});
+  EXPECT_NEAR(c.volume(), 1.0, 1e-7);
+  EXPECT_EQ(c.faces.size(), 6u);
+  // Closed: every edge in exactly two faces, once each way.
+  std::map<std::pair<int, int>, int> edges;
+  for (const auto& f : c.faces)
+    for (std::size_t k = 0; k < f.size(); ++k) ++edges[{f[k], f[(k + 1) % f.size()]}];
+  for (const auto& [e, count] : edges) {
+    EXPECT_EQ(count, 1);
+    EXPECT_EQ(edges.count({e.second, e.first}), 1u);
+  }
 }
 
 TEST(ConvexPolytope, OverlapOfATetrahedronKeepsItsSign) {

@@ -17,9 +17,8 @@ def bond_figure_png(result) -> bytes:
     """``bond.png`` of a pipeline Result: its bridges per grain (as report.json's
     ``bridges_per_grain``) and its bridges' neck radii (the narrowest profile radius
     between the two axis exits, the same number for both bond models)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # A Figure without pyplot and without choosing a backend: savefig renders PNG with
+    # Agg, and a host's (Blender's) matplotlib state is left alone.
     from matplotlib.figure import Figure
 
     per_grain = {int(k): int(v) for k, v in result.bridges_per_grain().items()}
@@ -27,7 +26,6 @@ def bond_figure_png(result) -> bytes:
     grains = sum(per_grain.values())
     mean = sum(k * v for k, v in per_grain.items()) / grains if grains else 0.0
 
-    # A Figure without pyplot: no global state, so a host (Blender) is not disturbed.
     fig = Figure(figsize=(8.4, 3.4), dpi=100, layout="constrained")
     left, right = fig.subplots(1, 2)
     ks = np.arange(0, (max(per_grain) if per_grain else 0) + 1)

@@ -90,16 +90,31 @@ def grains_json(result) -> dict:
             "are centred on the grain's centroid", "grains": grains}
 
 
+def _figure(result) -> bytes | None:
+    """bond.png, or None where matplotlib is missing (a Blender with its own Python):
+    the figure is a view of report.json's numbers, not worth failing a run for."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        import sys
+
+        print("vitrify: matplotlib is not installed: bond.png not drawn", file=sys.stderr)
+        return None
+    return bond_figure_png(result)
+
+
 def write_outputs(result, out_dir: str) -> dict[str, str]:
     """Write a pipeline Result's files into ``out_dir``, ``report.json`` last
     (``staging.StagedSet``); returns their paths."""
     t0 = time.perf_counter()
-    with StagedSet(out_dir, REPORT) as staged:
+    with StagedSet(out_dir, REPORT, replaces=(FIGURE,)) as staged:
         staged.write_bytes("grains.ply", element_grains_ply(result.element))
         staged.write_bytes("grains.json", (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"))
         staged.write_bytes("element.vtu", element_vtu(result))
         staged.write_bytes("bridges.ply", bridges_ply(result))
         staged.write_bytes("bond.ply", bond_ply(result))
-        staged.write_bytes(FIGURE, bond_figure_png(result))
+        png = _figure(result)
+        if png is not None:
+            staged.write_bytes(FIGURE, png)
         staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
         return staged.commit()

@@ -163,11 +163,18 @@ def _mesh_beside_bond(native, timings: dict, element, options, cb, bond_stage):
     worker.start()
     try:
         bond = bond_stage(progress)
+    except native.Cancelled:
+        stop.set()
+        _join(worker, stop)
+        # Cancelled because the mesh failed: the mesh's error is the cause.
+        if "error" in out and not isinstance(out["error"], native.Cancelled):
+            raise out["error"] from None
+        raise
     except BaseException:
         stop.set()
-        _join(worker)
+        _join(worker, stop)
         raise
-    _join(worker)
+    _join(worker, stop)
     if "error" in out:
         raise out["error"]
     if not progress("mesh", 1.0):
@@ -175,14 +182,19 @@ def _mesh_beside_bond(native, timings: dict, element, options, cb, bond_stage):
     return out["mesh"], bond
 
 
-def _join(thread) -> None:
-    """Join, also across a Ctrl-C: the thread stops at its next progress call."""
-    while True:
+def _join(thread, stop) -> None:
+    """Wait for the thread. A Ctrl-C meanwhile cancels it (it stops at its next
+    progress call, the mesh killing its worker), is waited out, then goes on. Polls with
+    a timeout: an interrupted join() can mark a running thread finished (CPython 3.11)."""
+    interrupted = None
+    while thread.is_alive():
         try:
-            thread.join()
-            return
-        except BaseException:
-            continue
+            thread.join(0.1)
+        except BaseException as exc:  # KeyboardInterrupt
+            stop.set()
+            interrupted = interrupted or exc
+    if interrupted is not None:
+        raise interrupted
 
 
 def _bond_stage(native, timings: dict, make):

@@ -488,12 +488,14 @@ bool overlaps_region(const Polygon& poly, const std::vector<Plane>& planes, doub
 // Removes from `frags` what lies inside the region. `coplanar` tells, for a region
 // having a plane the fragments lie in, whether that contact removes them (true) or
 // leaves them (false); without such a plane the region's interior is removed.
-void remove_region(std::vector<Polygon>& frags, const std::vector<Plane>& planes, const Vec3& n, bool remove_on_same,
-                   bool remove_on_opposite, double min_area) {
+void remove_region(std::vector<Polygon>& frags, const Polygon& face, const std::vector<Plane>& planes, const Vec3& n,
+                   bool remove_on_same, bool remove_on_opposite, double min_area) {
   if (frags.empty()) return;
-  int contact = 0;  // +1: a plane of the region is the fragments' plane, same orientation; -1 opposite
+  // +1: a plane of the region is the face's plane, same orientation; -1 opposite. The
+  // whole face decides (a thin fragment near a crossing plane would pass as in it).
+  int contact = 0;
   for (const Plane& pl : planes)
-    if (in_plane(frags[0], pl)) contact = dot(pl.normal, n) > 0 ? 1 : -1;
+    if (in_plane(face, pl)) contact = dot(pl.normal, n) > 0 ? 1 : -1;
   if ((contact > 0 && !remove_on_same) || (contact < 0 && !remove_on_opposite)) return;
   std::vector<Polygon> next;
   for (const Polygon& f : frags) {
@@ -595,7 +597,8 @@ BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vect
   parallel_for(np, threads, [&](std::size_t k) {
     const SolidPiece& P = pieces[k];
     for (std::size_t fi = 0; fi < P.shape.faces.size(); ++fi) {
-      std::vector<Polygon> frags{P.shape.face_points(fi)};
+      const Polygon face = P.shape.face_points(fi);
+      std::vector<Polygon> frags{face};
       const Vec3 n = P.planes[fi].normal;
       Aabb fb{frags[0][0], frags[0][0]};
       for (const Vec3& v : frags[0]) fb.lo = cwise_min(fb.lo, v), fb.hi = cwise_max(fb.hi, v);
@@ -603,12 +606,12 @@ BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vect
         if (frags.empty()) break;
         const SolidPiece& Q = pieces[static_cast<std::size_t>(q)];
         if (!overlaps(Q.bounds, fb) || !reaches_plane(Q.shape, P.planes[fi])) continue;
-        remove_region(frags, Q.planes, n, static_cast<std::size_t>(q) < k, true, min_area);
+        remove_region(frags, face, Q.planes, n, static_cast<std::size_t>(q) < k, true, min_area);
       }
       for (const SolidGrain& g : grains) {
         if (frags.empty()) break;
         if (!overlaps(g.bounds, fb)) continue;
-        if (g.convex) remove_region(frags, g.planes, n, true, true, min_area);
+        if (g.convex) remove_region(frags, face, g.planes, n, true, true, min_area);
         else remove_nonconvex(frags, g, fb, min_area);
       }
       emit(frags, false, P.bridge, -1, per[k]);

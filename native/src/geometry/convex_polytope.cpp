@@ -240,6 +240,9 @@ ConvexPolytope clip(const ConvexPolytope& p, const Plane& plane, double snap) {
   // The cap: each clipped face contributes its edge on the plane, reversed.
   std::vector<std::pair<std::int32_t, std::int32_t>> cap_edges;
   for (const auto& f : p.faces) {
+    // A face with no corner strictly inside lies outside or on the plane: the cap
+    // covers what is left of it (keeping it would count that area twice).
+    if (std::none_of(f.begin(), f.end(), [&](std::int32_t i) { return d[static_cast<std::size_t>(i)] < 0; })) continue;
     std::vector<std::int32_t> g;
     g.reserve(f.size() + 1);
     const std::size_t n = f.size();
