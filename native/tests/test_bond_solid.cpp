@@ -156,6 +156,31 @@ TEST(SolidVolume, IndependentOfPieceOrderAndThreads) {
   EXPECT_NEAR(solid_volume(pieces, convex, 1), v1, 1e-10 * v1);
 }
 
+// Many pieces through one point (2^12 sets for inclusion-exclusion, past its budget):
+// the disjoint-parts share gives the volume the surface encloses, and the same volume
+// as inclusion-exclusion of a subset small enough for it.
+TEST(SolidVolume, ManyOverlappingPiecesTakeTheDisjointParts) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<SolidPiece> pieces;
+  for (int k = 0; k < 12; ++k) {
+    const Vec3 a = normalized(Vec3{U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5});
+    Vec3 u, v;
+    orthonormal_basis(a, u, v);
+    const Vec3 c = a * -4.0;
+    pieces.push_back(piece(prismatoid(regular_ring(c, u, v, 3, 30), regular_ring(c + a * 8, u, v, 2.5, 30)), k));
+  }
+  const std::vector<SolidGrain> grains{solid_grain(0, testing::make_box({2, 2, 2}, {6, 6, 6}), false, {4, 4, 4})};
+  const double v = solid_volume(pieces, grains, 1);
+  EXPECT_NEAR(divergence_volume(solid_surface(pieces, grains, 1)), v, 1e-9 * v);
+  EXPECT_EQ(v, solid_volume(pieces, grains, 2));
+  // A few of the same pieces stay within inclusion-exclusion's budget; the surface agrees.
+  const std::vector<SolidPiece> few(pieces.begin(), pieces.begin() + 5);
+  const double w = solid_volume(few, grains, 1);
+  EXPECT_NEAR(divergence_volume(solid_surface(few, grains, 1)), w, 1e-9 * w);
+  EXPECT_LT(w, v);
+}
+
 TEST(AttachmentSteps, FollowAlgorithmTwosAngleRules) {
   BondParams p;  // alpha1 30, 60, 90; alpha2 30
   int steps, layers;

@@ -93,10 +93,12 @@ std::vector<std::vector<std::int32_t>> overlap_graph(const std::vector<SolidPiec
 // for every set of pieces with a common interior, sign (-1)^(size + 1), grouped by
 // the set's first piece `root` so that roots can run in parallel.
 using Visit = std::function<void(const ConvexPolytope&, double volume, int sign)>;
-void visit_groups(const std::vector<SolidPiece>& pieces, const std::vector<std::vector<std::int32_t>>& adj,
-                  std::size_t root, double empty_volume, const Visit& visit) {
+bool visit_groups(const std::vector<SolidPiece>& pieces, const std::vector<std::vector<std::int32_t>>& adj,
+                  std::size_t root, double empty_volume, const Visit& visit, long budget = -1) {
+  long sets = 0;
   std::function<void(const ConvexPolytope&, double, const std::vector<std::int32_t>&, int)> rec =
       [&](const ConvexPolytope& poly, double volume, const std::vector<std::int32_t>& cand, int sign) {
+        if (budget >= 0 && ++sets > budget) return;  // the caller takes another way
         visit(poly, volume, sign);
         const Aabb box = poly.bounds();
         for (std::size_t k = 0; k < cand.size(); ++k) {
@@ -114,6 +116,7 @@ void visit_groups(const std::vector<SolidPiece>& pieces, const std::vector<std::
         }
       };
   rec(pieces[root].shape, pieces[root].shape.volume(), adj[root], 1);
+  return budget < 0 || sets <= budget;
 }
 
 double empty_threshold(const std::vector<SolidPiece>& pieces) {
@@ -229,18 +232,36 @@ double grain_overlap(const ConvexPolytope& p, const SolidGrain& g) {
 }
 
 double solid_volume(const std::vector<SolidPiece>& pieces, const std::vector<SolidGrain>& grains, int threads) {
-  // The union as disjoint convex parts: each piece minus the later pieces it overlaps,
-  // V = sum_k vol(P_k - (P_k+1 u ...)), minus the grains. Subtracting a convex piece
-  // splits a part by that piece's planes in turn: the part outside a plane stays, the
-  // rest goes on to the next plane, what is inside them all goes. Inclusion-exclusion
-  // over the sets of overlapping pieces gives the same sum (measured to 1e-13 on the
-  // paper's element) but its number of sets doubles with each piece a point lies in:
-  // wide attachments of many bridges at one grain took minutes; this grows with the
-  // number of overlaps only. Each share in piece order: the same for any thread count.
+  // V = sum_k vol(P_k - (P_k+1 u ...)) minus the grains, each piece's share in piece
+  // order (the same sum for any thread count). A share is the inclusion-exclusion sum
+  // over the sets of overlapping pieces whose first piece is P_k: fast while few
+  // pieces overlap at a point, but the number of sets doubles with each (wide
+  // attachments of many bridges at one grain took minutes). Past a budget of sets the
+  // share is computed instead as disjoint convex parts: P_k minus each later piece it
+  // overlaps, subtracted by splitting with that piece's planes in turn (the part
+  // outside a plane stays, the rest goes on, what is inside them all goes), which grows
+  // with the number of overlaps only. Both give the same share (to 1e-13 on the
+  // paper's element); inclusion-exclusion is about twice as fast where it stays small.
   const auto adj = overlap_graph(pieces);
   const double eps = empty_threshold(pieces);
+  constexpr long kSetBudget = 512;
   std::vector<double> part(pieces.size(), 0.0);
   parallel_for(pieces.size(), threads, [&](std::size_t root) {
+    std::vector<const SolidGrain*> near;
+    for (const SolidGrain& g : grains)
+      if (overlaps(pieces[root].bounds, g.bounds)) near.push_back(&g);
+    // Few overlapping sets (most pieces): their inclusion-exclusion sum is the same
+    // share and about twice as fast; past the budget the disjoint parts take over.
+    {
+      double sum = 0.0;
+      if (visit_groups(pieces, adj, root, eps, [&](const ConvexPolytope& poly, double v, int sign) {
+            for (const SolidGrain* g : near) v -= grain_overlap(poly, *g);  // grains are disjoint
+            sum += sign * v;
+          }, kSetBudget)) {
+        part[root] = sum;
+        return;
+      }
+    }
     std::vector<ConvexPolytope> parts{pieces[root].shape};
     for (std::int32_t j : adj[root]) {
       const SolidPiece& q = pieces[static_cast<std::size_t>(j)];
@@ -266,9 +287,6 @@ double solid_volume(const std::vector<SolidPiece>& pieces, const std::vector<Sol
       parts = std::move(next);
       if (parts.empty()) break;
     }
-    std::vector<const SolidGrain*> near;
-    for (const SolidGrain& g : grains)
-      if (overlaps(pieces[root].bounds, g.bounds)) near.push_back(&g);
     double sum = 0.0;
     for (const ConvexPolytope& p : parts) {
       double v = p.volume();
