@@ -9,18 +9,20 @@ only on the data.
 
 from __future__ import annotations
 
-import io
 from typing import TextIO
 
 import numpy as np
 
 
 def _rows(values: np.ndarray, fmt: str) -> str:
+    """The rows as np.savetxt(fmt, delimiter=" ") writes them, byte for byte, but
+    formatted in one operation (savetxt formats row by row in Python: seconds for the
+    solid bond's surface)."""
     if len(values) == 0:
         return ""
-    buf = io.StringIO()
-    np.savetxt(buf, values, fmt=fmt, delimiter=" ")
-    return buf.getvalue()
+    values = np.asarray(values)
+    row = " ".join([fmt] * values.shape[1]) + "\n"
+    return (row * len(values)) % tuple(values.ravel().tolist())
 
 
 def ply_bytes(vertices: np.ndarray, triangles: np.ndarray, face_attributes: dict[str, np.ndarray],
