@@ -105,6 +105,10 @@ def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Res
         def bond_and_surface(bond_cb):
             bond = _bond_stage(native, timings, lambda: native.make_solid_bond(element, grains, packing, bp, seed,
                                                                                bond_threads, bond_cb))
+            # A stop asked for meanwhile (the mesh failed or a cancel) is seen before the
+            # surface, which takes no progress callback.
+            if not bond_cb("bond", 1.0):
+                raise native.Cancelled("cancelled by the caller")
             t = time.perf_counter()
             surface = native.solid_bond_surface(bond, bond_threads)
             timings["bond.surface"] = time.perf_counter() - t
