@@ -47,15 +47,6 @@ double surface_area(const BondSurface& s, int g) {
 // Area of a regular n-gon of circumradius r.
 double ngon_area(double r, int n) { return 0.5 * n * std::sin(2 * kPi / n) * r * r; }
 
-SolidPiece piece(ConvexPolytope shape, int bridge, int group = 0) {
-  SolidPiece p;
-  p.planes = shape.planes();
-  p.bounds = shape.bounds();
-  p.shape = std::move(shape);
-  p.bridge = bridge;
-  p.group = group;
-  return p;
-}
 
 std::vector<SolidPiece> random_frusta(std::mt19937_64& rng, int count) {
   std::uniform_real_distribution<double> U(0, 1);
@@ -65,7 +56,7 @@ std::vector<SolidPiece> random_frusta(std::mt19937_64& rng, int count) {
     const Vec3 a = normalized(Vec3{U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5});
     Vec3 u, v;
     orthonormal_basis(a, u, v);
-    out.push_back(piece(prismatoid(regular_ring(c, u, v, 3 + 3 * U(rng), 30), regular_ring(c + a * 8, u, v, 2 + 2 * U(rng), 30)), k));
+    out.push_back(solid_piece(prismatoid(regular_ring(c, u, v, 3 + 3 * U(rng), 30), regular_ring(c + a * 8, u, v, 2 + 2 * U(rng), 30)), k));
   }
   return out;
 }
@@ -168,7 +159,7 @@ TEST(SolidVolume, ManyOverlappingPiecesTakeTheDisjointParts) {
     Vec3 u, v;
     orthonormal_basis(a, u, v);
     const Vec3 c = a * -4.0;
-    pieces.push_back(piece(prismatoid(regular_ring(c, u, v, 3, 30), regular_ring(c + a * 8, u, v, 2.5, 30)), k));
+    pieces.push_back(solid_piece(prismatoid(regular_ring(c, u, v, 3, 30), regular_ring(c + a * 8, u, v, 2.5, 30)), k));
   }
   const std::vector<SolidGrain> grains{solid_grain(0, testing::make_box({2, 2, 2}, {6, 6, 6}), false, {4, 4, 4})};
   const double v = solid_volume(pieces, grains, 1);

@@ -55,36 +55,38 @@ void add_piece(std::vector<SolidPiece>& out, ConvexPolytope shape, const std::ve
   if (inside_convex(gi, shape) || inside_convex(gj, shape)) return;  // inside a grain: adds nothing
   shape = clip(shape, box);
   if (shape.empty() || shape.volume() <= 0.0) return;
-  SolidPiece p;
-  p.planes = shape.planes();
-  p.bounds = shape.bounds();
-  p.shape = std::move(shape);
-  p.bridge = bridge;
-  p.group = group;
-  out.push_back(std::move(p));
+  out.push_back(solid_piece(std::move(shape), bridge, group));
 }
 
-// The overlap graph: for each piece the later pieces whose boxes overlap it, not of
-// its own group (those are disjoint by construction).
-std::vector<std::vector<std::int32_t>> overlap_graph(const std::vector<SolidPiece>& pieces) {
+// Every pair of pieces whose boxes overlap, found by a sweep along x: pair(lo, hi)
+// with lo < hi, each pair once.
+template <class Pair>
+void overlapping_pairs(const std::vector<SolidPiece>& pieces, Pair&& pair) {
   std::vector<std::int32_t> order(pieces.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
     const double xa = pieces[static_cast<std::size_t>(a)].bounds.lo.x, xb = pieces[static_cast<std::size_t>(b)].bounds.lo.x;
     return xa != xb ? xa < xb : a < b;
   });
-  std::vector<std::vector<std::int32_t>> adj(pieces.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
     const SolidPiece& a = pieces[static_cast<std::size_t>(order[k])];
     for (std::size_t m = k + 1; m < order.size(); ++m) {
       const SolidPiece& b = pieces[static_cast<std::size_t>(order[m])];
       if (b.bounds.lo.x > a.bounds.hi.x) break;
-      if (a.bridge == b.bridge && a.group == b.group) continue;
-      if (!overlaps(a.bounds, b.bounds)) continue;
-      const std::int32_t lo = std::min(order[k], order[m]), hi = std::max(order[k], order[m]);
-      adj[static_cast<std::size_t>(lo)].push_back(hi);
+      if (overlaps(a.bounds, b.bounds)) pair(std::min(order[k], order[m]), std::max(order[k], order[m]));
     }
   }
+}
+
+// The overlap graph: for each piece the later pieces whose boxes overlap it, not of
+// its own group (those are disjoint by construction).
+std::vector<std::vector<std::int32_t>> overlap_graph(const std::vector<SolidPiece>& pieces) {
+  std::vector<std::vector<std::int32_t>> adj(pieces.size());
+  overlapping_pairs(pieces, [&](std::int32_t lo, std::int32_t hi) {
+    const SolidPiece& a = pieces[static_cast<std::size_t>(lo)];
+    const SolidPiece& b = pieces[static_cast<std::size_t>(hi)];
+    if (a.bridge != b.bridge || a.group != b.group) adj[static_cast<std::size_t>(lo)].push_back(hi);
+  });
   for (auto& a : adj) std::sort(a.begin(), a.end());
   return adj;
 }
@@ -131,6 +133,16 @@ std::vector<Vec2> solid_profile(double ri, double rj, double factor, int rounds)
   if (factor >= kThinningFactor) return bridge_profile(ri, rj, factor, rounds);
   std::vector<Vec2> p = bridge_profile(ri, rj, kThinningFactor, rounds);
   for (Vec2& q : p) q.y *= factor / kThinningFactor;
+  return p;
+}
+
+SolidPiece solid_piece(ConvexPolytope shape, std::int32_t bridge, std::int32_t group) {
+  SolidPiece p;
+  p.planes = shape.planes();
+  p.bounds = shape.bounds();
+  p.shape = std::move(shape);
+  p.bridge = bridge;
+  p.group = group;
   return p;
 }
 
@@ -592,25 +604,11 @@ BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vect
   // Every other piece whose box overlaps, of any bridge or group (pieces of one body
   // share their ring faces).
   std::vector<std::vector<std::int32_t>> near(np);
-  {
-    std::vector<std::int32_t> order(np);
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
-      const double xa = pieces[static_cast<std::size_t>(a)].bounds.lo.x, xb = pieces[static_cast<std::size_t>(b)].bounds.lo.x;
-      return xa != xb ? xa < xb : a < b;
-    });
-    for (std::size_t i = 0; i < np; ++i) {
-      const SolidPiece& a = pieces[static_cast<std::size_t>(order[i])];
-      for (std::size_t j = i + 1; j < np; ++j) {
-        const SolidPiece& b = pieces[static_cast<std::size_t>(order[j])];
-        if (b.bounds.lo.x > a.bounds.hi.x) break;
-        if (!overlaps(a.bounds, b.bounds)) continue;
-        near[static_cast<std::size_t>(order[i])].push_back(order[j]);
-        near[static_cast<std::size_t>(order[j])].push_back(order[i]);
-      }
-    }
-    for (auto& v : near) std::sort(v.begin(), v.end());
-  }
+  overlapping_pairs(pieces, [&](std::int32_t lo, std::int32_t hi) {
+    near[static_cast<std::size_t>(lo)].push_back(hi);
+    near[static_cast<std::size_t>(hi)].push_back(lo);
+  });
+  for (auto& v : near) std::sort(v.begin(), v.end());
   std::vector<BondSurface> per(np);
   parallel_for(np, threads, [&](std::size_t k) {
     const SolidPiece& P = pieces[k];

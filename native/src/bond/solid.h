@@ -49,6 +49,9 @@ struct SolidPiece {
   std::int32_t group = 0;  // 0: body; 1, 2: attachment at grain_i, grain_j. Pieces of one group are disjoint.
 };
 
+// A piece of bridge `bridge`'s group `group` with its planes and bounds.
+SolidPiece solid_piece(ConvexPolytope shape, std::int32_t bridge, std::int32_t group = 0);
+
 // The body's profile for neck factor f. From f = 1/2, the paper's first iterate, up it
 // is eq. 14's profile of eq. 13's polygon; below it, that profile of f = 1/2 scaled
 // toward the axis by f / (1/2), end circles included. The paper's ends keep the end
