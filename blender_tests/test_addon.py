@@ -127,7 +127,11 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
     box = coll["vitrify_box_um"]
     vbox = (box[3] - box[0]) * (box[4] - box[1]) * (box[5] - box[2])
     assert sum(vols.values()) / vbox == pytest.approx(report["grain_volume_fraction"], rel=1e-9)
-    assert sum(bond["vitrify_bond_volumes_um3"]) / vbox == pytest.approx(report["bond_volume_fraction"], rel=1e-9)
+    # The solid bond (the default): each bridge's own solid, overlaps counted in each
+    # bridge, so at least the bond's volume in all.
+    per_bridge = [b["volume_um3"] for b in report["bond"]["per_bridge"]]
+    assert list(bond["vitrify_bond_volumes_um3"]) == pytest.approx(per_bridge, rel=1e-15)
+    assert sum(per_bridge) / vbox >= report["bond_volume_fraction"] * (1 - 1e-12)
     assert "grain_volume_um3" in grains.data.attributes and "bond_volume_um3" in bond.data.attributes
     assert grains.active_material.name == "Vitrify CBN grain" and bond.active_material.name == "Vitrify bond"
     assert bpy.context.scene.unit_settings.length_unit == "MICROMETERS"

@@ -145,7 +145,11 @@ def test_meshio_reads_every_output_and_volumes_add_up(paper_run):
     assert vol[region == 1].sum() == pytest.approx(clipped, rel=1e-9)
     assert np.array_equal(region == 1, grain_id >= 0)
     assert np.array_equal(region == 2, bridge_id >= 0)
-    assert vol[region == 2].sum() / box == pytest.approx(report["bond_volume_fraction"], rel=1e-9)
+    # The default (solid) bond: the cells whose centres lie in the solid are the bond
+    # region, their volume the report's mesh fraction, close to the solid's exact one.
+    assert report["bond"]["model"] == "solid"
+    assert vol[region == 2].sum() / box == pytest.approx(report["mesh_bond_volume_fraction"], rel=1e-9)
+    assert report["mesh_bond_volume_fraction"] == pytest.approx(report["bond_volume_fraction"], rel=0.03)
     assert set(np.unique(bridge_id)) <= set(range(-1, report["bridges"]))
     bridges = meshio.read(str(paper_run / "bridges.ply"))
     assert len(bridges.cells_dict["triangle"]) == 960 * report["bridges"]  # N_r = 30: 960 faces each

@@ -77,13 +77,14 @@ def generate(case: str, out_dir: str) -> dict:
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_outputs_are_the_pinned_bytes(case, tmp_path, paper_run):
+def test_outputs_are_the_pinned_bytes(case, tmp_path):
     with open(GOLDEN, encoding="utf-8") as fh:
         golden = json.load(fh)
     if golden["platform"] != platform_key():
         pytest.skip(f"hashes recorded on {golden['platform']!r}, this is {platform_key()!r}")
-    # The paper's left element is the default run the session already made.
-    got = output_hashes(str(paper_run)) if case == "paper_left" else generate(case, str(tmp_path / case))
+    # The paper presets (and mixed.toml) use the paper's bond model, whose outputs stay
+    # as recorded; the default run uses the solid model.
+    got = generate(case, str(tmp_path / case))
     assert got == golden["cases"][case]
 
 

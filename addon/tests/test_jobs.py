@@ -66,8 +66,9 @@ def test_cancel_while_tetgen_runs_kills_the_worker(small_spec):
 
 
 def test_errors_reach_the_caller(small_spec):
-    bad = dict(small_spec, bond=dict(small_spec["bond"], volume_fraction=0.69))
-    job = jobs.Job(spec.validate(dict(bad, grains=dict(small_spec["grains"], volume_fraction=0.3)))).start()
+    # No grain pair within the adjacency range: no bridge, refused by either bond model.
+    bad = dict(small_spec, bond=dict(small_spec["bond"], adjacency_factor=[0.1, 0.1]))
+    job = jobs.Job(spec.validate(bad)).start()
     assert job.wait(600)
     assert job.error is not None and job.data is None
 

@@ -80,15 +80,15 @@ def test_unreachable_fraction_carries_best():
 
 
 def test_unreachable_bond_carries_the_fraction_it_reached(small_result):
-    """Bond too small for the mesh: the error carries the fraction at the thinnest neck,
-    the number its message gives."""
+    """Bond too small for the mesh (the paper's model): the error carries the fraction at
+    the thinnest neck, the number its message gives."""
     import re
 
     from vitrify import pipeline, spec
 
     nat = native.load()
     r = small_result
-    s = spec.validate(dict(r.spec, bond=dict(r.spec["bond"], volume_fraction=0.01)))
+    s = spec.validate(dict(r.spec, bond=dict(r.spec["bond"], volume_fraction=0.01, model="paper")))
     with pytest.raises(nat.UnreachableTarget) as err:
         nat.make_bond(r.mesh, r.element, r.grains, r.packing, pipeline.bond_params(s, nat), s["seed"], 0)
     said = float(re.search(r"the bond fraction is ([0-9.]+)", str(err.value)).group(1))

@@ -5,7 +5,13 @@ from vitrify import spec
 
 
 def test_presets_validate_and_the_first_is_the_default():
-    assert presets.preset("paper_left") == spec.default_spec()
+    # The paper's left element with the paper's bond model; the default spec is the same
+    # element with the default (solid) bond model.
+    default = spec.default_spec()
+    assert default["bond"]["model"] == "solid"
+    assert presets.preset("paper_left") == dict(default, bond=dict(default["bond"], model="paper"))
+    for name in ("paper_left", "paper_right", "paper_right_ct"):
+        assert presets.preset(name)["bond"]["model"] == "paper"
     for name in presets.PRESETS:
         s = presets.preset(name)
         assert spec.validate(s) == s

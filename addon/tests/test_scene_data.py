@@ -36,8 +36,12 @@ def test_directory_and_memory_agree(small_dir, small_result):
     assert set(a.grain_volume) == set(np.unique(a.grains.ids).tolist())
     bond = a.bond_volume()
     assert len(bond) == a.report["bridges"]
+    assert np.array_equal(bond, b.bond_volume())
+    # Solid model: each bridge's own solid; where bridges overlap the overlap counts in
+    # each, so they sum to at least the bond's volume.
+    assert np.array_equal(bond, [x["volume_um3"] for x in a.report["bond"]["per_bridge"]])
     vbox = np.prod(np.subtract(a.box[1], a.box[0]))
-    assert bond.sum() / vbox == pytest.approx(a.report["bond_volume_fraction"], rel=1e-9)
+    assert bond.sum() / vbox >= a.report["bond_volume_fraction"] * (1 - 1e-12)
 
 
 def test_incomplete_directory_is_a_clear_error(tmp_path, small_dir):

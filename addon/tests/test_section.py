@@ -152,6 +152,7 @@ def test_region_boundary_matches_the_native_bond_surface(small_result):
 
     assert len(b.triangles) == len(t)
     assert area(b.vertices, b.triangles) == pytest.approx(area(v, t), rel=1e-12)
-    assert enclosed_volume(b) == pytest.approx(
-        r.report()["bond_volume_fraction"] * np.prod(np.subtract(r.element.box[1], r.element.box[0])), rel=1e-9)
+    p = np.asarray(m.points)[np.asarray(m.tets)]
+    vol = np.abs(np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])) / 6
+    assert enclosed_volume(b) == pytest.approx(vol[np.asarray(r.bond.cell_bridge) >= 0].sum(), rel=1e-9)
     assert set(np.unique(b.other)) <= {-1, REGION_PORE, REGION_GRAIN}

@@ -126,10 +126,11 @@ SCHEMA: dict[str, Any] = {
                                       "um^2", 0.0, 1e6),
     },
     "bond": {
-        "model": Field("str", "paper", "paper: the cells inside each bridge's profile plus Algorithm 2's "
-                       "cell layers (the published procedure; the bond depends on the mesh). solid: the bridges "
-                       "and their attachments as a solid defined without the mesh, its volume computed exactly "
-                       "(docs/bond.md).", choices=("paper", "solid")),
+        "model": Field("str", "solid", "solid: the bridges and their attachments as a solid defined "
+                       "without the mesh, its volume computed exactly; the mesh's bond cells are those whose "
+                       "centres lie in it. paper: the cells inside each bridge's profile plus Algorithm 2's "
+                       "cell layers (the published procedure, used by the paper presets; the bond depends on "
+                       "the mesh). docs/bond.md compares them.", choices=("paper", "solid")),
         "volume_fraction": _f(0.20, "Bond volume fraction in the element.", "", 0.0, 1.0, True, True),
         "tolerance": _f(0.001, "The iteration stops when the bond fraction is this close to the target "
                         "(eq. 22).", "", 0.0, 0.05, True),
