@@ -28,6 +28,7 @@ add_library(vitrify_core STATIC
   grains/grains.cpp
   packing/lattice.cpp
   packing/arrangement.cpp
+  packing/monte_carlo.cpp
   packing/packing.cpp
   element/element.cpp
   mesh/plc.cpp

@@ -7,6 +7,11 @@
 //  3. Relaxation: random moves of the grains inside the box, with the grains cut
 //     by the six box planes fixed, to even out the compaction's density gradient.
 // Every accepted configuration keeps all grain pairs at least `min_gap` apart.
+//
+// PackingMethod::MonteCarlo instead compresses the grains as hard particles in a
+// periodic cell without walls (src/packing/monte_carlo.h, docs/packing.md) and cuts
+// the element's box out of the periodic packing; grains that reach into the box more
+// than once (across the cell's faces) appear once per image (Packing::image_of).
 #pragma once
 
 #include <array>
@@ -22,15 +27,18 @@
 namespace vitrify {
 
 enum class CompactionTarget { Center, Plane };
+enum class PackingMethod { Paper, MonteCarlo };
 
 struct PackingParams {
+  PackingMethod method = PackingMethod::Paper;
   Aabb box{{0, 0, 0}, {160, 160, 160}};  // the structure element, micrometres
   double volume_fraction = 0.40;         // grain volume fraction inside the box
   CompactionTarget compact_toward = CompactionTarget::Center;
   int plane_axis = 2;                    // Plane mode: normal axis of the plane through the box centre
   bool rotations = true;                 // combine compaction moves with rotations
   bool relax = true;
-  int relax_sweeps = 100;                // relaxation passes over the inner grains
+  int relax_sweeps = 100;                // relaxation passes over the inner grains (Monte Carlo:
+                                         // sweeps at the final density, after the compression)
   double min_gap = 1.0;                  // minimum surface distance between grains, micrometres
   int max_sweeps = 4000;                 // compaction stops after this many sweeps at the latest
   double fraction_tolerance = 1e-9;      // how closely the scaling/compaction meets the target
@@ -57,12 +65,30 @@ struct PackingStats {
   // leave some (docs/packing.md).
   int face_clearance_violations = 0;
   double lattice_seconds = 0, compaction_seconds = 0, relaxation_seconds = 0;
+  // Monte Carlo: the periodic cell at the end (a multiple of the box's shape), the
+  // fraction the random start had in it, shrink steps tried and taken, where the box
+  // was cut from the cell, and the moves that cleared the box faces and met the
+  // fraction exactly after the cut.
+  Vec3 cell_size{};
+  double start_fraction = 0.0;
+  long long shrinks_tried = 0, shrinks_accepted = 0;
+  Vec3 box_offset{};
+  int images = 0;
+  long long cut_moves_tried = 0, cut_moves_accepted = 0;
 };
 
 struct Packing {
-  std::vector<Pose> poses;  // per grain: world = rotation * local + translation
+  // Per grain: world = rotation * local + translation. Monte Carlo: then one pose per
+  // further image of a grain in the box, image k of grain image_of[k].
+  std::vector<Pose> poses;
+  std::vector<std::int32_t> image_of;
   PackingStats stats;
 };
+
+// The grains with a copy per image (Packing::image_of), in the order of
+// packing.poses; copy k gets id (largest id + 1 + k). The grains themselves when
+// there are no images.
+std::vector<Grain> with_images(const std::vector<Grain>& grains, const Packing& packing);
 
 // Grain volume fraction per octant of the box (index = ix + 2 iy + 4 iz).
 std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const std::vector<Pose>& poses,

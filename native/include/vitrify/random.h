@@ -42,6 +42,7 @@ enum class Stream : std::uint64_t {
   Relaxation = 4,
   Bond = 5,
   Library = 6,  // which library grains an element draws
+  MonteCarlo = 7,  // the Monte Carlo packing: start, moves, shrinks, the cut
 };
 
 // xoshiro256** (Blackman & Vigna), seeded through SplitMix64.

@@ -10,6 +10,7 @@
 
 #include "packing/arrangement.h"
 #include "packing/lattice.h"
+#include "packing/monte_carlo.h"
 #include "util.h"
 #include "vitrify/geometry/clip.h"
 #include "vitrify/random.h"
@@ -61,9 +62,21 @@ std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const s
   return f;
 }
 
+std::vector<Grain> with_images(const std::vector<Grain>& grains, const Packing& packing) {
+  std::vector<Grain> out = grains;
+  int next = 0;
+  for (const Grain& g : grains) next = std::max(next, g.id + 1);
+  for (const std::int32_t source : packing.image_of) {
+    out.push_back(grains.at(static_cast<std::size_t>(source)));
+    out.back().id = next++;
+  }
+  return out;
+}
+
 Packing pack_grains(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
                     const ProgressCallback& progress) {
   validate(grains, params);
+  if (params.method == PackingMethod::MonteCarlo) return pack_monte_carlo(grains, params, seed, progress);
   const std::size_t n = grains.size();
   const Aabb& box = params.box;
   const double vbox = box.volume();

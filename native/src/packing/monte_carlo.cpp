@@ -1,0 +1,628 @@
+// Monte Carlo compression in a periodic cell and the box cut (monte_carlo.h).
+#include "packing/monte_carlo.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "geometry/collision.h"
+#include "geometry/mesh_collision.h"
+#include "packing/arrangement.h"
+#include "util.h"
+#include "vitrify/geometry/clip.h"
+#include "vitrify/random.h"
+
+namespace vitrify {
+namespace {
+
+// Fraction of the random start: random sequential addition places grains there in a
+// few tries each, far below its jamming limit (about 0.38 for spheres).
+constexpr double kStartFraction = 0.10;
+// Share of accepted moves the step sizes are adapted to.
+constexpr double kTargetAcceptance = 0.35;
+// Largest relative volume change of one shrink step.
+constexpr double kMaxShrink = 0.05;
+// Compression has jammed when the fraction gained less than this over kJamWindow
+// sweeps.
+constexpr double kJamGain = 1e-4;
+constexpr int kJamWindow = 200;
+// Sweeps a shrink may take to move the grains it brought too close apart again.
+constexpr int kRelaxSweeps = 20;
+// Sweeps after the box cut that move grains clear of the box faces.
+constexpr int kCutSweeps = 200;
+
+// Sub-stream indices of Stream::MonteCarlo beyond the sweeps.
+constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1;
+
+// The grains in a periodic cell [origin, origin + cell): poses with their bounding
+// sphere centres wrapped into the cell, world vertices, and a bin grid of the centres.
+class PeriodicCell {
+ public:
+  PeriodicCell(const std::vector<Grain>& grains, double gap, const Vec3& origin, const Vec3& cell)
+      : grains_(grains), gap_(gap), origin_(origin) {
+    const std::size_t n = grains.size();
+    poses_.resize(n);
+    world_.resize(n);
+    center_.resize(n);
+    placed_.assign(n, false);
+    too_close_.assign(n, 0);
+    for (const Grain& g : grains) r_max_ = std::max(r_max_, g.bounding_sphere.radius);
+    if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; }))
+      for (const Grain& g : grains) trees_.emplace_back(g.mesh);
+    set_cell(cell);
+  }
+
+  struct Candidate {
+    Pose pose;
+    std::vector<Vec3> world;
+    Vec3 center{};
+  };
+
+  const Vec3& cell() const { return cell_; }
+  const Pose& pose(std::size_t i) const { return poses_[i]; }
+  const Vec3& center(std::size_t i) const { return center_[i]; }
+  double reach() const { return 2.0 * r_max_ + gap_; }
+
+  void make(std::size_t i, const Pose& pose, Candidate& c) const {
+    c.pose = pose;
+    const auto& local = grains_[i].mesh.vertices;
+    c.world.resize(local.size());
+    for (std::size_t k = 0; k < local.size(); ++k) c.world[k] = pose.apply(local[k]);
+    c.center = pose.apply(grains_[i].bounding_sphere.center);
+  }
+
+  // The candidate moved by whole cells so that its centre lies in the cell.
+  void wrap(Candidate& c) const {
+    Vec3 shift{};
+    for (std::size_t k = 0; k < 3; ++k) shift[k] = std::floor((c.center[k] - origin_[k]) / cell_[k]) * cell_[k];
+    if (shift.x == 0 && shift.y == 0 && shift.z == 0) return;
+    c.pose.translation -= shift;
+    c.center -= shift;
+    for (Vec3& p : c.world) p -= shift;
+  }
+
+  void commit(std::size_t i, Candidate& c) {
+    wrap(c);
+    if (placed_[i]) unbin(i);
+    poses_[i] = c.pose;
+    std::swap(world_[i], c.world);
+    center_[i] = c.center;
+    placed_[i] = true;
+    bin(i);
+  }
+
+  // At least min_gap from the nearest periodic image of every other placed grain.
+  bool separated(std::size_t i, const Candidate& c) const {
+    return neighbours(c.center, [&](std::size_t j) {
+      return j == i || pair_separated(i, c.pose, c.world, c.center, j, center_[j], poses_[j], world_[j], cell_);
+    });
+  }
+
+  // The placed grains other than i closer than min_gap to the grain at (pose, world).
+  std::vector<std::size_t> close_to(std::size_t i, const Pose& pose, const std::vector<Vec3>& world,
+                                    const Vec3& center) const {
+    std::vector<std::size_t> out;
+    neighbours(center, [&](std::size_t j) {
+      if (j != i && !pair_separated(i, pose, world, center, j, center_[j], poses_[j], world_[j], cell_))
+        out.push_back(j);
+      return true;
+    });
+    return out;
+  }
+
+  // The cell scaled by s, centres with it (shapes not), without checks; then every
+  // grain's count of neighbours closer than min_gap. Returns the number of such pairs.
+  std::size_t scale(double s) {
+    const Vec3 cell = cell_ * s;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+      const Vec3 d = origin_ + (center_[i] - origin_) * s - center_[i];
+      poses_[i].translation += d;
+      center_[i] += d;
+      for (Vec3& p : world_[i]) p += d;
+    }
+    set_cell(cell);
+    violations_ = 0;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+      too_close_[i] = static_cast<int>(close_to(i, poses_[i], world_[i], center_[i]).size());
+      violations_ += static_cast<std::size_t>(too_close_[i]);
+    }
+    violations_ /= 2;
+    return violations_;
+  }
+  std::size_t violations() const { return violations_; }
+  bool too_close(std::size_t i) const { return too_close_[i] > 0; }
+
+  // The candidate is kept if it has no more neighbours closer than min_gap than the
+  // grain has now (none, in a valid packing): a grain caught too close after a shrink
+  // may wander but never gets worse, and a valid packing stays valid.
+  bool try_move(std::size_t i, Candidate& c) {
+    if (too_close_[i] == 0) {
+      if (!separated(i, c)) return false;
+      commit(i, c);
+      return true;
+    }
+    const std::vector<std::size_t> after = close_to(i, c.pose, c.world, c.center);
+    if (static_cast<int>(after.size()) > too_close_[i]) return false;
+    const std::vector<std::size_t> before = close_to(i, poses_[i], world_[i], center_[i]);
+    for (std::size_t j : before)
+      if (std::find(after.begin(), after.end(), j) == after.end()) --too_close_[j], --violations_;
+    for (std::size_t j : after)
+      if (std::find(before.begin(), before.end(), j) == before.end()) ++too_close_[j], ++violations_;
+    too_close_[i] = static_cast<int>(after.size());
+    commit(i, c);
+    return true;
+  }
+
+  struct Snapshot {
+    std::vector<Pose> poses;
+    std::vector<std::vector<Vec3>> world;
+    std::vector<Vec3> center;
+    Vec3 cell;
+  };
+  Snapshot snapshot() const { return {poses_, world_, center_, cell_}; }
+  void restore(Snapshot s) {
+    poses_ = std::move(s.poses);
+    world_ = std::move(s.world);
+    center_ = std::move(s.center);
+    set_cell(s.cell);
+    std::fill(too_close_.begin(), too_close_.end(), 0);
+    violations_ = 0;
+  }
+
+ private:
+  bool pair_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, const Vec3& ci, std::size_t j,
+                      const Vec3& cj, const Pose& pj, const std::vector<Vec3>& wj, const Vec3& cell) const {
+    Vec3 d = cj - ci;
+    for (std::size_t k = 0; k < 3; ++k) d[k] -= cell[k] * std::round(d[k] / cell[k]);  // nearest image
+    const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap_;
+    if (norm2(d) >= rr * rr) return true;
+    const Vec3 shift = ci + d - cj;
+    thread_local std::vector<Vec3> image;
+    image.resize(wj.size());
+    for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
+    const bool hulls = separated_by(wi.data(), wi.size(), image.data(), image.size(), gap_);
+    if (hulls || (grains_[i].convex && grains_[j].convex)) return hulls;
+    Pose pj_image = pj;
+    pj_image.translation += shift;
+    const PosedMesh a{&trees_[i], &grains_[i].mesh.triangles, wi.data(), pi};
+    const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, image.data(), pj_image};
+    return surfaces_separated_by(a, b, gap_);
+  }
+
+  // Bins of at least `reach` per axis; with fewer than three along an axis every
+  // grain is a neighbour candidate (the cell is then at most a few grains wide).
+  void set_cell(const Vec3& cell) {
+    cell_ = cell;
+    for (std::size_t k = 0; k < 3; ++k) nb_[k] = std::max(1, static_cast<int>(std::floor(cell[k] / reach())));
+    brute_ = nb_[0] < 3 || nb_[1] < 3 || nb_[2] < 3;
+    rebin();
+  }
+  std::size_t bin_of(const Vec3& c) const {
+    std::size_t b = 0;
+    for (int k = 2; k >= 0; --k) {
+      const auto kk = static_cast<std::size_t>(k);
+      int q = static_cast<int>(std::floor((c[kk] - origin_[kk]) / cell_[kk] * nb_[kk]));
+      q = ((q % nb_[kk]) + nb_[kk]) % nb_[kk];
+      b = b * static_cast<std::size_t>(nb_[kk]) + static_cast<std::size_t>(q);
+    }
+    return b;
+  }
+  void bin(std::size_t i) { bins_[bin_of(center_[i])].push_back(static_cast<std::int32_t>(i)); }
+  void unbin(std::size_t i) {
+    auto& v = bins_[bin_of(center_[i])];
+    v.erase(std::find(v.begin(), v.end(), static_cast<std::int32_t>(i)));
+  }
+  void rebin() {
+    bins_.assign(static_cast<std::size_t>(nb_[0]) * static_cast<std::size_t>(nb_[1]) * static_cast<std::size_t>(nb_[2]),
+                 {});
+    for (std::size_t i = 0; i < grains_.size(); ++i)
+      if (placed_[i]) bin(i);
+  }
+  // Calls fn(j) for every placed grain whose centre may lie within reach of c (with
+  // wrap-around); false as soon as fn returns false.
+  template <class Fn>
+  bool neighbours(const Vec3& c, Fn&& fn) const {
+    if (brute_) {
+      for (std::size_t j = 0; j < grains_.size(); ++j)
+        if (placed_[j] && !fn(j)) return false;
+      return true;
+    }
+    int q[3];
+    for (std::size_t k = 0; k < 3; ++k)
+      q[k] = static_cast<int>(std::floor((c[k] - origin_[k]) / cell_[k] * nb_[k]));
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = ((q[0] + dx) % nb_[0] + nb_[0]) % nb_[0], y = ((q[1] + dy) % nb_[1] + nb_[1]) % nb_[1],
+                    z = ((q[2] + dz) % nb_[2] + nb_[2]) % nb_[2];
+          const std::size_t b = (static_cast<std::size_t>(z) * static_cast<std::size_t>(nb_[1]) +
+                                 static_cast<std::size_t>(y)) * static_cast<std::size_t>(nb_[0]) +
+                                static_cast<std::size_t>(x);
+          for (std::int32_t j : bins_[b])
+            if (!fn(static_cast<std::size_t>(j))) return false;
+        }
+    return true;
+  }
+
+  const std::vector<Grain>& grains_;
+  double gap_;
+  Vec3 origin_, cell_{};
+  double r_max_ = 0.0;
+  int nb_[3] = {1, 1, 1};
+  bool brute_ = true;
+  std::vector<std::vector<std::int32_t>> bins_;
+  std::vector<SphereTree> trees_;
+  std::vector<Pose> poses_;
+  std::vector<std::vector<Vec3>> world_;
+  std::vector<Vec3> center_;
+  std::vector<bool> placed_;
+  std::vector<int> too_close_;  // per grain: neighbours closer than min_gap (after a shrink)
+  std::size_t violations_ = 0;  // pairs closer than min_gap
+};
+
+// Every image of every grain that reaches into the box when the periodic packing is
+// moved by -offset: (grain, pose).
+std::vector<std::pair<std::size_t, Pose>> instances(const std::vector<Grain>& grains, const PeriodicCell& pc,
+                                                    const Aabb& box, const Vec3& offset) {
+  std::vector<std::pair<std::size_t, Pose>> out;
+  const Vec3 L = pc.cell();
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const double r = grains[i].bounding_sphere.radius;
+    for (int sz = -2; sz <= 2; ++sz)
+      for (int sy = -2; sy <= 2; ++sy)
+        for (int sx = -2; sx <= 2; ++sx) {
+          const Vec3 shift{sx * L.x - offset.x, sy * L.y - offset.y, sz * L.z - offset.z};
+          const Vec3 c = pc.center(i) + shift;
+          if (c.x + r <= box.lo.x || c.y + r <= box.lo.y || c.z + r <= box.lo.z || c.x - r >= box.hi.x ||
+              c.y - r >= box.hi.y || c.z - r >= box.hi.z)
+            continue;
+          Pose p = pc.pose(i);
+          p.translation += shift;
+          out.emplace_back(i, p);
+        }
+  }
+  return out;
+}
+
+double fraction_at(const std::vector<Grain>& grains, const PeriodicCell& pc, const Aabb& box, const Vec3& offset) {
+  double v = 0.0;
+  for (const auto& [i, pose] : instances(grains, pc, box, offset)) v += volume_inside_box(grains[i].mesh.transformed(pose), box);
+  return v / box.volume();
+}
+
+}  // namespace
+
+Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                         const ProgressCallback& progress) {
+  const std::size_t n = grains.size();
+  const Aabb& box = params.box;
+  const double vbox = box.volume(), target = params.volume_fraction, tol = params.fraction_tolerance;
+  const double gap = params.min_gap;
+  Packing result;
+  PackingStats& st = result.stats;
+  Progress report(progress, "packing");
+
+  double total = 0.0, mean_size = 0.0;
+  for (const Grain& g : grains) { total += g.volume; mean_size += g.size; }
+  mean_size /= static_cast<double>(n);
+  // The cell holds every grain at the target fraction; it has the box's shape and
+  // must hold the box, and be at least two interaction lengths wide so that a grain
+  // meets at most one image of another.
+  const double scale_target = std::cbrt(total / target / vbox);
+  const Vec3 cell_target = box.size() * scale_target;
+  const double start = std::min(kStartFraction, target);
+  PeriodicCell pc(grains, gap, box.lo, box.size() * std::cbrt(total / start / vbox));
+  if (scale_target < 1.0) {
+    const double per_grain = total / static_cast<double>(n);
+    const auto needed = static_cast<long long>(std::ceil(target * vbox / per_grain));
+    throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " cannot be reached: the " +
+                                std::to_string(n) + " grains fill only " + fmt(total / vbox, 3) +
+                                " of the box, and the Monte Carlo packing cuts the box from a periodic cell "
+                                "holding all of them (grains.count: at least " + std::to_string(needed) + ")",
+                            total / vbox);
+  }
+  const double min_edge = std::min({cell_target.x, cell_target.y, cell_target.z});
+  if (min_edge < 2.0 * pc.reach())
+    throw std::invalid_argument("packing: the periodic cell (" + fmt(min_edge, 1) +
+                                " um at its narrowest) must be at least twice the largest grain diameter plus "
+                                "the gap (" + fmt(2.0 * pc.reach(), 1) + " um): use more grains");
+
+  // --- 1. Random start.
+  auto t0 = Clock::now();
+  PeriodicCell::Candidate cand;
+  for (std::size_t i = 0; i < n; ++i) {
+    Rng rng(seed, Stream::MonteCarlo, kStartStream, i);
+    bool placed = false;
+    for (int attempt = 0; attempt < 10000 && !placed; ++attempt) {
+      Pose p;
+      p.rotation = rng.rotation();
+      const Vec3 at{box.lo.x + rng.uniform() * pc.cell().x, box.lo.y + rng.uniform() * pc.cell().y,
+                    box.lo.z + rng.uniform() * pc.cell().z};
+      p.translation = at - p.rotation * grains[i].bounding_sphere.center;
+      pc.make(i, p, cand);
+      if (pc.separated(i, cand)) {
+        pc.commit(i, cand);
+        placed = true;
+      }
+    }
+    if (!placed) throw std::runtime_error("packing: the random start found no free place for grain " + std::to_string(i));
+  }
+  auto fraction_now = [&] {
+    const Vec3 c = pc.cell();
+    return total / (c.x * c.y * c.z);
+  };
+  st.start_fraction = fraction_now();
+  st.lattice_seconds = seconds_since(t0);
+
+  // --- 2. Compression, 3. sweeps at the final fraction.
+  t0 = Clock::now();
+  double dt = 0.25 * mean_size, dr = 0.25, shrink = 0.02;
+  std::uint64_t sweep = 0;
+  std::vector<double> history;
+  // One sweep of moves of every grain (or only of those closer than min_gap to a
+  // neighbour, after a shrink; their steps do not adapt the sizes).
+  auto mc_sweep = [&](long long& tried, long long& accepted, bool only_too_close) {
+    long long ok = 0, moved = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (only_too_close && !pc.too_close(i)) continue;
+      ++moved;
+      Rng rng(seed, Stream::MonteCarlo, sweep, i);
+      Pose p = pc.pose(i);
+      const Vec3 c = pc.center(i);
+      const Vec3 move{rng.uniform(-1.0, 1.0) * dt, rng.uniform(-1.0, 1.0) * dt, rng.uniform(-1.0, 1.0) * dt};
+      const Mat3 turn = rotation_about_axis(rng.unit_vector(), rng.uniform(-1.0, 1.0) * dr);
+      // Rotate about the bounding-sphere centre, then translate.
+      p.rotation = turn * p.rotation;
+      p.translation = c + move - p.rotation * grains[i].bounding_sphere.center;
+      pc.make(i, p, cand);
+      if (pc.try_move(i, cand)) ++ok;
+    }
+    ++sweep;
+    tried += moved;
+    accepted += ok;
+    if (only_too_close) return;
+    const double acc = static_cast<double>(ok) / static_cast<double>(n);
+    const double f = acc > kTargetAcceptance ? 1.1 : 0.9;
+    dt = std::clamp(dt * f, 1e-4 * mean_size, 0.5 * mean_size);
+    dr = std::clamp(dr * f, 1e-4, 0.5);
+  };
+  const double f_start = fraction_now();
+  while (pc.cell().x > cell_target.x * (1.0 + 1e-12)) {
+    if (st.compaction_sweeps >= params.max_sweeps)
+      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                  "compression reached " + fmt(fraction_now(), 4) + " after " +
+                                  std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
+                              fraction_now());
+    ++st.compaction_sweeps;
+    mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
+    // The shrink: the cell by a relative volume step (clamped at the target cell), then
+    // sweeps in which grains caught closer than min_gap move apart; kept (and the step
+    // grown) when none is left within kRelaxSweeps, else undone (and the step halved).
+    // The step never moves two centres closer by more than min_gap / 2, so a shrink
+    // only brings surfaces within the gap, never through each other.
+    const double s_step = std::max({std::cbrt(1.0 - shrink), cell_target.x / pc.cell().x,
+                                    1.0 - 0.5 * gap / pc.reach()});
+    ++st.shrinks_tried;
+    PeriodicCell::Snapshot saved = pc.snapshot();
+    long long unused_tried = 0, unused_accepted = 0;
+    pc.scale(s_step);
+    for (int k = 0; k < kRelaxSweeps && pc.violations() > 0; ++k) mc_sweep(unused_tried, unused_accepted, true);
+    if (pc.violations() == 0) {
+      ++st.shrinks_accepted;
+      shrink = std::min(1.5 * shrink, kMaxShrink);
+    } else {
+      pc.restore(std::move(saved));
+      shrink *= 0.5;
+    }
+    history.push_back(fraction_now());
+    if (history.size() > static_cast<std::size_t>(kJamWindow) &&
+        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain)
+      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                  "compression jammed at " + fmt(fraction_now(), 4) + " after " +
+                                  std::to_string(st.compaction_sweeps) + " sweeps",
+                              fraction_now());
+    report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+  }
+  st.compaction_seconds = seconds_since(t0);
+  t0 = Clock::now();
+  for (int k = 0; k < params.relax_sweeps; ++k) {
+    ++st.relax_sweeps;
+    mc_sweep(st.relax_moves_tried, st.relax_moves_accepted, false);
+    report.report(0.7 + 0.2 * (k + 1.0) / params.relax_sweeps);
+  }
+  st.relaxed_grains = static_cast<int>(n);
+  st.cell_size = pc.cell();
+
+  // --- 4. The box cut: an offset whose box holds the target fraction, by bisection
+  // between two sampled offsets on either side of it (the fraction is continuous in
+  // the offset, and its mean over all offsets is the cell's, the target).
+  Rng cut_rng(seed, Stream::MonteCarlo, kCutStream);
+  const Vec3 L = pc.cell();
+  auto random_offset = [&] { return Vec3{cut_rng.uniform() * L.x, cut_rng.uniform() * L.y, cut_rng.uniform() * L.z}; };
+  Vec3 below{}, above{};
+  double f_below = -1.0, f_above = 2.0;
+  bool have_below = false, have_above = false;
+  Vec3 closest{};
+  double closest_gap = 1e300;
+  for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
+    const Vec3 o = random_offset();
+    const double f = fraction_at(grains, pc, box, o);
+    if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
+    if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
+    if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
+  }
+  Vec3 offset = closest;
+  if (have_below && have_above) {
+    double lo = 0.0, hi = 1.0;  // along below -> above
+    offset = below;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      const Vec3 o = below + (above - below) * mid;
+      const double f = fraction_at(grains, pc, box, o);
+      offset = o;
+      if (std::abs(f - target) <= tol) break;
+      (f < target ? lo : hi) = mid;
+    }
+  }
+  st.box_offset = offset;
+
+  // The element's grains: each grain at its first image in the box, further images as
+  // copies; grains with none stay where they are (outside the box, dropped by the cut).
+  const auto inst = instances(grains, pc, box, offset);
+  result.poses.resize(n);
+  std::vector<bool> used(n, false);
+  std::vector<Pose> extra;
+  for (std::size_t i = 0; i < n; ++i) {
+    result.poses[i] = pc.pose(i);
+    result.poses[i].translation -= offset + Vec3{L.x, L.y, L.z} * 2.0;  // far outside unless an image is in
+  }
+  for (const auto& [i, pose] : inst) {
+    if (!used[i]) {
+      used[i] = true;
+      result.poses[i] = pose;
+    } else {
+      extra.push_back(pose);
+      result.image_of.push_back(static_cast<std::int32_t>(i));
+    }
+  }
+  result.poses.insert(result.poses.end(), extra.begin(), extra.end());
+  st.images = static_cast<int>(extra.size());
+
+  // Clear the box faces and meet the fraction exactly, with the paper method's
+  // arrangement (its face-clearance rule and exact in-box volumes) over the grains in
+  // the box and their images.
+  const std::vector<Grain> all = with_images(grains, result);
+  Arrangement arr(all, params);
+  for (std::size_t i = 0; i < all.size(); ++i) arr.place(i, result.poses[i]);
+  // Sweeps of small random moves, each keeping the gap, until no grain is left that
+  // ends within min_gap of a face plane or cuts one at a grazing angle
+  // (Arrangement::clear_of_faces): such a grain may move anywhere, and the grains
+  // wholly inside the box near it make room, staying wholly inside. Grains cut by a
+  // face and clear of it stay: with no neighbours beyond the face they would drift out.
+  Arrangement::Candidate ac, scratch;
+  std::vector<bool> stuck(all.size(), false);
+  auto count_stuck = [&] {
+    int c = 0;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      arr.make_candidate(i, arr.pose(i), ac);
+      stuck[i] = arr.inside(i) > 0.0 && !arr.clear_of_faces(i, ac);
+      c += stuck[i];
+    }
+    return c;
+  };
+  for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const bool whole = arr.inside(i) == all[i].volume;
+      if (!stuck[i] && !whole) continue;
+      if (!stuck[i]) {
+        const double ri = all[i].bounding_sphere.radius;
+        arr.make_candidate(i, arr.pose(i), ac);
+        const Vec3 ci = ac.center;
+        bool near = false;
+        for (std::size_t j = 0; j < all.size() && !near; ++j) {
+          if (!stuck[j]) continue;
+          arr.make_candidate(j, arr.pose(j), scratch);
+          const double rr = ri + all[j].bounding_sphere.radius + 2.0 * gap;
+          near = norm2(scratch.center - ci) < rr * rr;
+        }
+        if (!near) continue;
+      }
+      Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
+      Pose p = arr.pose(i);
+      const Vec3 axis = rng.unit_vector();
+      const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / all[i].bounding_sphere.radius);
+      p.rotation = rotation_about_axis(axis, angle) * p.rotation;
+      p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
+      ++st.cut_moves_tried;
+      arr.make_candidate(i, p, ac);
+      const bool clear = arr.clear_of_faces(i, ac);
+      const double vin = arr.volume_in_box(i, ac);
+      if ((stuck[i] || (clear && vin == all[i].volume)) && arr.separated(i, ac) &&
+          arr.path_separated(i, ac, axis, angle, scratch)) {
+        arr.commit(i, ac, vin);
+        ++st.cut_moves_accepted;
+        stuck[i] = !clear;
+      }
+    }
+  // The exact fraction: a grain crossing a box face moves along the face normal
+  // (its volume in the box changes monotonically), bisected onto the target; grains in
+  // turn until it is met.
+  double fraction = arr.total_inside() / vbox;
+  for (std::size_t visit = 0; visit < 3 * all.size() && std::abs(fraction - target) > tol; ++visit) {
+    const std::size_t i = visit % all.size();
+    if (!(arr.inside(i) > 0.0 && arr.inside(i) < all[i].volume)) continue;
+    arr.make_candidate(i, arr.pose(i), ac);
+    Vec3 lo_w = ac.world.front(), hi_w = lo_w;
+    for (const Vec3& q : ac.world) lo_w = cwise_min(lo_w, q), hi_w = cwise_max(hi_w, q);
+    std::size_t axis = 0;
+    double sign = 0.0;
+    for (std::size_t k = 0; k < 3 && sign == 0.0; ++k) {
+      if (lo_w[k] < box.lo[k] && hi_w[k] > box.lo[k]) axis = k, sign = 1.0;       // crosses the low face: +k is inward
+      else if (lo_w[k] < box.hi[k] && hi_w[k] > box.hi[k]) axis = k, sign = -1.0;
+    }
+    if (sign == 0.0) continue;
+    if (fraction > target) sign = -sign;  // outward
+    Vec3 dir{};
+    dir[axis] = sign;
+    const double reach = hi_w[axis] - lo_w[axis];
+    const Pose from = arr.pose(i);
+    auto at = [&](double lambda, Arrangement::Candidate& c) {
+      Pose p = from;
+      p.translation += dir * (lambda * reach);
+      arr.make_candidate(i, p, c);
+      return fraction + (arr.volume_in_box(i, c) - arr.inside(i)) / vbox;
+    };
+    // Same side of the target as now: this grain alone cannot close the gap, it goes
+    // all the way (and the next grain does the rest); else bisection.
+    auto same_side = [&](double f) { return (f - target) * (fraction - target) > 0; };
+    double lambda = 1.0, f = at(1.0, ac);
+    if (!same_side(f)) {
+      double lo = 0.0, hi = 1.0;
+      for (int it = 0; it < 100 && std::abs(f - target) > tol; ++it) {
+        lambda = 0.5 * (lo + hi);
+        f = at(lambda, ac);
+        (same_side(f) ? lo : hi) = lambda;
+      }
+    }
+    // Blocked there (a neighbour, or the face rule): the longest valid part of the
+    // move, bisected, so that the grain still brings the fraction closer.
+    auto valid = [&](double l) {
+      at(l, ac);
+      return arr.separated(i, ac) && arr.clear_of_faces(i, ac) &&
+             arr.path_separated(i, ac, Vec3{1, 0, 0}, 0.0, scratch);
+    };
+    ++st.cut_moves_tried;
+    if (!valid(lambda)) {
+      double ok = 0.0, bad = lambda;
+      for (int it = 0; it < 30; ++it) {
+        const double mid = 0.5 * (ok + bad);
+        (valid(mid) ? ok : bad) = mid;
+      }
+      lambda = ok;
+      if (lambda == 0.0 || !valid(lambda)) continue;
+    }
+    arr.commit(i, ac, arr.volume_in_box(i, ac));
+    ++st.cut_moves_accepted;
+    fraction = arr.total_inside() / vbox;
+  }
+  st.relaxation_seconds = seconds_since(t0);
+  if (std::abs(fraction - target) > tol)
+    throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be met in the box cut from the "
+                                "Monte Carlo packing: the closest was " + fmt(fraction, 6),
+                            fraction);
+  result.poses = arr.poses();
+  st.fraction = fraction;
+  const Vec3 centre = box.center(), quarter = box.size() * 0.25;
+  const Aabb core{centre - quarter, centre + quarter};
+  st.octant_grain_fractions = st.octant_grain_fractions_before_relaxation = octant_fractions(all, result.poses, box);
+  st.core_grain_fraction = st.core_grain_fraction_before_relaxation = box_fraction(all, result.poses, core);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    arr.make_candidate(i, arr.pose(i), ac);
+    st.face_clearance_violations += arr.inside(i) > 0.0 && !arr.clear_of_faces(i, ac);
+  }
+  report.report(1.0);
+  return result;
+}
+
+}  // namespace vitrify

@@ -1,0 +1,37 @@
+// Monte Carlo compression of hard grains in a periodic cell (private to the packer;
+// PackingMethod::MonteCarlo, docs/packing.md).
+//
+// The scheme follows the hard-particle Monte Carlo compressions of Haji-Akbari et al.
+// (Nature 462, 773, 2009) and the adaptive shrinking cell of Torquato & Jiao (Nature
+// 460, 876, 2009), restricted to isotropic shrinking of a cell of the box's shape:
+//  1. Random start: each grain in a uniformly random orientation at a uniformly
+//     random place of a periodic cell at a low fraction (random sequential addition).
+//  2. Compression: sweeps of random translations and rotations of every grain
+//     (steps adapted to about a third accepted), each followed by a trial shrink of
+//     the cell (centres scaled with it, shapes not), kept when no pair comes closer
+//     than min_gap; the shrink step adapts the same way. No wall and no fixed grain:
+//     every grain moves, so the packing keeps no memory of the start.
+//  3. Sweeps at the final fraction (relax_sweeps) to decorrelate.
+//  4. The box is cut out of the periodic packing where its fraction is the target
+//     (bisection between two offsets on either side); then grains that end within
+//     min_gap of a box face plane are moved clear, and one grain crossing a face is
+//     moved along its normal until the fraction meets the target to the tolerance.
+// Moves are checked by the same exact gap tests as the paper's method (GJK for
+// convex pairs, the triangle test of mesh_collision.h otherwise), against the
+// nearest periodic image of each neighbour. Sequential with streams derived from
+// (seed, sweep, grain), so the result does not depend on the thread count.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vitrify/grains.h"
+#include "vitrify/packing.h"
+#include "vitrify/progress.h"
+
+namespace vitrify {
+
+Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                         const ProgressCallback& progress);
+
+}  // namespace vitrify
