@@ -24,6 +24,13 @@ void bind_packing(py::module_& m) {
       .def_property("box", [](const PackingParams& p) { return box_tuple(p.box); },
                     [](PackingParams& p, const BoxPair& b) { p.box = to_box(b); })
       .def_readwrite("volume_fraction", &PackingParams::volume_fraction)
+      .def_property("method",
+                    [](const PackingParams& p) { return p.method == PackingMethod::Paper ? "paper" : "monte_carlo"; },
+                    [](PackingParams& p, const std::string& s) {
+                      if (s == "paper") p.method = PackingMethod::Paper;
+                      else if (s == "monte_carlo") p.method = PackingMethod::MonteCarlo;
+                      else throw py::value_error("method must be 'paper' or 'monte_carlo', got '" + s + "'");
+                    })
       .def_property("compact_toward",
                     [](const PackingParams& p) { return p.compact_toward == CompactionTarget::Center ? "center" : "plane"; },
                     [](PackingParams& p, const std::string& s) {
@@ -66,7 +73,15 @@ void bind_packing(py::module_& m) {
       .def_readonly("core_grain_fraction_before_relaxation", &PackingStats::core_grain_fraction_before_relaxation)
       .def_readonly("lattice_seconds", &PackingStats::lattice_seconds)
       .def_readonly("compaction_seconds", &PackingStats::compaction_seconds)
-      .def_readonly("relaxation_seconds", &PackingStats::relaxation_seconds);
+      .def_readonly("relaxation_seconds", &PackingStats::relaxation_seconds)
+      .def_property_readonly("cell_size_um", [](const PackingStats& s) { return std::array<double, 3>{s.cell_size.x, s.cell_size.y, s.cell_size.z}; })
+      .def_readonly("start_fraction", &PackingStats::start_fraction)
+      .def_readonly("shrinks_tried", &PackingStats::shrinks_tried)
+      .def_readonly("shrinks_accepted", &PackingStats::shrinks_accepted)
+      .def_property_readonly("box_offset_um", [](const PackingStats& s) { return std::array<double, 3>{s.box_offset.x, s.box_offset.y, s.box_offset.z}; })
+      .def_readonly("images", &PackingStats::images)
+      .def_readonly("cut_moves_tried", &PackingStats::cut_moves_tried)
+      .def_readonly("cut_moves_accepted", &PackingStats::cut_moves_accepted);
 
   py::class_<Packing>(m, "Packing")
       .def_property_readonly("rotations", [](const Packing& p) {
@@ -79,7 +94,11 @@ void bind_packing(py::module_& m) {
         for (const Pose& q : p.poses) t.push_back(q.translation);
         return vertices_array(t);
       })
+      .def_property_readonly("image_of", [](const Packing& p) { return p.image_of; },
+                             "Monte Carlo: for each pose after the grains', the grain it is an image of.")
       .def_readonly("stats", &Packing::stats);
+  m.def("with_images", &with_images, py::arg("grains"), py::arg("packing"),
+        "The grains with one copy per image of the packing (new ids after the largest).");
   m.def("pack_grains", &pack_grains, py::arg("grains"), py::arg("params"), py::arg("seed"),
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>());
 }

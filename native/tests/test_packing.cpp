@@ -300,5 +300,85 @@ TEST(Packing, InvalidParametersThrow) {
   EXPECT_THROW(pack_grains(grains, p, 1), std::invalid_argument);
 }
 
+TEST(MonteCarloPacking, PaperCaseMeetsTheFractionWithGaps) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 125, 46.0, 1);
+  PackingParams p;
+  p.method = PackingMethod::MonteCarlo;
+  const Packing pk = pack_grains(grains, p, 1);
+  const std::vector<Grain> all = with_images(grains, pk);
+  ASSERT_EQ(all.size(), pk.poses.size());
+  EXPECT_EQ(all.size(), grains.size() + pk.image_of.size());
+  EXPECT_EQ(pk.stats.images, static_cast<int>(pk.image_of.size()));
+  EXPECT_NEAR(pk.stats.fraction, 0.40, 1e-9);
+  EXPECT_NEAR(box_fraction(all, pk.poses, p.box), 0.40, 1e-9);  // recomputed
+  // The cell held every grain at the target and is at least the box.
+  double total = 0;
+  for (const Grain& g : grains) total += g.volume;
+  const Vec3 c = pk.stats.cell_size;
+  EXPECT_NEAR(total / (c.x * c.y * c.z), 0.40, 1e-9);
+  EXPECT_GE(c.x, p.box.size().x);
+  EXPECT_GT(expect_gap_respected(all, pk.poses, p.min_gap), 125);  // exact surface distances
+  EXPECT_EQ(pk.stats.face_clearance_violations, 0);
+  const Element e = cut_element(all, pk.poses, p.box);
+  EXPECT_NEAR(e.grain_fraction, 0.40, 1e-9);
+  EXPECT_GE(e.grains.size(), 100u);
+  EXPECT_LE(e.grains.size(), 150u);
+}
+
+TEST(MonteCarloPacking, DeterministicForSameSeed) {
+  const auto grains = grains_for(GrainShape::Octahedron, 60, 40.0, 4);
+  PackingParams p;
+  p.method = PackingMethod::MonteCarlo;
+  p.box = {{0, 0, 0}, {110, 110, 110}};
+  p.volume_fraction = 0.3;
+  const Packing a = pack_grains(grains, p, 4), b = pack_grains(grains, p, 4), c = pack_grains(grains, p, 5);
+  ASSERT_EQ(a.poses.size(), b.poses.size());
+  for (std::size_t i = 0; i < a.poses.size(); ++i) {
+    EXPECT_EQ(a.poses[i].translation, b.poses[i].translation);
+    EXPECT_EQ(a.poses[i].rotation.m, b.poses[i].rotation.m);
+  }
+  EXPECT_EQ(a.image_of, b.image_of);
+  EXPECT_NE(a.poses[0].translation, c.poses[0].translation);
+}
+
+TEST(MonteCarloPacking, TooFewGrainsAndJammingAreReported) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 40, 46.0, 1);
+  PackingParams p;
+  p.method = PackingMethod::MonteCarlo;
+  try {
+    pack_grains(grains, p, 1);
+    ADD_FAILURE() << "40 grains cannot fill 40 % of a 160 um box";
+  } catch (const UnreachableTarget& e) {
+    EXPECT_NE(std::string(e.what()).find("grains.count: at least"), std::string::npos) << e.what();
+    EXPECT_LT(e.best, 0.4);
+  }
+  const auto many = grains_for(GrainShape::Tetrahedron, 150, 46.0, 1);
+  p.box = {{0, 0, 0}, {130, 130, 130}};
+  p.volume_fraction = 0.75;  // beyond any random packing of these grains with a gap
+  p.max_sweeps = 300;
+  try {
+    pack_grains(many, p, 1);
+    ADD_FAILURE() << "0.75 reached";
+  } catch (const UnreachableTarget& e) {
+    EXPECT_NE(std::string(e.what()).find("Monte Carlo compression"), std::string::npos) << e.what();
+    EXPECT_GT(e.best, 0.2);
+    EXPECT_LT(e.best, 0.75);
+  }
+}
+
+TEST(MonteCarloPacking, WithImagesCopiesGrainsWithNewIds) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 3, 46.0, 1);
+  Packing pk;
+  pk.poses.resize(5);
+  pk.image_of = {2, 0};
+  const std::vector<Grain> all = with_images(grains, pk);
+  ASSERT_EQ(all.size(), 5u);
+  EXPECT_EQ(all[3].id, grains[2].id + 1);
+  EXPECT_EQ(all[4].id, grains[2].id + 2);
+  EXPECT_EQ(all[3].mesh.vertices, grains[2].mesh.vertices);
+  EXPECT_EQ(all[4].volume, grains[0].volume);
+  EXPECT_EQ(with_images(grains, Packing{}).size(), 3u);
+}
+
 }  // namespace
 }  // namespace vitrify

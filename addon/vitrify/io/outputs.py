@@ -71,6 +71,7 @@ def grains_json(result) -> dict:
     rotations = result.packing.rotations
     translations = result.packing.translations
     grains = []
+    created = len(result.grains) - len(result.packing.image_of)
     for i, g in enumerate(result.grains):
         cut = in_box.get(g.id)
         centre, radius = g.bounding_sphere
@@ -86,6 +87,8 @@ def grains_json(result) -> dict:
             "volume_in_box_um3": cut.volume if cut is not None else 0.0,
             "cut_by_box": bool(cut.cut) if cut is not None else False,
         })
+        if i >= created:  # Monte Carlo: a further image of a grain across the periodic cell
+            grains[-1]["image_of"] = result.grains[result.packing.image_of[i - created]].id
     return {"version": __version__, "frame": "world = rotation @ local + centroid; local vertices "
             "are centred on the grain's centroid", "grains": grains}
 

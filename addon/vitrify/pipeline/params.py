@@ -36,7 +36,7 @@ def grain_params(spec: dict, native) -> Any:
 
 def packing_params(spec: dict, native) -> Any:
     p = _copy(native.PackingParams(), spec["packing"], (
-        "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um", "max_sweeps"))
+        "method", "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um", "max_sweeps"))
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
     p.volume_fraction = spec["grains"]["volume_fraction"]
     return p

@@ -70,7 +70,7 @@ class Result:
             "version": __version__,
             "spec": self.spec,
             "seed": self.spec["seed"],
-            "grains_created": len(self.grains),
+            "grains_created": len(self.grains) - len(self.packing.image_of),
             "grains_in_box": len(in_box),
             "grains_cut_by_box": sum(1 for g in in_box if g.cut),
             "grain_volume_fraction": self.element.grain_fraction,
@@ -110,6 +110,9 @@ class Result:
             },
             "timings_s": _with_total(self.timings_s, after_timings or {}),
         }
+        if self.spec["packing"]["method"] == "monte_carlo":
+            report["packing"].update({"method": "monte_carlo",
+                                      **{k: getattr(st, k) for k in _MONTE_CARLO_REPORT}})
         if self.spec["bond"]["model"] == "solid":
             # The solid's exact volume is the bond fraction; the cells only label the mesh.
             report["bond_volume_fraction"] = self.bond.bond_volume / vbox
@@ -146,6 +149,10 @@ def solid_report(bond) -> dict:
         "per_bridge": bridges,
     }
 
+
+# With the Monte Carlo method also these (docs/packing.md).
+_MONTE_CARLO_REPORT = ("cell_size_um", "start_fraction", "shrinks_tried", "shrinks_accepted", "box_offset_um",
+                       "images", "cut_moves_tried", "cut_moves_accepted")
 
 # report.json's "packing" section: native PackingStats fields of the same names.
 _PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fraction_before_cut",

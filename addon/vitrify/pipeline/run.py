@@ -61,6 +61,10 @@ def build_element(spec: dict, progress: ProgressFn | None = None, threads: int =
         # Not a crash: the spec asks for more than the grains can give.
         raise SpecError("grains.volume_fraction", str(exc)) from None
     timings["packing"] = time.perf_counter() - t
+    if len(packing.image_of):
+        # Monte Carlo: a grain that reaches into the box across the periodic cell's
+        # faces more than once is one more grain per image from here on.
+        grains = native.with_images(grains, packing)
     st = packing.stats
     timings["packing.lattice"] = st.lattice_seconds
     timings["packing.compaction"] = st.compaction_seconds

@@ -104,13 +104,19 @@ SCHEMA: dict[str, Any] = {
         },
     },
     "packing": {
+        "method": Field("str", "paper", "paper: the paper's hexagonal close packing, compaction and "
+                        "relaxation. monte_carlo: hard-grain Monte Carlo compression in a periodic cell "
+                        "without walls, from a random start, and the box cut from it where it holds the "
+                        "fraction (docs/packing.md); compact_toward and plane_axis do not apply.",
+                        choices=("paper", "monte_carlo")),
         "compact_toward": Field("str", "center", "Compact toward the element's centre point or "
                                 "toward a plane through it.", choices=("center", "plane")),
         "plane_axis": Field("str", "z", "Normal of the compaction plane (compact_toward = 'plane').",
                             choices=("x", "y", "z")),
         "rotations": Field("bool", True, "Combine compaction and relaxation moves with rotations."),
         "relax": Field("bool", True, "Relax the grains inside the element after compaction."),
-        "relax_sweeps": Field("int", 100, "Relaxation passes over the inner grains.", minimum=0,
+        "relax_sweeps": Field("int", 100, "Relaxation passes over the inner grains (monte_carlo: "
+                              "sweeps over all grains at the final fraction).", minimum=0,
                               maximum=100000),
         "min_gap_um": _f(1.0, "Smallest surface distance between two grains.", "um", 0.0, 1e3, True),
         "max_sweeps": Field("int", 4000, "Compaction gives up (and reports the best fraction) "

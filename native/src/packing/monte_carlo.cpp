@@ -324,9 +324,10 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   }
   const double min_edge = std::min({cell_target.x, cell_target.y, cell_target.z});
   if (min_edge < 2.0 * pc.reach())
-    throw std::invalid_argument("packing: the periodic cell (" + fmt(min_edge, 1) +
+    throw UnreachableTarget("the Monte Carlo packing's periodic cell (" + fmt(min_edge, 1) +
                                 " um at its narrowest) must be at least twice the largest grain diameter plus "
-                                "the gap (" + fmt(2.0 * pc.reach(), 1) + " um): use more grains");
+                                "the gap (" + fmt(2.0 * pc.reach(), 1) + " um): more grains (grains.count)",
+                            total / vbox);
 
   // --- 1. Random start.
   auto t0 = Clock::now();

@@ -1,0 +1,143 @@
+"""The Monte Carlo packing (packing.method = "monte_carlo"): the fraction met exactly in
+the box, no overlapping grains (the independent NumPy check), no layers (the structure
+factor of the centres against uniformly random centres), uniform orientations
+(Bingham's test), images of grains across the periodic cell, and the paper's
+compressed lattice failing the same layer test."""
+
+import importlib
+
+import numpy as np
+import pytest
+
+from overlap import overlapping_pairs, posed
+from vitrify import spec
+from vitrify.analysis import randomness
+
+run = importlib.import_module("vitrify.pipeline.run")
+
+# The paper's left case and three others: shapes, fractions and box shapes.
+SPECS = {
+    "paper_left": {},
+    "mixed_035": {"seed": 4, "grains": {"shape": "mixed", "count": 80, "volume_fraction": 0.35},
+                  "element": {"size_um": 140.0}},
+    "hexahedra_045": {"seed": 5, "grains": {"shape": "hexahedron", "count": 90, "volume_fraction": 0.45},
+                      "element": {"size_um": [160.0, 140.0, 120.0]}},
+    "octahedra_030": {"seed": 6, "grains": {"shape": "octahedron", "count": 70, "size_um": 40.0,
+                                            "volume_fraction": 0.30}, "element": {"size_um": 120.0}},
+}
+
+
+def monte_carlo(overrides: dict) -> dict:
+    s = {k: dict(v) if isinstance(v, dict) else v for k, v in overrides.items()}
+    s["packing"] = dict(s.get("packing", {}), method="monte_carlo")
+    return spec.validate(s)
+
+
+def build(s):
+    grains, packing, element, _ = run.build_element(s)
+    return grains, packing, element
+
+
+def centres_in_box(packing, element):
+    c = np.asarray(packing.translations)
+    lo, hi = (np.asarray(b) for b in element.box)
+    return c[np.all((c >= lo) & (c <= hi), axis=1)]
+
+
+@pytest.fixture(scope="module", params=sorted(SPECS))
+def packed(request):
+    s = monte_carlo(SPECS[request.param])
+    return request.param, s, *build(s)
+
+
+def test_fraction_met_in_the_box_and_no_grains_overlap(packed):
+    name, s, grains, packing, element = packed
+    assert element.grain_fraction == pytest.approx(s["grains"]["volume_fraction"], abs=1e-9)
+    assert packing.stats.face_clearance_violations == 0
+    # Every grain that reaches into the box, images included, against every other.
+    in_box = {g.id for g in element.grains}
+    meshes = [(posed(g, r, t), np.asarray(g.triangles))
+              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    assert len(meshes) == len(element.grains)
+    assert overlapping_pairs(meshes) == []
+
+
+def test_images_are_copies_of_their_grains(packed):
+    name, s, grains, packing, element = packed
+    n = s["grains"]["count"]
+    image_of = list(packing.image_of)
+    assert len(grains) == n + len(image_of) == len(packing.translations)
+    assert packing.stats.images == len(image_of)
+    for k, src in enumerate(image_of):
+        g, o = grains[n + k], grains[src]
+        assert g.id == max(x.id for x in grains[:n]) + 1 + k
+        assert np.array_equal(np.asarray(g.vertices), np.asarray(o.vertices)) and g.volume == o.volume
+
+
+def test_no_layers_in_any_direction(packed):
+    """The largest structure factor of the centres in the box along each axis stays
+    below the 99th percentile of the same number of uniformly random centres."""
+    name, s, grains, packing, element = packed
+    lo, hi = (np.asarray(b) for b in element.box)
+    c = centres_in_box(packing, element)
+    for k in range(3):
+        lengths = randomness.wavelengths(hi[k] - lo[k], 10.0)
+        peak = randomness.structure_factor(c[:, k] - lo[k], lengths).max()
+        reference = randomness.random_reference(len(c), hi[k] - lo[k], lengths, draws=400)
+        assert peak < reference, (name, k, peak, reference)
+
+
+def test_orientations_are_uniform(packed):
+    """Bingham's test on the grains' longest principal axes (all grains of the cell):
+    uniform at the 1 % level."""
+    name, s, grains, packing, element = packed
+    n = s["grains"]["count"]
+    axes = np.array([randomness.principal_axes(g.vertices, r) for g, r in zip(grains[:n], packing.rotations[:n])])
+    statistic, p = randomness.bingham_test(axes)
+    assert p > 0.01, (name, statistic, p)
+
+
+def test_the_layer_test_catches_the_papers_compressed_lattice():
+    """The same test on the paper's method (HCP compressed toward the centre) fails
+    along z: the lattice's layers."""
+    s = spec.validate({})
+    grains, packing, element = build(s)
+    c = centres_in_box(packing, element)
+    lengths = randomness.wavelengths(160.0, 10.0)
+    peak = randomness.structure_factor(c[:, 2], lengths).max()
+    assert peak > randomness.random_reference(len(c), 160.0, lengths, draws=400)
+
+
+def test_bingham_test_rejects_aligned_axes():
+    rng = np.random.default_rng(0)
+    axes = np.array([0.0, 0.0, 1.0]) + 0.2 * rng.normal(size=(100, 3))
+    assert randomness.bingham_test(axes)[1] < 1e-6
+    assert randomness.bingham_test(rng.normal(size=(2000, 3)))[1] > 0.001
+
+
+def test_same_seed_same_packing():
+    s = monte_carlo(SPECS["octahedra_030"])
+    a, b = build(s)[1], build(s)[1]
+    assert np.array_equal(np.asarray(a.translations), np.asarray(b.translations))
+    assert np.array_equal(np.asarray(a.rotations), np.asarray(b.rotations))
+
+
+def test_too_few_grains_for_the_box_names_the_count():
+    s = monte_carlo({"grains": {"count": 40}})
+    with pytest.raises(spec.SpecError, match="grains.count: at least"):
+        build(s)
+
+
+def test_report_and_grains_json_say_how_it_was_packed(tmp_path):
+    from vitrify.io.outputs import grains_json
+
+    s = monte_carlo(SPECS["octahedra_030"])
+    r = run.run(s)
+    rep = r.report()
+    p = rep["packing"]
+    assert p["method"] == "monte_carlo" and p["images"] == len(r.packing.image_of)
+    assert rep["grains_created"] == 70
+    assert p["cell_size_um"][0] >= 120.0 and p["start_fraction"] == pytest.approx(0.10)
+    g = grains_json(r)["grains"]
+    assert len(g) == 70 + p["images"]
+    assert all("image_of" in x for x in g[70:]) and not any("image_of" in x for x in g[:70])
