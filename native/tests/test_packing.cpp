@@ -361,7 +361,7 @@ TEST(MonteCarloPacking, TooFewGrainsAndJammingAreReported) {
     ADD_FAILURE() << "0.75 reached";
   } catch (const UnreachableTarget& e) {
     EXPECT_NE(std::string(e.what()).find("Monte Carlo compression"), std::string::npos) << e.what();
-    EXPECT_GT(e.best, 0.2);
+    EXPECT_GT(e.best, 0.15);  // compressed beyond the random start (0.10)
     EXPECT_LT(e.best, 0.75);
   }
 }

@@ -28,7 +28,14 @@ constexpr double kMaxShrink = 0.05;
 constexpr double kJamGain = 1e-4;
 constexpr int kJamWindow = 200;
 // Sweeps a shrink may take to move the grains it brought too close apart again.
-constexpr int kRelaxSweeps = 20;
+// Sweeps at the target cell for the last pairs closer than min_gap to move apart.
+constexpr int kSettleSweeps = 2000;
+// Sweeps between two shrinks (a shrink re-tests every pair, about two sweeps' work).
+constexpr int kSweepsPerShrink = 3;
+// Sweeps with pairs still closer than min_gap after which the cell grows back a step.
+constexpr int kStuckSweeps = 30;
+// A pair closer than min_gap after a shrink must stay at least this share of it apart.
+constexpr double kTouching = 1e-3;
 // Sweeps after the box cut that move grains clear of the box faces.
 constexpr int kCutSweeps = 200;
 
@@ -95,7 +102,7 @@ class PeriodicCell {
   // At least min_gap from the nearest periodic image of every other placed grain.
   bool separated(std::size_t i, const Candidate& c) const {
     return neighbours(c.center, [&](std::size_t j) {
-      return j == i || pair_separated(i, c.pose, c.world, c.center, j, center_[j], poses_[j], world_[j], cell_);
+      return j == i || pair_separated(i, c.pose, c.world, c.center, j, center_[j], poses_[j], world_[j], cell_, gap_);
     });
   }
 
@@ -104,7 +111,7 @@ class PeriodicCell {
                                     const Vec3& center) const {
     std::vector<std::size_t> out;
     neighbours(center, [&](std::size_t j) {
-      if (j != i && !pair_separated(i, pose, world, center, j, center_[j], poses_[j], world_[j], cell_))
+      if (j != i && !pair_separated(i, pose, world, center, j, center_[j], poses_[j], world_[j], cell_, gap_))
         out.push_back(j);
       return true;
     });
@@ -131,6 +138,29 @@ class PeriodicCell {
     return violations_;
   }
   std::size_t violations() const { return violations_; }
+
+  // The smallest scale of the cell that keeps every pair now closer than min_gap at
+  // least `keep` apart: a centre distance D shrinks by (1 - s) D, and the surfaces by
+  // no more. Exact distances by GJK; a pair with a non-convex grain allows no shrink.
+  double shrink_limit(double keep) const {
+    double s = 0.0;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+      if (too_close_[i] == 0) continue;
+      for (std::size_t j : close_to(i, poses_[i], world_[i], center_[i])) {
+        if (j < i) continue;
+        if (!grains_[i].convex || !grains_[j].convex) return 1.0;
+        Vec3 d = center_[j] - center_[i];
+        for (std::size_t k = 0; k < 3; ++k) d[k] -= cell_[k] * std::round(d[k] / cell_[k]);
+        const Vec3 shift = center_[i] + d - center_[j];
+        std::vector<Vec3> image = world_[j];
+        for (Vec3& p : image) p += shift;
+        const double dist = convex_distance(world_[i], image).distance;
+        if (dist <= keep) return 1.0;
+        s = std::max(s, 1.0 - (dist - keep) / norm(d));
+      }
+    }
+    return s;
+  }
   bool too_close(std::size_t i) const { return too_close_[i] > 0; }
 
   // The candidate is kept if it has no more neighbours closer than min_gap than the
@@ -144,6 +174,12 @@ class PeriodicCell {
     }
     const std::vector<std::size_t> after = close_to(i, c.pose, c.world, c.center);
     if (static_cast<int>(after.size()) > too_close_[i]) return false;
+    // Within the gap of a neighbour it may be, through it never: the gap of such a pair
+    // then does a random walk that ends when it reaches min_gap (and not before the
+    // grains meet), instead of a walk into each other.
+    for (std::size_t j : after)
+      if (!pair_separated(i, c.pose, c.world, c.center, j, center_[j], poses_[j], world_[j], cell_, kTouching * gap_))
+        return false;
     const std::vector<std::size_t> before = close_to(i, poses_[i], world_[i], center_[i]);
     for (std::size_t j : before)
       if (std::find(after.begin(), after.end(), j) == after.end()) --too_close_[j], --violations_;
@@ -154,40 +190,26 @@ class PeriodicCell {
     return true;
   }
 
-  struct Snapshot {
-    std::vector<Pose> poses;
-    std::vector<std::vector<Vec3>> world;
-    std::vector<Vec3> center;
-    Vec3 cell;
-  };
-  Snapshot snapshot() const { return {poses_, world_, center_, cell_}; }
-  void restore(Snapshot s) {
-    poses_ = std::move(s.poses);
-    world_ = std::move(s.world);
-    center_ = std::move(s.center);
-    set_cell(s.cell);
-    std::fill(too_close_.begin(), too_close_.end(), 0);
-    violations_ = 0;
-  }
 
  private:
   bool pair_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, const Vec3& ci, std::size_t j,
-                      const Vec3& cj, const Pose& pj, const std::vector<Vec3>& wj, const Vec3& cell) const {
+                      const Vec3& cj, const Pose& pj, const std::vector<Vec3>& wj, const Vec3& cell,
+                      double gap) const {
     Vec3 d = cj - ci;
     for (std::size_t k = 0; k < 3; ++k) d[k] -= cell[k] * std::round(d[k] / cell[k]);  // nearest image
-    const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap_;
+    const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap;
     if (norm2(d) >= rr * rr) return true;
     const Vec3 shift = ci + d - cj;
     thread_local std::vector<Vec3> image;
     image.resize(wj.size());
     for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
-    const bool hulls = separated_by(wi.data(), wi.size(), image.data(), image.size(), gap_);
+    const bool hulls = separated_by(wi.data(), wi.size(), image.data(), image.size(), gap);
     if (hulls || (grains_[i].convex && grains_[j].convex)) return hulls;
     Pose pj_image = pj;
     pj_image.translation += shift;
     const PosedMesh a{&trees_[i], &grains_[i].mesh.triangles, wi.data(), pi};
     const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, image.data(), pj_image};
-    return surfaces_separated_by(a, b, gap_);
+    return surfaces_separated_by(a, b, gap);
   }
 
   // Bins of at least `reach` per axis; with fewer than three along an axis every
@@ -389,40 +411,59 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     dr = std::clamp(dr * f, 1e-4, 0.5);
   };
   const double f_start = fraction_now();
-  while (pc.cell().x > cell_target.x * (1.0 + 1e-12)) {
+  // The compression, one sweep and one shrink per pass. The cell shrinks by a relative
+  // volume step, clamped at the target cell and so that no two centres come closer by
+  // more than min_gap / 2, nor a pair already closer than min_gap by more than its
+  // distance allows (exact, PeriodicCell::shrink_limit): surfaces come within the gap,
+  // never through each other. The grains caught too close move apart in the following
+  // sweeps (their moves never bring a grain closer to more neighbours than it is, nor
+  // through one, PeriodicCell::try_move) while the compression goes on; the step
+  // shrinks when many pairs are caught and grows when few are. At the target cell the
+  // sweeps go on until no pair is left closer than min_gap.
+  double best_valid = f_start;  // the densest fraction with no pair closer than min_gap
+  const std::size_t many_caught = std::max<std::size_t>(1, n / 50);
+  int at_target_for = 0, caught_for = 0;
+  auto at_target = [&] { return !(pc.cell().x > cell_target.x * (1.0 + 1e-12)); };
+  while (!(at_target() && pc.violations() == 0)) {
     if (st.compaction_sweeps >= params.max_sweeps)
       throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                  "compression reached " + fmt(fraction_now(), 4) + " after " +
+                                  "compression reached " + fmt(best_valid, 4) + " after " +
                                   std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
-                              fraction_now());
+                              best_valid);
     ++st.compaction_sweeps;
     mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
-    // The shrink: the cell by a relative volume step (clamped at the target cell), then
-    // sweeps in which grains caught closer than min_gap move apart; kept (and the step
-    // grown) when none is left within kRelaxSweeps, else undone (and the step halved).
-    // The step never moves two centres closer by more than min_gap / 2, so a shrink
-    // only brings surfaces within the gap, never through each other.
-    const double s_step = std::max({std::cbrt(1.0 - shrink), cell_target.x / pc.cell().x,
-                                    1.0 - 0.5 * gap / pc.reach()});
-    ++st.shrinks_tried;
-    PeriodicCell::Snapshot saved = pc.snapshot();
-    long long unused_tried = 0, unused_accepted = 0;
-    pc.scale(s_step);
-    for (int k = 0; k < kRelaxSweeps && pc.violations() > 0; ++k) mc_sweep(unused_tried, unused_accepted, true);
     if (pc.violations() == 0) {
-      ++st.shrinks_accepted;
-      shrink = std::min(1.5 * shrink, kMaxShrink);
-    } else {
-      pc.restore(std::move(saved));
-      shrink *= 0.5;
+      best_valid = std::max(best_valid, fraction_now());
+      caught_for = 0;
+    } else if (++caught_for > kStuckSweeps) {
+      // Caught pairs that do not come apart: the cell grows back by a step (which only
+      // moves surfaces apart) and the steps get smaller.
+      pc.scale(1.0 / std::cbrt(1.0 - shrink));
+      shrink = std::max(0.5 * shrink, 1e-9);
+      caught_for = 0;
+    }
+    if (!at_target() && st.compaction_sweeps % kSweepsPerShrink == 0) {
+      const double s_step = std::max({std::cbrt(1.0 - shrink), cell_target.x / pc.cell().x,
+                                      1.0 - 0.5 * gap / pc.reach(), pc.shrink_limit(kTouching * gap)});
+      ++st.shrinks_tried;
+      if (s_step < 1.0) {
+        pc.scale(s_step);
+        ++st.shrinks_accepted;
+      }
+      shrink = pc.violations() > many_caught ? std::max(0.7 * shrink, 1e-9) : std::min(1.1 * shrink, kMaxShrink);
+    } else if (at_target() && ++at_target_for > kSettleSweeps) {
+      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: at the target the "
+                                  "Monte Carlo compression left " + std::to_string(pc.violations()) +
+                                  " pairs closer than min_gap after " + std::to_string(kSettleSweeps) + " sweeps",
+                              best_valid);
     }
     history.push_back(fraction_now());
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
-        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain)
+        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target())
       throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                  "compression jammed at " + fmt(fraction_now(), 4) + " after " +
+                                  "compression jammed at " + fmt(best_valid, 4) + " after " +
                                   std::to_string(st.compaction_sweeps) + " sweeps",
-                              fraction_now());
+                              best_valid);
     report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
   }
   st.compaction_seconds = seconds_since(t0);

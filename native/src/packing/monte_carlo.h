@@ -7,10 +7,13 @@
 //  1. Random start: each grain in a uniformly random orientation at a uniformly
 //     random place of a periodic cell at a low fraction (random sequential addition).
 //  2. Compression: sweeps of random translations and rotations of every grain
-//     (steps adapted to about a third accepted), each followed by a trial shrink of
-//     the cell (centres scaled with it, shapes not), kept when no pair comes closer
-//     than min_gap; the shrink step adapts the same way. No wall and no fixed grain:
-//     every grain moves, so the packing keeps no memory of the start.
+//     (steps adapted to about a third accepted), and every third sweep a shrink of
+//     the cell (centres scaled with it, shapes not) small enough that no surfaces
+//     cross; pairs it brings closer than min_gap move apart in the next sweeps, whose
+//     moves never bring a grain within the gap of more neighbours (nor through one).
+//     The step shrinks while many pairs are caught; pairs that stay caught make the
+//     cell grow back a step. No wall and no fixed grain: every grain moves, so the
+//     packing keeps no memory of the start. The result has no pair closer than min_gap.
 //  3. Sweeps at the final fraction (relax_sweeps) to decorrelate.
 //  4. The box is cut out of the periodic packing where its fraction is the target
 //     (bisection between two offsets on either side); then grains that end within
