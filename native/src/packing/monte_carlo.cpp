@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 #include "geometry/collision.h"
@@ -307,10 +309,26 @@ std::vector<std::pair<std::size_t, Pose>> instances(const std::vector<Grain>& gr
   return out;
 }
 
+// The box's grain fraction for an offset; NaN where the clipper cannot cap a grain
+// (a non-convex grain's vertex on a face plane leaves a degenerate cut loop).
 double fraction_at(const std::vector<Grain>& grains, const PeriodicCell& pc, const Aabb& box, const Vec3& offset) {
   double v = 0.0;
-  for (const auto& [i, pose] : instances(grains, pc, box, offset)) v += volume_inside_box(grains[i].mesh.transformed(pose), box);
+  try {
+    for (const auto& [i, pose] : instances(grains, pc, box, offset))
+      v += volume_inside_box(grains[i].mesh.transformed(pose), box);
+  } catch (const std::runtime_error&) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
   return v / box.volume();
+}
+
+// Arrangement::volume_in_box, NaN where the clipper cannot cap the grain.
+double safe_volume_in_box(const Arrangement& arr, std::size_t i, const Arrangement::Candidate& c) {
+  try {
+    return arr.volume_in_box(i, c);
+  } catch (const std::runtime_error&) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
 }
 
 }  // namespace
@@ -490,6 +508,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
     const Vec3 o = random_offset();
     const double f = fraction_at(grains, pc, box, o);
+    if (std::isnan(f)) continue;
     if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
     if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
     if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
@@ -499,9 +518,15 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     double lo = 0.0, hi = 1.0;  // along below -> above
     offset = below;
     for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      const Vec3 o = below + (above - below) * mid;
-      const double f = fraction_at(grains, pc, box, o);
+      double mid = 0.5 * (lo + hi);
+      Vec3 o = below + (above - below) * mid;
+      double f = fraction_at(grains, pc, box, o);
+      for (int nudge = 1; std::isnan(f) && nudge <= 10; ++nudge) {  // off a degenerate cut
+        mid = 0.5 * (lo + hi) + (hi - lo) * 1e-3 * nudge;
+        o = below + (above - below) * mid;
+        f = fraction_at(grains, pc, box, o);
+      }
+      if (std::isnan(f)) break;
       offset = o;
       if (std::abs(f - target) <= tol) break;
       (f < target ? lo : hi) = mid;
@@ -536,7 +561,16 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // the box and their images.
   const std::vector<Grain> all = with_images(grains, result);
   Arrangement arr(all, params);
-  for (std::size_t i = 0; i < all.size(); ++i) arr.place(i, result.poses[i]);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    // A non-convex grain whose cut the clipper cannot cap moves by a hair.
+    for (int nudge = 1; nudge <= 20; ++nudge) {
+      Arrangement::Candidate probe;
+      arr.make_candidate(i, result.poses[i], probe);
+      if (std::isfinite(safe_volume_in_box(arr, i, probe))) break;
+      result.poses[i].translation += Vec3{1.0, 0.618, 0.382} * (1e-3 * gap);
+    }
+    arr.place(i, result.poses[i]);
+  }
   // Sweeps of small random moves, each keeping the gap, until no grain is left that
   // ends within min_gap of a face plane or cuts one at a grazing angle
   // (Arrangement::clear_of_faces): such a grain may move anywhere, and the grains
@@ -544,11 +578,19 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // face and clear of it stay: with no neighbours beyond the face they would drift out.
   Arrangement::Candidate ac, scratch;
   std::vector<bool> stuck(all.size(), false);
+  // A grain in the box or within min_gap of it, whose cut (or touch) the mesher sees.
+  const Aabb grown{box.lo - Vec3{gap, gap, gap}, box.hi + Vec3{gap, gap, gap}};
+  auto near_box = [&](const Arrangement::Candidate& c) {
+    Vec3 lo = c.world.front(), hi = lo;
+    for (const Vec3& q : c.world) lo = cwise_min(lo, q), hi = cwise_max(hi, q);
+    return lo.x <= grown.hi.x && lo.y <= grown.hi.y && lo.z <= grown.hi.z && hi.x >= grown.lo.x &&
+           hi.y >= grown.lo.y && hi.z >= grown.lo.z;
+  };
   auto count_stuck = [&] {
     int c = 0;
     for (std::size_t i = 0; i < all.size(); ++i) {
       arr.make_candidate(i, arr.pose(i), ac);
-      stuck[i] = arr.inside(i) > 0.0 && !arr.clear_of_faces(i, ac);
+      stuck[i] = near_box(ac) && !arr.clear_of_faces(i, ac);
       c += stuck[i];
     }
     return c;
@@ -579,8 +621,8 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       ++st.cut_moves_tried;
       arr.make_candidate(i, p, ac);
       const bool clear = arr.clear_of_faces(i, ac);
-      const double vin = arr.volume_in_box(i, ac);
-      if ((stuck[i] || (clear && vin == all[i].volume)) && arr.separated(i, ac) &&
+      const double vin = safe_volume_in_box(arr, i, ac);
+      if (std::isfinite(vin) && (stuck[i] || (clear && vin == all[i].volume)) && arr.separated(i, ac) &&
           arr.path_separated(i, ac, axis, angle, scratch)) {
         arr.commit(i, ac, vin);
         ++st.cut_moves_accepted;
@@ -613,7 +655,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       Pose p = from;
       p.translation += dir * (lambda * reach);
       arr.make_candidate(i, p, c);
-      return fraction + (arr.volume_in_box(i, c) - arr.inside(i)) / vbox;
+      return fraction + (safe_volume_in_box(arr, i, c) - arr.inside(i)) / vbox;
     };
     // Same side of the target as now: this grain alone cannot close the gap, it goes
     // all the way (and the next grain does the rest); else bisection.
@@ -630,8 +672,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     // Blocked there (a neighbour, or the face rule): the longest valid part of the
     // move, bisected, so that the grain still brings the fraction closer.
     auto valid = [&](double l) {
-      at(l, ac);
-      return arr.separated(i, ac) && arr.clear_of_faces(i, ac) &&
+      return std::isfinite(at(l, ac)) && arr.separated(i, ac) && arr.clear_of_faces(i, ac) &&
              arr.path_separated(i, ac, Vec3{1, 0, 0}, 0.0, scratch);
     };
     ++st.cut_moves_tried;
@@ -661,7 +702,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   st.core_grain_fraction = st.core_grain_fraction_before_relaxation = box_fraction(all, result.poses, core);
   for (std::size_t i = 0; i < all.size(); ++i) {
     arr.make_candidate(i, arr.pose(i), ac);
-    st.face_clearance_violations += arr.inside(i) > 0.0 && !arr.clear_of_faces(i, ac);
+    st.face_clearance_violations += near_box(ac) && !arr.clear_of_faces(i, ac);
   }
   report.report(1.0);
   return result;
