@@ -149,3 +149,23 @@ def test_ct_grains_grid_cells_are_met_or_refused(ct_case, sub_stack):
     cells = bond_grid.row(base, "ct", base["grains"]["volume_fraction"], [0.05, 0.15, 0.25])
     check(cells, base["bond"]["tolerance"])
     assert all(c["outcome"] == "reached" for c in cells), cells
+
+
+@needs_data
+def test_ct_grains_pack_by_monte_carlo_without_overlaps(ct_case, sub_stack):
+    """The Monte Carlo packing with the non-convex CT grains: the fraction met in the
+    box, no grain in or near the box closer to a face than the rule allows, and no two
+    grains overlapping by the independent check."""
+    import importlib
+
+    run = importlib.import_module("vitrify.pipeline.run")
+    s = ct_spec(sub_stack, **{"packing.method": "monte_carlo"})
+    grains, packing, element, _ = run.build_element(s)
+    assert packing.stats.fraction_before_cut == pytest.approx(s["grains"]["volume_fraction"], abs=1e-9)
+    # The cut snaps vertices near the faces (measured 5e-7 here; the paper's method: 1e-3).
+    assert element.grain_fraction == pytest.approx(s["grains"]["volume_fraction"], abs=1e-5)
+    assert packing.stats.face_clearance_violations == 0
+    in_box = {g.id for g in element.grains}
+    meshes = [(posed(g, r, t), np.asarray(g.triangles))
+              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    assert overlapping_pairs(meshes) == []

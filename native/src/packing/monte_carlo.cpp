@@ -151,14 +151,16 @@ class PeriodicCell {
       for (std::size_t j : close_to(i, poses_[i], world_[i], center_[i])) {
         if (j < i) continue;
         if (!grains_[i].convex || !grains_[j].convex) return 1.0;
-        Vec3 d = center_[j] - center_[i];
-        for (std::size_t k = 0; k < 3; ++k) d[k] -= cell_[k] * std::round(d[k] / cell_[k]);
-        const Vec3 shift = center_[i] + d - center_[j];
-        std::vector<Vec3> image = world_[j];
-        for (Vec3& p : image) p += shift;
-        const double dist = convex_distance(world_[i], image).distance;
-        if (dist <= keep) return 1.0;
-        s = std::max(s, 1.0 - (dist - keep) / norm(d));
+        const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap_;
+        const bool room = for_each_image(center_[i], center_[j], rr, cell_, [&](const Vec3& shift) {
+          std::vector<Vec3> image = world_[j];
+          for (Vec3& p : image) p += shift;
+          const double dist = convex_distance(world_[i], image).distance;
+          if (dist <= keep) return false;
+          s = std::max(s, 1.0 - (dist - keep) / norm(center_[j] + shift - center_[i]));
+          return true;
+        });
+        if (!room) return 1.0;
       }
     }
     return s;
@@ -197,11 +199,32 @@ class PeriodicCell {
   bool pair_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, const Vec3& ci, std::size_t j,
                       const Vec3& cj, const Pose& pj, const std::vector<Vec3>& wj, const Vec3& cell,
                       double gap) const {
-    Vec3 d = cj - ci;
-    for (std::size_t k = 0; k < 3; ++k) d[k] -= cell[k] * std::round(d[k] / cell[k]);  // nearest image
     const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap;
-    if (norm2(d) >= rr * rr) return true;
-    const Vec3 shift = ci + d - cj;
+    return for_each_image(ci, cj, rr, cell, [&](const Vec3& shift) {
+      return image_separated(i, pi, wi, j, pj, wj, shift, gap);
+    });
+  }
+
+  // Calls fn(shift) for every periodic image cj + shift of a centre within rr of ci
+  // (more than the nearest when the cell is under two interaction lengths wide); false
+  // as soon as fn returns false.
+  template <class Fn>
+  static bool for_each_image(const Vec3& ci, const Vec3& cj, double rr, const Vec3& cell, Fn&& fn) {
+    Vec3 d = cj - ci;
+    Vec3 base{};
+    for (std::size_t k = 0; k < 3; ++k) base[k] = -cell[k] * std::round(d[k] / cell[k]);  // nearest image
+    for (int sz = -1; sz <= 1; ++sz)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (int sx = -1; sx <= 1; ++sx) {
+          const Vec3 shift = base + Vec3{sx * cell.x, sy * cell.y, sz * cell.z};
+          if (norm2(d + shift) >= rr * rr) continue;
+          if (!fn(shift)) return false;
+        }
+    return true;
+  }
+
+  bool image_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, std::size_t j, const Pose& pj,
+                       const std::vector<Vec3>& wj, const Vec3& shift, double gap) const {
     thread_local std::vector<Vec3> image;
     image.resize(wj.size());
     for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
@@ -347,8 +370,8 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   for (const Grain& g : grains) { total += g.volume; mean_size += g.size; }
   mean_size /= static_cast<double>(n);
   // The cell holds every grain at the target fraction; it has the box's shape and
-  // must hold the box, and be at least two interaction lengths wide so that a grain
-  // meets at most one image of another.
+  // must hold the box, and be at least an interaction length wide so that no grain
+  // meets its own image.
   const double scale_target = std::cbrt(total / target / vbox);
   const Vec3 cell_target = box.size() * scale_target;
   const double start = std::min(kStartFraction, target);
@@ -363,10 +386,10 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
                             total / vbox);
   }
   const double min_edge = std::min({cell_target.x, cell_target.y, cell_target.z});
-  if (min_edge < 2.0 * pc.reach())
+  if (min_edge < pc.reach())
     throw UnreachableTarget("the Monte Carlo packing's periodic cell (" + fmt(min_edge, 1) +
-                                " um at its narrowest) must be at least twice the largest grain diameter plus "
-                                "the gap (" + fmt(2.0 * pc.reach(), 1) + " um): more grains (grains.count)",
+                                " um at its narrowest) must be at least the largest grain diameter plus the gap (" +
+                                fmt(pc.reach(), 1) + " um): more grains (grains.count)",
                             total / vbox);
 
   // --- 1. Random start.
