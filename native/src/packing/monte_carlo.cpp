@@ -213,6 +213,8 @@ class PeriodicCell {
     Vec3 d = cj - ci;
     Vec3 base{};
     for (std::size_t k = 0; k < 3; ++k) base[k] = -cell[k] * std::round(d[k] / cell[k]);  // nearest image
+    if (cell.x >= 2.0 * rr && cell.y >= 2.0 * rr && cell.z >= 2.0 * rr)  // no other image can be within rr
+      return norm2(d + base) >= rr * rr || fn(base);
     for (int sz = -1; sz <= 1; ++sz)
       for (int sy = -1; sy <= 1; ++sy)
         for (int sx = -1; sx <= 1; ++sx) {
