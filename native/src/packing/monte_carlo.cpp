@@ -11,6 +11,7 @@
 #include "geometry/collision.h"
 #include "geometry/mesh_collision.h"
 #include "packing/arrangement.h"
+#include "vitrify/geometry/distance.h"
 #include "util.h"
 #include "vitrify/geometry/clip.h"
 #include "vitrify/random.h"
@@ -186,7 +187,7 @@ class PeriodicCell {
         return false;
     const std::vector<std::size_t> before = close_to(i, poses_[i], world_[i], center_[i]);
     for (std::size_t j : before)
-      if (std::find(after.begin(), after.end(), j) == after.end()) --too_close_[j], --violations_;
+      if (std::find(after.begin(), after.end(), j) == after.end() && too_close_[j] > 0) --too_close_[j], --violations_;
     for (std::size_t j : after)
       if (std::find(before.begin(), before.end(), j) == before.end()) ++too_close_[j], ++violations_;
     too_close_[i] = static_cast<int>(after.size());
@@ -199,6 +200,9 @@ class PeriodicCell {
   bool pair_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, const Vec3& ci, std::size_t j,
                       const Vec3& cj, const Pose& pj, const std::vector<Vec3>& wj, const Vec3& cell,
                       double gap) const {
+    // Always from the lower index, so that a pair within rounding of the gap gets one
+    // answer from either side (the counts of PeriodicCell stay symmetric).
+    if (j < i) return pair_separated(j, pj, wj, cj, i, ci, pi, wi, cell, gap);
     const double rr = grains_[i].bounding_sphere.radius + grains_[j].bounding_sphere.radius + gap;
     return for_each_image(ci, cj, rr, cell, [&](const Vec3& shift) {
       return image_separated(i, pi, wi, j, pj, wj, shift, gap);
@@ -236,7 +240,14 @@ class PeriodicCell {
     pj_image.translation += shift;
     const PosedMesh a{&trees_[i], &grains_[i].mesh.triangles, wi.data(), pi};
     const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, image.data(), pj_image};
-    return surfaces_separated_by(a, b, gap);
+    if (!surfaces_separated_by(a, b, gap)) return false;
+    // Surfaces apart but hulls not: one grain may lie wholly inside the other (a jump
+    // of any length, unlike the paper method's short steps, can put it there). A vertex
+    // of each, in the other's frame, must be outside it (winding number).
+    auto inside = [&](const Vec3& p, std::size_t g, const Pose& pose) {
+      return winding_number(grains_[g].mesh, pose.rotation.transposed() * (p - pose.translation)) > 0.5;
+    };
+    return !inside(wi.front(), j, pj_image) && !inside(image.front(), i, pi);
   }
 
   // Bins of at least `reach` per axis; with fewer than three along an axis every
@@ -412,7 +423,10 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         placed = true;
       }
     }
-    if (!placed) throw std::runtime_error("packing: the random start found no free place for grain " + std::to_string(i));
+    if (!placed)
+      throw UnreachableTarget("the Monte Carlo packing's random start found no free place for grain " +
+                                  std::to_string(i) + " in 10000 tries",
+                              0.0);
   }
   auto fraction_now = [&] {
     const Vec3 c = pc.cell();
@@ -586,15 +600,31 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // the box and their images.
   const std::vector<Grain> all = with_images(grains, result);
   Arrangement arr(all, params);
+  std::vector<std::size_t> nudged;
   for (std::size_t i = 0; i < all.size(); ++i) {
-    // A non-convex grain whose cut the clipper cannot cap moves by a hair.
+    // A non-convex grain whose cut the clipper cannot cap moves by a hair (checked
+    // against its neighbours below).
     for (int nudge = 1; nudge <= 20; ++nudge) {
       Arrangement::Candidate probe;
       arr.make_candidate(i, result.poses[i], probe);
       if (std::isfinite(safe_volume_in_box(arr, i, probe))) break;
+      if (nudge == 20)
+        throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
+                                    " at the box faces (a degenerate cut of a non-convex grain); another seed may",
+                                target);
       result.poses[i].translation += Vec3{1.0, 0.618, 0.382} * (1e-3 * gap);
+      if (nudged.empty() || nudged.back() != i) nudged.push_back(i);
     }
     arr.place(i, result.poses[i]);
+  }
+  for (std::size_t i : nudged) {
+    Arrangement::Candidate probe;
+    arr.make_candidate(i, arr.pose(i), probe);
+    if (!arr.separated(i, probe))
+      throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
+                                  " at the box faces without bringing it within min_gap of a neighbour; another "
+                                  "seed may",
+                              target);
   }
   // Sweeps of small random moves, each keeping the gap, until no grain is left that
   // ends within min_gap of a face plane or cuts one at a grazing angle
@@ -622,7 +652,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   };
   for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
     for (std::size_t i = 0; i < all.size(); ++i) {
-      const bool whole = arr.inside(i) == all[i].volume;
+      const bool whole = arr.inside(i) >= all[i].volume * (1.0 - 1e-12);
       if (!stuck[i] && !whole) continue;
       if (!stuck[i]) {
         const double ri = all[i].bounding_sphere.radius;
@@ -647,7 +677,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       arr.make_candidate(i, p, ac);
       const bool clear = arr.clear_of_faces(i, ac);
       const double vin = safe_volume_in_box(arr, i, ac);
-      if (std::isfinite(vin) && (stuck[i] || (clear && vin == all[i].volume)) && arr.separated(i, ac) &&
+      if (std::isfinite(vin) && (stuck[i] || (clear && vin >= all[i].volume * (1.0 - 1e-12))) && arr.separated(i, ac) &&
           arr.path_separated(i, ac, axis, angle, scratch)) {
         arr.commit(i, ac, vin);
         ++st.cut_moves_accepted;
@@ -729,6 +759,11 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     arr.make_candidate(i, arr.pose(i), ac);
     st.face_clearance_violations += near_box(ac) && !arr.clear_of_faces(i, ac);
   }
+  if (st.face_clearance_violations > 0)
+    throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
+                                " grains clear of the box faces (min_gap from every face plane, no grazing cut) "
+                                "after the box cut; another seed, or a lower grain fraction, may",
+                            fraction);
   report.report(1.0);
   return result;
 }
