@@ -41,6 +41,8 @@ constexpr int kStuckSweeps = 30;
 constexpr double kTouching = 1e-3;
 // Sweeps after the box cut that move grains clear of the box faces.
 constexpr int kCutSweeps = 200;
+// Offsets tried for the box cut.
+constexpr int kCutAttempts = 4;
 
 // Sub-stream indices of Stream::MonteCarlo beyond the sweeps.
 constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1;
@@ -539,233 +541,244 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   Rng cut_rng(seed, Stream::MonteCarlo, kCutStream);
   const Vec3 L = pc.cell();
   auto random_offset = [&] { return Vec3{cut_rng.uniform() * L.x, cut_rng.uniform() * L.y, cut_rng.uniform() * L.z}; };
-  Vec3 below{}, above{};
-  double f_below = -1.0, f_above = 2.0;
-  bool have_below = false, have_above = false;
-  Vec3 closest{};
-  double closest_gap = 1e300;
-  for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
-    const Vec3 o = random_offset();
-    const double f = fraction_at(grains, pc, box, o);
-    if (std::isnan(f)) continue;
-    if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
-    if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
-    if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
-  }
-  Vec3 offset = closest;
-  if (have_below && have_above) {
-    double lo = 0.0, hi = 1.0;  // along below -> above
-    offset = below;
-    for (int it = 0; it < 60; ++it) {
-      double mid = 0.5 * (lo + hi);
-      Vec3 o = below + (above - below) * mid;
-      double f = fraction_at(grains, pc, box, o);
-      for (int nudge = 1; std::isnan(f) && nudge <= 10; ++nudge) {  // off a degenerate cut
-        mid = 0.5 * (lo + hi) + (hi - lo) * 1e-3 * nudge;
-        o = below + (above - below) * mid;
-        f = fraction_at(grains, pc, box, o);
+  // A cut whose grains cannot all be moved clear of the faces, or whose fraction cannot
+  // be met, is tried again at other offsets (the offsets' stream goes on).
+  for (int attempt = 0;; ++attempt) {
+    try {
+      Vec3 below{}, above{};
+      double f_below = -1.0, f_above = 2.0;
+      bool have_below = false, have_above = false;
+      Vec3 closest{};
+      double closest_gap = 1e300;
+      for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
+        const Vec3 o = random_offset();
+        const double f = fraction_at(grains, pc, box, o);
+        if (std::isnan(f)) continue;
+        if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
+        if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
+        if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
       }
-      if (std::isnan(f)) break;
-      offset = o;
-      if (std::abs(f - target) <= tol) break;
-      (f < target ? lo : hi) = mid;
-    }
-  }
-  st.box_offset = offset;
-
-  // The element's grains: each grain at its first image in the box, further images as
-  // copies; grains with none stay where they are (outside the box, dropped by the cut).
-  const auto inst = instances(grains, pc, box, offset);
-  result.poses.resize(n);
-  std::vector<bool> used(n, false);
-  std::vector<Pose> extra;
-  for (std::size_t i = 0; i < n; ++i) {
-    result.poses[i] = pc.pose(i);
-    result.poses[i].translation -= offset + Vec3{L.x, L.y, L.z} * 2.0;  // far outside unless an image is in
-  }
-  for (const auto& [i, pose] : inst) {
-    if (!used[i]) {
-      used[i] = true;
-      result.poses[i] = pose;
-    } else {
-      extra.push_back(pose);
-      result.image_of.push_back(static_cast<std::int32_t>(i));
-    }
-  }
-  result.poses.insert(result.poses.end(), extra.begin(), extra.end());
-  st.images = static_cast<int>(extra.size());
-
-  // Clear the box faces and meet the fraction exactly, with the paper method's
-  // arrangement (its face-clearance rule and exact in-box volumes) over the grains in
-  // the box and their images.
-  const std::vector<Grain> all = with_images(grains, result);
-  Arrangement arr(all, params);
-  std::vector<std::size_t> nudged;
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    // A non-convex grain whose cut the clipper cannot cap moves by a hair (checked
-    // against its neighbours below).
-    for (int nudge = 1; nudge <= 20; ++nudge) {
-      Arrangement::Candidate probe;
-      arr.make_candidate(i, result.poses[i], probe);
-      if (std::isfinite(safe_volume_in_box(arr, i, probe))) break;
-      if (nudge == 20)
-        throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
-                                    " at the box faces (a degenerate cut of a non-convex grain); another seed may",
-                                target);
-      result.poses[i].translation += Vec3{1.0, 0.618, 0.382} * (1e-3 * gap);
-      if (nudged.empty() || nudged.back() != i) nudged.push_back(i);
-    }
-    arr.place(i, result.poses[i]);
-  }
-  for (std::size_t i : nudged) {
-    Arrangement::Candidate probe;
-    arr.make_candidate(i, arr.pose(i), probe);
-    if (!arr.separated(i, probe))
-      throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
-                                  " at the box faces without bringing it within min_gap of a neighbour; another "
-                                  "seed may",
-                              target);
-  }
-  // Sweeps of small random moves, each keeping the gap, until no grain is left that
-  // ends within min_gap of a face plane or cuts one at a grazing angle
-  // (Arrangement::clear_of_faces): such a grain may move anywhere, and the grains
-  // wholly inside the box near it make room, staying wholly inside. Grains cut by a
-  // face and clear of it stay: with no neighbours beyond the face they would drift out.
-  Arrangement::Candidate ac, scratch;
-  std::vector<bool> stuck(all.size(), false);
-  // A grain in the box or within min_gap of it, whose cut (or touch) the mesher sees.
-  const Aabb grown{box.lo - Vec3{gap, gap, gap}, box.hi + Vec3{gap, gap, gap}};
-  auto near_box = [&](const Arrangement::Candidate& c) {
-    Vec3 lo = c.world.front(), hi = lo;
-    for (const Vec3& q : c.world) lo = cwise_min(lo, q), hi = cwise_max(hi, q);
-    return lo.x <= grown.hi.x && lo.y <= grown.hi.y && lo.z <= grown.hi.z && hi.x >= grown.lo.x &&
-           hi.y >= grown.lo.y && hi.z >= grown.lo.z;
-  };
-  auto count_stuck = [&] {
-    int c = 0;
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      arr.make_candidate(i, arr.pose(i), ac);
-      stuck[i] = near_box(ac) && !arr.clear_of_faces(i, ac);
-      c += stuck[i];
-    }
-    return c;
-  };
-  for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      const bool whole = arr.inside(i) >= all[i].volume * (1.0 - 1e-12);
-      if (!stuck[i] && !whole) continue;
-      if (!stuck[i]) {
-        const double ri = all[i].bounding_sphere.radius;
-        arr.make_candidate(i, arr.pose(i), ac);
-        const Vec3 ci = ac.center;
-        bool near = false;
-        for (std::size_t j = 0; j < all.size() && !near; ++j) {
-          if (!stuck[j]) continue;
-          arr.make_candidate(j, arr.pose(j), scratch);
-          const double rr = ri + all[j].bounding_sphere.radius + 2.0 * gap;
-          near = norm2(scratch.center - ci) < rr * rr;
+      Vec3 offset = closest;
+      if (have_below && have_above) {
+        double lo = 0.0, hi = 1.0;  // along below -> above
+        offset = below;
+        for (int it = 0; it < 60; ++it) {
+          double mid = 0.5 * (lo + hi);
+          Vec3 o = below + (above - below) * mid;
+          double f = fraction_at(grains, pc, box, o);
+          for (int nudge = 1; std::isnan(f) && nudge <= 10; ++nudge) {  // off a degenerate cut
+            mid = 0.5 * (lo + hi) + (hi - lo) * 1e-3 * nudge;
+            o = below + (above - below) * mid;
+            f = fraction_at(grains, pc, box, o);
+          }
+          if (std::isnan(f)) break;
+          offset = o;
+          if (std::abs(f - target) <= tol) break;
+          (f < target ? lo : hi) = mid;
         }
-        if (!near) continue;
       }
-      Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
-      Pose p = arr.pose(i);
-      const Vec3 axis = rng.unit_vector();
-      const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / all[i].bounding_sphere.radius);
-      p.rotation = rotation_about_axis(axis, angle) * p.rotation;
-      p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
-      ++st.cut_moves_tried;
-      arr.make_candidate(i, p, ac);
-      const bool clear = arr.clear_of_faces(i, ac);
-      const double vin = safe_volume_in_box(arr, i, ac);
-      if (std::isfinite(vin) && (stuck[i] || (clear && vin >= all[i].volume * (1.0 - 1e-12))) && arr.separated(i, ac) &&
-          arr.path_separated(i, ac, axis, angle, scratch)) {
-        arr.commit(i, ac, vin);
+      st.box_offset = offset;
+
+      // The element's grains: each grain at its first image in the box, further images as
+      // copies; grains with none stay where they are (outside the box, dropped by the cut).
+      const auto inst = instances(grains, pc, box, offset);
+      result.poses.resize(n);
+      std::vector<bool> used(n, false);
+      std::vector<Pose> extra;
+      for (std::size_t i = 0; i < n; ++i) {
+        result.poses[i] = pc.pose(i);
+        result.poses[i].translation -= offset + Vec3{L.x, L.y, L.z} * 2.0;  // far outside unless an image is in
+      }
+      for (const auto& [i, pose] : inst) {
+        if (!used[i]) {
+          used[i] = true;
+          result.poses[i] = pose;
+        } else {
+          extra.push_back(pose);
+          result.image_of.push_back(static_cast<std::int32_t>(i));
+        }
+      }
+      result.poses.insert(result.poses.end(), extra.begin(), extra.end());
+      st.images = static_cast<int>(extra.size());
+
+      // Clear the box faces and meet the fraction exactly, with the paper method's
+      // arrangement (its face-clearance rule and exact in-box volumes) over the grains in
+      // the box and their images.
+      const std::vector<Grain> all = with_images(grains, result);
+      Arrangement arr(all, params);
+      std::vector<std::size_t> nudged;
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        // A non-convex grain whose cut the clipper cannot cap moves by a hair (checked
+        // against its neighbours below).
+        for (int nudge = 1; nudge <= 20; ++nudge) {
+          Arrangement::Candidate probe;
+          arr.make_candidate(i, result.poses[i], probe);
+          if (std::isfinite(safe_volume_in_box(arr, i, probe))) break;
+          if (nudge == 20)
+            throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
+                                        " at the box faces (a degenerate cut of a non-convex grain); another seed may",
+                                    target);
+          result.poses[i].translation += Vec3{1.0, 0.618, 0.382} * (1e-3 * gap);
+          if (nudged.empty() || nudged.back() != i) nudged.push_back(i);
+        }
+        arr.place(i, result.poses[i]);
+      }
+      for (std::size_t i : nudged) {
+        Arrangement::Candidate probe;
+        arr.make_candidate(i, arr.pose(i), probe);
+        if (!arr.separated(i, probe))
+          throw UnreachableTarget("the Monte Carlo packing could not cut grain " + std::to_string(all[i].id) +
+                                      " at the box faces without bringing it within min_gap of a neighbour; another "
+                                      "seed may",
+                                  target);
+      }
+      // Sweeps of small random moves, each keeping the gap, until no grain is left that
+      // ends within min_gap of a face plane or cuts one at a grazing angle
+      // (Arrangement::clear_of_faces): such a grain may move anywhere, and the grains
+      // wholly inside the box near it make room, staying wholly inside. Grains cut by a
+      // face and clear of it stay: with no neighbours beyond the face they would drift out.
+      Arrangement::Candidate ac, scratch;
+      std::vector<bool> stuck(all.size(), false);
+      // A grain in the box or within min_gap of it, whose cut (or touch) the mesher sees.
+      const Aabb grown{box.lo - Vec3{gap, gap, gap}, box.hi + Vec3{gap, gap, gap}};
+      auto near_box = [&](const Arrangement::Candidate& c) {
+        Vec3 lo = c.world.front(), hi = lo;
+        for (const Vec3& q : c.world) lo = cwise_min(lo, q), hi = cwise_max(hi, q);
+        return lo.x <= grown.hi.x && lo.y <= grown.hi.y && lo.z <= grown.hi.z && hi.x >= grown.lo.x &&
+               hi.y >= grown.lo.y && hi.z >= grown.lo.z;
+      };
+      auto count_stuck = [&] {
+        int c = 0;
+        for (std::size_t i = 0; i < all.size(); ++i) {
+          arr.make_candidate(i, arr.pose(i), ac);
+          stuck[i] = near_box(ac) && !arr.clear_of_faces(i, ac);
+          c += stuck[i];
+        }
+        return c;
+      };
+      for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
+        for (std::size_t i = 0; i < all.size(); ++i) {
+          const bool whole = arr.inside(i) >= all[i].volume * (1.0 - 1e-12);
+          if (!stuck[i] && !whole) continue;
+          if (!stuck[i]) {
+            const double ri = all[i].bounding_sphere.radius;
+            arr.make_candidate(i, arr.pose(i), ac);
+            const Vec3 ci = ac.center;
+            bool near = false;
+            for (std::size_t j = 0; j < all.size() && !near; ++j) {
+              if (!stuck[j]) continue;
+              arr.make_candidate(j, arr.pose(j), scratch);
+              const double rr = ri + all[j].bounding_sphere.radius + 2.0 * gap;
+              near = norm2(scratch.center - ci) < rr * rr;
+            }
+            if (!near) continue;
+          }
+          Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
+          Pose p = arr.pose(i);
+          const Vec3 axis = rng.unit_vector();
+          const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / all[i].bounding_sphere.radius);
+          p.rotation = rotation_about_axis(axis, angle) * p.rotation;
+          p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
+          ++st.cut_moves_tried;
+          arr.make_candidate(i, p, ac);
+          const bool clear = arr.clear_of_faces(i, ac);
+          const double vin = safe_volume_in_box(arr, i, ac);
+          if (std::isfinite(vin) && (stuck[i] || (clear && vin >= all[i].volume * (1.0 - 1e-12))) && arr.separated(i, ac) &&
+              arr.path_separated(i, ac, axis, angle, scratch)) {
+            arr.commit(i, ac, vin);
+            ++st.cut_moves_accepted;
+            stuck[i] = !clear;
+          }
+        }
+      // The exact fraction: a grain crossing a box face moves along the face normal
+      // (its volume in the box changes monotonically), bisected onto the target; grains in
+      // turn until it is met.
+      double fraction = arr.total_inside() / vbox;
+      for (std::size_t visit = 0; visit < 3 * all.size() && std::abs(fraction - target) > tol; ++visit) {
+        const std::size_t i = visit % all.size();
+        if (!(arr.inside(i) > 0.0 && arr.inside(i) < all[i].volume)) continue;
+        arr.make_candidate(i, arr.pose(i), ac);
+        Vec3 lo_w = ac.world.front(), hi_w = lo_w;
+        for (const Vec3& q : ac.world) lo_w = cwise_min(lo_w, q), hi_w = cwise_max(hi_w, q);
+        std::size_t axis = 0;
+        double sign = 0.0;
+        for (std::size_t k = 0; k < 3 && sign == 0.0; ++k) {
+          if (lo_w[k] < box.lo[k] && hi_w[k] > box.lo[k]) axis = k, sign = 1.0;       // crosses the low face: +k is inward
+          else if (lo_w[k] < box.hi[k] && hi_w[k] > box.hi[k]) axis = k, sign = -1.0;
+        }
+        if (sign == 0.0) continue;
+        if (fraction > target) sign = -sign;  // outward
+        Vec3 dir{};
+        dir[axis] = sign;
+        const double reach = hi_w[axis] - lo_w[axis];
+        const Pose from = arr.pose(i);
+        auto at = [&](double lambda, Arrangement::Candidate& c) {
+          Pose p = from;
+          p.translation += dir * (lambda * reach);
+          arr.make_candidate(i, p, c);
+          return fraction + (safe_volume_in_box(arr, i, c) - arr.inside(i)) / vbox;
+        };
+        // Same side of the target as now: this grain alone cannot close the gap, it goes
+        // all the way (and the next grain does the rest); else bisection.
+        auto same_side = [&](double f) { return (f - target) * (fraction - target) > 0; };
+        double lambda = 1.0, f = at(1.0, ac);
+        if (!same_side(f)) {
+          double lo = 0.0, hi = 1.0;
+          for (int it = 0; it < 100 && std::abs(f - target) > tol; ++it) {
+            lambda = 0.5 * (lo + hi);
+            f = at(lambda, ac);
+            (same_side(f) ? lo : hi) = lambda;
+          }
+        }
+        // Blocked there (a neighbour, or the face rule): the longest valid part of the
+        // move, bisected, so that the grain still brings the fraction closer.
+        auto valid = [&](double l) {
+          return std::isfinite(at(l, ac)) && arr.separated(i, ac) && arr.clear_of_faces(i, ac) &&
+                 arr.path_separated(i, ac, Vec3{1, 0, 0}, 0.0, scratch);
+        };
+        ++st.cut_moves_tried;
+        if (!valid(lambda)) {
+          double ok = 0.0, bad = lambda;
+          for (int it = 0; it < 30; ++it) {
+            const double mid = 0.5 * (ok + bad);
+            (valid(mid) ? ok : bad) = mid;
+          }
+          lambda = ok;
+          if (lambda == 0.0 || !valid(lambda)) continue;
+        }
+        arr.commit(i, ac, arr.volume_in_box(i, ac));
         ++st.cut_moves_accepted;
-        stuck[i] = !clear;
+        fraction = arr.total_inside() / vbox;
       }
-    }
-  // The exact fraction: a grain crossing a box face moves along the face normal
-  // (its volume in the box changes monotonically), bisected onto the target; grains in
-  // turn until it is met.
-  double fraction = arr.total_inside() / vbox;
-  for (std::size_t visit = 0; visit < 3 * all.size() && std::abs(fraction - target) > tol; ++visit) {
-    const std::size_t i = visit % all.size();
-    if (!(arr.inside(i) > 0.0 && arr.inside(i) < all[i].volume)) continue;
-    arr.make_candidate(i, arr.pose(i), ac);
-    Vec3 lo_w = ac.world.front(), hi_w = lo_w;
-    for (const Vec3& q : ac.world) lo_w = cwise_min(lo_w, q), hi_w = cwise_max(hi_w, q);
-    std::size_t axis = 0;
-    double sign = 0.0;
-    for (std::size_t k = 0; k < 3 && sign == 0.0; ++k) {
-      if (lo_w[k] < box.lo[k] && hi_w[k] > box.lo[k]) axis = k, sign = 1.0;       // crosses the low face: +k is inward
-      else if (lo_w[k] < box.hi[k] && hi_w[k] > box.hi[k]) axis = k, sign = -1.0;
-    }
-    if (sign == 0.0) continue;
-    if (fraction > target) sign = -sign;  // outward
-    Vec3 dir{};
-    dir[axis] = sign;
-    const double reach = hi_w[axis] - lo_w[axis];
-    const Pose from = arr.pose(i);
-    auto at = [&](double lambda, Arrangement::Candidate& c) {
-      Pose p = from;
-      p.translation += dir * (lambda * reach);
-      arr.make_candidate(i, p, c);
-      return fraction + (safe_volume_in_box(arr, i, c) - arr.inside(i)) / vbox;
-    };
-    // Same side of the target as now: this grain alone cannot close the gap, it goes
-    // all the way (and the next grain does the rest); else bisection.
-    auto same_side = [&](double f) { return (f - target) * (fraction - target) > 0; };
-    double lambda = 1.0, f = at(1.0, ac);
-    if (!same_side(f)) {
-      double lo = 0.0, hi = 1.0;
-      for (int it = 0; it < 100 && std::abs(f - target) > tol; ++it) {
-        lambda = 0.5 * (lo + hi);
-        f = at(lambda, ac);
-        (same_side(f) ? lo : hi) = lambda;
+      st.relaxation_seconds = seconds_since(t0);
+      if (std::abs(fraction - target) > tol)
+        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be met in the box cut from the "
+                                    "Monte Carlo packing: the closest was " + fmt(fraction, 6),
+                                fraction);
+      result.poses = arr.poses();
+      st.fraction = fraction;
+      const Vec3 centre = box.center(), quarter = box.size() * 0.25;
+      const Aabb core{centre - quarter, centre + quarter};
+      st.octant_grain_fractions = st.octant_grain_fractions_before_relaxation = octant_fractions(all, result.poses, box);
+      st.core_grain_fraction = st.core_grain_fraction_before_relaxation = box_fraction(all, result.poses, core);
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        arr.make_candidate(i, arr.pose(i), ac);
+        st.face_clearance_violations += near_box(ac) && !arr.clear_of_faces(i, ac);
       }
+      if (st.face_clearance_violations > 0)
+        throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
+                                    " grains clear of the box faces (min_gap from every face plane, no grazing cut) "
+                                    "after the box cut; another seed, or a lower grain fraction, may",
+                                fraction);
+      report.report(1.0);
+      return result;
+    } catch (const UnreachableTarget&) {
+      if (attempt + 1 >= kCutAttempts) throw;
+      result.poses.clear();
+      result.image_of.clear();
+      st.face_clearance_violations = 0;
     }
-    // Blocked there (a neighbour, or the face rule): the longest valid part of the
-    // move, bisected, so that the grain still brings the fraction closer.
-    auto valid = [&](double l) {
-      return std::isfinite(at(l, ac)) && arr.separated(i, ac) && arr.clear_of_faces(i, ac) &&
-             arr.path_separated(i, ac, Vec3{1, 0, 0}, 0.0, scratch);
-    };
-    ++st.cut_moves_tried;
-    if (!valid(lambda)) {
-      double ok = 0.0, bad = lambda;
-      for (int it = 0; it < 30; ++it) {
-        const double mid = 0.5 * (ok + bad);
-        (valid(mid) ? ok : bad) = mid;
-      }
-      lambda = ok;
-      if (lambda == 0.0 || !valid(lambda)) continue;
-    }
-    arr.commit(i, ac, arr.volume_in_box(i, ac));
-    ++st.cut_moves_accepted;
-    fraction = arr.total_inside() / vbox;
   }
-  st.relaxation_seconds = seconds_since(t0);
-  if (std::abs(fraction - target) > tol)
-    throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be met in the box cut from the "
-                                "Monte Carlo packing: the closest was " + fmt(fraction, 6),
-                            fraction);
-  result.poses = arr.poses();
-  st.fraction = fraction;
-  const Vec3 centre = box.center(), quarter = box.size() * 0.25;
-  const Aabb core{centre - quarter, centre + quarter};
-  st.octant_grain_fractions = st.octant_grain_fractions_before_relaxation = octant_fractions(all, result.poses, box);
-  st.core_grain_fraction = st.core_grain_fraction_before_relaxation = box_fraction(all, result.poses, core);
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    arr.make_candidate(i, arr.pose(i), ac);
-    st.face_clearance_violations += near_box(ac) && !arr.clear_of_faces(i, ac);
-  }
-  if (st.face_clearance_violations > 0)
-    throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
-                                " grains clear of the box faces (min_gap from every face plane, no grazing cut) "
-                                "after the box cut; another seed, or a lower grain fraction, may",
-                            fraction);
-  report.report(1.0);
-  return result;
 }
 
 }  // namespace vitrify
