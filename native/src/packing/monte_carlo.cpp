@@ -30,7 +30,6 @@ constexpr double kMaxShrink = 0.05;
 // sweeps.
 constexpr double kJamGain = 1e-4;
 constexpr int kJamWindow = 200;
-// Sweeps a shrink may take to move the grains it brought too close apart again.
 // Sweeps at the target cell for the last pairs closer than min_gap to move apart.
 constexpr int kSettleSweeps = 2000;
 // Sweeps between two shrinks (a shrink re-tests every pair, about two sweeps' work).
