@@ -388,8 +388,6 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // meets its own image.
   const double scale_target = std::cbrt(total / target / vbox);
   const Vec3 cell_target = box.size() * scale_target;
-  const double start = std::min(kStartFraction, target);
-  PeriodicCell pc(grains, gap, box.lo, box.size() * std::cbrt(total / start / vbox));
   if (scale_target < 1.0) {
     const double per_grain = total / static_cast<double>(n);
     const auto needed = static_cast<long long>(std::ceil(target * vbox / per_grain));
@@ -399,6 +397,8 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
                                 "holding all of them (grains.count: at least " + std::to_string(needed) + ")",
                             total / vbox);
   }
+  const double start = std::min(kStartFraction, target);
+  PeriodicCell pc(grains, gap, box.lo, box.size() * std::cbrt(total / start / vbox));
   const double min_edge = std::min({cell_target.x, cell_target.y, cell_target.z});
   if (min_edge < pc.reach())
     throw UnreachableTarget("the Monte Carlo packing's periodic cell (" + fmt(min_edge, 1) +
@@ -646,10 +646,13 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         return lo.x <= grown.hi.x && lo.y <= grown.hi.y && lo.z <= grown.hi.z && hi.x >= grown.lo.x &&
                hi.y >= grown.lo.y && hi.z >= grown.lo.z;
       };
+      std::vector<Vec3> sphere_centre(all.size());  // kept current below
+      auto whole = [&](std::size_t i, double inside) { return inside >= all[i].volume * (1.0 - 1e-12); };
       auto count_stuck = [&] {
         int c = 0;
         for (std::size_t i = 0; i < all.size(); ++i) {
           arr.make_candidate(i, arr.pose(i), ac);
+          sphere_centre[i] = ac.center;
           stuck[i] = near_box(ac) && !arr.clear_of_faces(i, ac);
           c += stuck[i];
         }
@@ -657,18 +660,14 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       };
       for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
         for (std::size_t i = 0; i < all.size(); ++i) {
-          const bool whole = arr.inside(i) >= all[i].volume * (1.0 - 1e-12);
-          if (!stuck[i] && !whole) continue;
+          if (!stuck[i] && !whole(i, arr.inside(i))) continue;
           if (!stuck[i]) {
             const double ri = all[i].bounding_sphere.radius;
-            arr.make_candidate(i, arr.pose(i), ac);
-            const Vec3 ci = ac.center;
             bool near = false;
             for (std::size_t j = 0; j < all.size() && !near; ++j) {
               if (!stuck[j]) continue;
-              arr.make_candidate(j, arr.pose(j), scratch);
               const double rr = ri + all[j].bounding_sphere.radius + 2.0 * gap;
-              near = norm2(scratch.center - ci) < rr * rr;
+              near = norm2(sphere_centre[j] - sphere_centre[i]) < rr * rr;
             }
             if (!near) continue;
           }
@@ -682,8 +681,9 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
           arr.make_candidate(i, p, ac);
           const bool clear = arr.clear_of_faces(i, ac);
           const double vin = safe_volume_in_box(arr, i, ac);
-          if (std::isfinite(vin) && (stuck[i] || (clear && vin >= all[i].volume * (1.0 - 1e-12))) && arr.separated(i, ac) &&
+          if (std::isfinite(vin) && (stuck[i] || (clear && whole(i, vin))) && arr.separated(i, ac) &&
               arr.path_separated(i, ac, axis, angle, scratch)) {
+            sphere_centre[i] = ac.center;
             arr.commit(i, ac, vin);
             ++st.cut_moves_accepted;
             stuck[i] = !clear;
