@@ -32,7 +32,8 @@ def main() -> int:
             rows = [json.loads(line) for line in fh if line.startswith("{")]
         return report(rows)
     nat = native.load()
-    base = spec.validate({"seed": args.seed})
+    # The paper's packing, so that the study's element is the one it has always been.
+    base = spec.validate({"seed": args.seed, "packing": {"method": "paper"}})
     grains = nat.make_grains(pipeline.grain_params(base, nat), base["seed"])
     params = pipeline.packing_params(base, nat)
     packing = nat.pack_grains(grains, params, base["seed"])

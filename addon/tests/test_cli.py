@@ -17,8 +17,11 @@ def test_paper_case_outputs(paper_run):
     assert report["seed"] == 1
     assert report["grains_created"] == 125
     assert abs(report["grain_volume_fraction"] - 0.40) < 0.002
-    # The paper reports 111 grains after the cut (docs/grains.md on the size definition).
-    assert 95 <= report["grains_in_box"] <= 120
+    # The paper reports 111 grains after the cut with its layered packing (its method
+    # here: 108 +- 4 over seeds 1-10); the random packing cuts more grains at the box
+    # faces: 126 +- 3 (docs/packing.md).
+    assert 115 <= report["grains_in_box"] <= 140
+    assert report["packing"]["method"] == "monte_carlo"
     assert len(report["octant_grain_fractions"]) == 8
     assert np.mean(report["octant_grain_fractions"]) == pytest.approx(report["grain_volume_fraction"], abs=1e-9)
     for stage in ("grains", "packing", "cut", "mesh", "bond", "write", "total"):
@@ -43,7 +46,7 @@ def test_grains_ply_one_closed_component_per_grain(paper_run):
     ids = attrs["grain_id"]
     unique = np.unique(ids)
     assert len(unique) == report["grains_in_box"]
-    assert set(unique) <= set(range(125))
+    assert set(unique) <= set(range(125 + report["packing"]["images"]))  # images: ids from 125 on
     assert v.min() >= 0.0 and v.max() <= 160.0
     nat = native.load()
     total = 0.0
@@ -60,7 +63,7 @@ def test_grains_ply_one_closed_component_per_grain(paper_run):
     assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)
 
 
-OUTPUTS = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply", "bond.png")
+OUTPUTS = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply", "bond.png", "packing.png")
 
 
 def test_same_seed_identical_bytes_any_thread_count(tmp_path):
@@ -75,6 +78,20 @@ def test_same_seed_identical_bytes_any_thread_count(tmp_path):
     proc = run_cli("generate", str(spec), "-o", str(tmp_path / "d"), "--seed", "4", "-q")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "d" / "grains.ply").read_bytes() != outs[0]["grains.ply"]
+
+
+def test_packing_figure_and_randomness_in_the_report(paper_run):
+    """packing.png beside the report, and the report's randomness of the default
+    (Monte Carlo) packing: no layers along any axis."""
+    from PIL import Image
+
+    img = Image.open(paper_run / "packing.png")
+    assert img.format == "PNG" and img.size == (1200, 350)
+    m = json.loads((paper_run / "report.json").read_text())["randomness"]
+    ax = m["structure_factor_along_axes"]
+    assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), ax
+    assert len(m["pair_correlation"]["r_um"]) == len(m["pair_correlation"]["g"]) > 20
+    assert 0.0 <= m["orientation"]["p_value"] <= 1.0 and m["centres"] > 40
 
 
 def test_bond_figure_beside_the_report(paper_run):
@@ -157,7 +174,7 @@ def test_meshio_reads_every_output_and_volumes_add_up(paper_run):
     assert len(bond.cells_dict["triangle"]) > 0
     assert set(np.unique(bond.cell_data["bridge_id"][0])) <= set(range(report["bridges"]))
     grains = meshio.read(str(paper_run / "grains.ply"))
-    assert set(np.unique(grains.cell_data["grain_id"][0])) <= set(range(125))
+    assert set(np.unique(grains.cell_data["grain_id"][0])) <= set(range(125 + report["packing"]["images"]))
 
 
 @pytest.mark.parametrize("spec_text, message", [
@@ -225,7 +242,8 @@ def test_no_command_is_an_error():
 def test_grains_json_and_box_faces(paper_run):
     grains = json.loads((paper_run / "grains.json").read_text())["grains"]
     report = json.loads((paper_run / "report.json").read_text())
-    assert len(grains) == 125
+    assert len(grains) == 125 + report["packing"]["images"]
+    assert sum("image_of" in g for g in grains) == report["packing"]["images"]
     assert sum(g["in_box"] for g in grains) == report["grains_in_box"]
     total = sum(g["volume_in_box_um3"] for g in grains)
     assert total / 160.0**3 == pytest.approx(report["grain_volume_fraction"], rel=1e-12)

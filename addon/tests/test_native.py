@@ -132,6 +132,7 @@ def test_grain_face_area_bound_refines_the_grain_surfaces():
         g = nat.make_grains(pipeline.grain_params(s, nat), 1)
         params = pipeline.packing_params(s, nat)
         pk = nat.pack_grains(g, params, 1)
+        g = nat.with_images(g, pk) if len(pk.image_of) else g
         mesh = nat.mesh_element(nat.cut_element(g, pk, params.box), pipeline.mesh_options(s, nat))
         region = np.asarray(mesh.grain)
         nb = np.asarray(mesh.neighbours)

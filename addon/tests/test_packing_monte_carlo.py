@@ -11,13 +11,13 @@ import pytest
 
 from overlap import overlapping_pairs, posed
 from vitrify import spec
-from vitrify.analysis import randomness
+from vitrify.pipeline import randomness
 
 run = importlib.import_module("vitrify.pipeline.run")
 
 # The paper's left case and three others: shapes, fractions and box shapes.
 SPECS = {
-    "paper_left": {},
+    "paper_left": {},  # the default's composition
     "mixed_035": {"seed": 4, "grains": {"shape": "mixed", "count": 80, "volume_fraction": 0.35},
                   "element": {"size_um": 140.0}},
     "hexahedra_045": {"seed": 5, "grains": {"shape": "hexahedron", "count": 90, "volume_fraction": 0.45},
@@ -100,7 +100,7 @@ def test_orientations_are_uniform(packed):
 def test_the_layer_test_catches_the_papers_compressed_lattice():
     """The same test on the paper's method (HCP compressed toward the centre) fails
     along z: the lattice's layers."""
-    s = spec.validate({})
+    s = spec.validate({"packing": {"method": "paper"}})
     grains, packing, element = build(s)
     c = centres_in_box(packing, element)
     lengths = randomness.wavelengths(160.0, 10.0)
@@ -141,3 +141,38 @@ def test_report_and_grains_json_say_how_it_was_packed(tmp_path):
     g = grains_json(r)["grains"]
     assert len(g) == 70 + p["images"]
     assert all("image_of" in x for x in g[70:]) and not any("image_of" in x for x in g[:70])
+
+
+def test_report_measures_say_random(packed):
+    """The report's measures (pipeline.randomness.packing_measures, as report.json has
+    them): S(lambda) of the density fluctuations below the random reference along every
+    axis, g(r) below 1.3 beyond the first two neighbour shells, uniform orientations."""
+    name, s, grains, packing, element = packed
+    n = s["grains"]["count"]
+    lo, hi = element.box
+    m = randomness.packing_measures(np.asarray(packing.translations), lo, hi,
+                                    float(np.mean([g.size for g in grains[:n]])),
+                                    [np.asarray(g.vertices) for g in grains[:n]], list(packing.rotations)[:n])
+    ax = m["structure_factor_along_axes"]
+    assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), (name, ax)
+    # g(r) reaches past two shells (2.5 grain sizes) only where 3/4 of the shortest
+    # edge does: here the paper's case; the larger element below tests it in full.
+    g = m["pair_correlation"]["largest_beyond_two_shells"]
+    assert (g is None) == (name != "paper_left") and (g is None or g < 1.3), (name, g)
+    assert m["orientation"]["p_value"] > 0.01 and m["orientation"]["grains"] == n
+
+
+def test_pair_correlation_of_a_larger_element_has_no_far_shells():
+    """400 grains in a 240 um box (about 200 centroids, g(r) to 180 um = 4.2 grain
+    sizes): no peak above 1.3 beyond the first two neighbour shells; S(lambda) below
+    the random reference along every axis."""
+    s = monte_carlo({"seed": 7, "grains": {"count": 400}, "element": {"size_um": 240.0}})
+    grains, packing, element = build(s)
+    lo, hi = element.box
+    m = randomness.packing_measures(np.asarray(packing.translations), lo, hi,
+                                    float(np.mean([g.size for g in grains[:400]])), [], [])
+    g = m["pair_correlation"]
+    assert m["centres"] > 150 and np.asarray(g["r_um"])[-1] > 4.0 * g["two_shells_um"] / 2.5
+    assert g["largest_beyond_two_shells"] < 1.3, g["largest_beyond_two_shells"]
+    ax = m["structure_factor_along_axes"]
+    assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), ax

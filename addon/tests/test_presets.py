@@ -5,13 +5,15 @@ from vitrify import spec
 
 
 def test_presets_validate_and_the_first_is_the_default():
-    # The paper's left element with the paper's bond model; the default spec is the same
-    # element with the default (solid) bond model.
+    # The paper's left element with the paper's packing and bond model; the default spec
+    # is the same element with the default (Monte Carlo) packing and (solid) bond model.
     default = spec.default_spec()
-    assert default["bond"]["model"] == "solid"
-    assert presets.preset("paper_left") == dict(default, bond=dict(default["bond"], model="paper"))
+    assert default["bond"]["model"] == "solid" and default["packing"]["method"] == "monte_carlo"
+    assert presets.preset("paper_left") == dict(default, bond=dict(default["bond"], model="paper"),
+                                                packing=dict(default["packing"], method="paper"))
     for name in ("paper_left", "paper_right", "paper_right_ct"):
         assert presets.preset(name)["bond"]["model"] == "paper"
+        assert presets.preset(name)["packing"]["method"] == "paper"
     for name in presets.PRESETS:
         s = presets.preset(name)
         assert spec.validate(s) == s

@@ -12,6 +12,7 @@ HELP = "generate a structure element"
 DESCRIPTION = ("Generate a structure element from SPEC (TOML; the paper's first element, "
                "Fig. 16 left, when omitted) and write DIR/element.vtu, DIR/grains.ply, "
                "DIR/bridges.ply, DIR/bond.ply, DIR/bond.png (bridges per grain and neck radii), "
+               "DIR/packing.png (g(r) and structure factors of the grain centroids), "
                "DIR/grains.json (every grain and its pose) and "
                "DIR/report.json. "
                "DIR/report.json is written last: its presence marks a complete run.")

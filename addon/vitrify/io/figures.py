@@ -53,3 +53,47 @@ def bond_figure_png(result) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     return buf.getvalue()
+
+
+PACKING_FIGURE = "packing.png"
+
+
+def packing_figure_png(measures: dict, method: str) -> bytes:
+    """``packing.png`` of report.json's ``randomness`` (``measures``) for a packing by
+    ``method``: g(r) of the grain centroids in the box, the isotropic S(q), and S(lambda)
+    along x, y and z against the 99th percentile of uniformly random centres (a layered
+    packing peaks above it at its layer spacing)."""
+    from matplotlib.figure import Figure
+
+    m = measures
+    fig = Figure(figsize=(12.0, 3.5), dpi=100, layout="constrained")
+    left, mid, right = fig.subplots(1, 3)
+    pc = m["pair_correlation"]
+    left.plot(pc["r_um"], pc["g"], color="#30506e", lw=1.2, drawstyle="steps-mid")
+    left.axhline(1.0, color="k", lw=0.6)
+    left.axhline(1.3, color="#b04030", lw=0.8, ls=":")
+    left.axvline(pc["two_shells_um"], color="#b04030", lw=0.8, ls=":")
+    left.set_xlabel("r (µm)")
+    left.set_ylabel("g(r)")
+    left.set_title(f"pair correlation of {m['centres']} centroids", fontsize=10)
+    sq = m["isotropic_structure_factor"]
+    mid.plot(sq["q_per_um"], sq["s"], color="#30506e", lw=1.2)
+    mid.axhline(1.0, color="k", lw=0.6)
+    mid.set_xlabel("q (1/µm)")
+    mid.set_ylabel("S(q)")
+    mid.set_title(f"isotropic structure factor, largest {sq['largest']:.2f}", fontsize=10)
+    ax = m["structure_factor_along_axes"]
+    for k, (name, colour) in enumerate(zip("xyz", ("#c0803a", "#3a8a50", "#30506e"))):
+        right.plot(ax["curves"]["wavelength_um"][k], ax["curves"]["s"][k], color=colour, lw=1.0,
+                   label=f"{name}: largest {ax['largest'][k]:.1f}")
+        right.axhline(ax["random_99th_percentile"][k], color=colour, lw=0.8, ls=":")
+    right.set_xlabel("wavelength λ (µm)")
+    right.set_ylabel("S(λ)")
+    right.set_title("along the axes (dotted: random, 99 %)", fontsize=10)
+    right.legend(fontsize=8, frameon=False)
+    o = m["orientation"]
+    fig.suptitle(f"{method} packing; orientations: Bingham p = {o['p_value']:.3f}",
+                 fontsize=11)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    return buf.getvalue()

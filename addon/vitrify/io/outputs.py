@@ -1,5 +1,5 @@
 """Writes a run's files (grains.ply, grains.json, element.vtu, bridges.ply, bond.ply,
-bond.png, report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
+bond.png, packing.png, report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
 first and moved in last, so a directory with a ``report.json`` always holds a
 complete, consistent set of outputs, and a failed run leaves the previous outputs
 untouched.
@@ -12,7 +12,7 @@ import time
 
 from .. import __version__
 from .element_arrays import element_arrays
-from .figures import FIGURE, bond_figure_png
+from .figures import FIGURE, PACKING_FIGURE, bond_figure_png, packing_figure_png
 from .ply import ply_bytes
 from .regions import tet_regions
 from .staging import StagedSet
@@ -93,31 +93,31 @@ def grains_json(result) -> dict:
             "are centred on the grain's centroid", "grains": grains}
 
 
-def _figure(result) -> bytes | None:
-    """bond.png, or None where matplotlib is missing (a Blender with its own Python):
-    the figure is a view of report.json's numbers, not worth failing a run for."""
+def _matplotlib() -> bool:
+    """Whether matplotlib is there (a Blender with its own Python may lack it): the
+    figures are views of report.json's numbers, not worth failing a run for."""
     try:
         import matplotlib  # noqa: F401
     except ImportError:
         import sys
 
-        print("vitrify: matplotlib is not installed: bond.png not drawn", file=sys.stderr)
-        return None
-    return bond_figure_png(result)
+        print(f"vitrify: matplotlib is not installed: {FIGURE} and {PACKING_FIGURE} not drawn", file=sys.stderr)
+        return False
+    return True
 
 
 def write_outputs(result, out_dir: str) -> dict[str, str]:
     """Write a pipeline Result's files into ``out_dir``, ``report.json`` last
     (``staging.StagedSet``); returns their paths."""
     t0 = time.perf_counter()
-    with StagedSet(out_dir, REPORT, replaces=(FIGURE,)) as staged:
+    with StagedSet(out_dir, REPORT, replaces=(FIGURE, PACKING_FIGURE)) as staged:
         staged.write_bytes("grains.ply", element_grains_ply(result.element))
         staged.write_bytes("grains.json", (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"))
         staged.write_bytes("element.vtu", element_vtu(result))
         staged.write_bytes("bridges.ply", bridges_ply(result))
         staged.write_bytes("bond.ply", bond_ply(result))
-        png = _figure(result)
-        if png is not None:
-            staged.write_bytes(FIGURE, png)
+        if _matplotlib():
+            staged.write_bytes(FIGURE, bond_figure_png(result))
+            staged.write_bytes(PACKING_FIGURE, packing_figure_png(result.randomness(), result.spec["packing"]["method"]))
         staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
         return staged.commit()

@@ -34,9 +34,17 @@ def grain_params(spec: dict, native) -> Any:
     return p
 
 
+# packing.max_sweeps = 0: the paper's compaction projects its rate onto the sweeps left
+# and stops early, within some thousand; the Monte Carlo compression slows down near
+# jamming and stops where it gains less than 1e-4 over 1000 sweeps (docs/packing.md).
+AUTOMATIC_MAX_SWEEPS = {"paper": 4000, "monte_carlo": 500000}
+
+
 def packing_params(spec: dict, native) -> Any:
     p = _copy(native.PackingParams(), spec["packing"], (
-        "method", "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um", "max_sweeps"))
+        "method", "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um"))
+    sweeps = spec["packing"]["max_sweeps"]
+    p.max_sweeps = sweeps if sweeps > 0 else AUTOMATIC_MAX_SWEEPS[spec["packing"]["method"]]
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
     p.volume_fraction = spec["grains"]["volume_fraction"]
     return p

@@ -24,6 +24,22 @@ class Result:
     # or -1 where it meets pore or the box), native.solid_bond_surface.
     bond_surface: Any = None
 
+    def randomness(self) -> dict:
+        """report.json's ``randomness`` (randomness.packing_measures), computed
+        once: of the grains' centroids in the box and of the created grains' orientations."""
+        if "_randomness" not in self.__dict__:
+            import numpy as np
+
+            from .randomness import packing_measures
+
+            lo, hi = self.element.box
+            # Orientations of the grains created (an image's is its grain's).
+            created = list(self.grains)[: len(self.grains) - len(self.packing.image_of)]
+            self.__dict__["_randomness"] = packing_measures(
+                np.asarray(self.packing.translations), lo, hi, statistics.fmean(g.size for g in created),
+                [np.asarray(g.vertices) for g in created], list(self.packing.rotations)[: len(created)])
+        return self.__dict__["_randomness"]
+
     def region_volumes(self) -> dict:
         """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""
         import numpy as np
@@ -94,6 +110,7 @@ class Result:
                 **self.grain_source,
             },
             "packing": {k: getattr(st, k) for k in _PACKING_REPORT},
+            "randomness": self.randomness(),
             "tetrahedra": self.mesh.num_tets,
             "mesh_grain_region_error": self.mesh.grain_region_error,
             "bond_volume_fraction": volumes["bond"] / vbox,

@@ -12,14 +12,16 @@ from __future__ import annotations
 import os
 
 PRESETS: dict[str, tuple[str, dict]] = {
-    # The paper's two elements with the paper's procedure throughout (its bond model
-    # included), so that they stay comparable with the publication; the built-in
-    # default is paper_left's composition with the default (mesh-independent) bond.
+    # The paper's two elements with the paper's procedure throughout (its packing and
+    # bond model), so that they stay comparable with the publication; the built-in
+    # default is paper_left's composition with the default (random) packing and
+    # (mesh-independent) bond.
     "paper_left": ("Paper, Fig. 16 left",
-                   {"bond": {"model": "paper"}}),  # 125 tetrahedra of 46 um, 40 % grain, 20 % bond, 160 um
+                   {"packing": {"method": "paper"}, "bond": {"model": "paper"}}),  # 125 tetrahedra of 46 um, 40 % grain, 20 % bond, 160 um
     "paper_right": ("Paper, Fig. 16 right (convex grains)",
                     {"element": {"size_um": 320.0},
                      "grains": {"shape": "mixed", "count": 125, "size_um": 91.0, "volume_fraction": 0.35},
+                     "packing": {"method": "paper"},
                      # Two growth steps: with the default three, the growth alone exceeds 15 %
                      # at this mesh (docs/bond.md, resolution study).
                      "bond": {"model": "paper", "volume_fraction": 0.15, "growth": {"alpha1_deg": [30.0, 60.0]}},
@@ -32,6 +34,7 @@ PRESETS: dict[str, tuple[str, dict]] = {
                                    # grains are rescaled to size_um, so it only sets the um of the
                                    # library's index.
                                    "ct": {"volume": "ct-bonded-sand/slices", "voxel_size_um": 15.0}},
+                        "packing": {"method": "paper"},
                         "bond": {"model": "paper", "volume_fraction": 0.15,
                                  "growth": {"alpha1_deg": [30.0, 60.0]}},
                         "mesh": {"max_tet_volume_um3": 155.0}}),

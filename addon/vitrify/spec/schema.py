@@ -104,10 +104,11 @@ SCHEMA: dict[str, Any] = {
         },
     },
     "packing": {
-        "method": Field("str", "paper", "paper: the paper's hexagonal close packing, compaction and "
-                        "relaxation. monte_carlo: hard-grain Monte Carlo compression in a periodic cell "
-                        "without walls, from a random start, and the box cut from it where it holds the "
-                        "fraction (docs/packing.md); compact_toward and plane_axis do not apply.",
+        "method": Field("str", "monte_carlo", "monte_carlo: hard-grain Monte Carlo compression in a periodic "
+                        "cell without walls, from a random start, and the box cut from it where it holds the "
+                        "fraction: a random packing without the lattice's layers (docs/packing.md); "
+                        "compact_toward and plane_axis do not apply. paper: the paper's hexagonal close "
+                        "packing, compaction and relaxation (its layers stay).",
                         choices=("paper", "monte_carlo")),
         "compact_toward": Field("str", "center", "Compact toward the element's centre point or "
                                 "toward a plane through it.", choices=("center", "plane")),
@@ -119,8 +120,9 @@ SCHEMA: dict[str, Any] = {
                               "sweeps over all grains at the final fraction).", minimum=0,
                               maximum=100000),
         "min_gap_um": _f(1.0, "Smallest surface distance between two grains.", "um", 0.0, 1e3, True),
-        "max_sweeps": Field("int", 4000, "Compaction gives up (and reports the best fraction) "
-                            "after this many passes.", minimum=1, maximum=1000000),
+        "max_sweeps": Field("int", 0, "Compaction gives up (and reports the best fraction) "
+                            "after this many passes; 0: 4000 for the paper's method, 500000 for the Monte "
+                            "Carlo compression (which stops earlier where it jams).", minimum=0, maximum=1000000),
     },
     "mesh": {
         "max_tet_volume_um3": _f(20.0, "Largest tetrahedron of the element's mesh (TetGen's volume bound; "

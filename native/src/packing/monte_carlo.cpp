@@ -27,9 +27,11 @@ constexpr double kTargetAcceptance = 0.35;
 // Largest relative volume change of one shrink step.
 constexpr double kMaxShrink = 0.05;
 // Compression has jammed when the fraction gained less than this over kJamWindow
-// sweeps.
+// sweeps. Near jamming it creeps (the paper's tetrahedra, 1 um gap: 0.516 when 200
+// sweeps are allowed to gain 1e-4, 0.548 with 1000, 0.572 with 3000 at three times the
+// sweeps), so the window is long.
 constexpr double kJamGain = 1e-4;
-constexpr int kJamWindow = 200;
+constexpr int kJamWindow = 1000;
 // Sweeps at the target cell for the last pairs closer than min_gap to move apart.
 constexpr int kSettleSweeps = 2000;
 // Sweeps between two shrinks (a shrink re-tests every pair, about two sweeps' work).
@@ -40,8 +42,9 @@ constexpr int kStuckSweeps = 30;
 constexpr double kTouching = 1e-3;
 // Sweeps after the box cut that move grains clear of the box faces.
 constexpr int kCutSweeps = 200;
-// Offsets tried for the box cut.
-constexpr int kCutAttempts = 4;
+// Offsets tried for the box cut (near jamming a grain on a face may have no room to
+// move clear of it, and another offset is cheap next to the compression).
+constexpr int kCutAttempts = 16;
 
 // Sub-stream indices of Stream::MonteCarlo beyond the sweeps.
 constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1;
