@@ -176,3 +176,22 @@ def test_pair_correlation_of_a_larger_element_has_no_far_shells():
     assert g["largest_beyond_two_shells"] < 1.3, g["largest_beyond_two_shells"]
     ax = m["structure_factor_along_axes"]
     assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), ax
+
+
+GRID = [(shape, f) for shape in ("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")
+        for f in (0.30, 0.50)] + [("hexahedron", 0.58), ("octahedron", 0.55), ("icosahedron", 0.55), ("mixed", 0.55)]
+
+
+@pytest.mark.parametrize("shape, fraction", GRID)
+def test_grid_of_shapes_and_fractions(shape, fraction):
+    """Every convex shape and the mixture, loose and dense: the fraction met in the box
+    and no two grains overlapping (the independent check). The densest fractions each
+    shape reaches are in docs/packing.md."""
+    s = monte_carlo({"seed": 11, "element": {"size_um": 100.0},
+                     "grains": {"shape": shape, "count": 60, "size_um": 40.0, "volume_fraction": fraction}})
+    grains, packing, element = build(s)
+    assert element.grain_fraction == pytest.approx(fraction, abs=1e-9)
+    in_box = {g.id for g in element.grains}
+    meshes = [(posed(g, r, t), np.asarray(g.triangles))
+              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    assert overlapping_pairs(meshes) == []
