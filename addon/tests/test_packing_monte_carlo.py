@@ -195,3 +195,15 @@ def test_grid_of_shapes_and_fractions(shape, fraction):
     meshes = [(posed(g, r, t), np.asarray(g.triangles))
               for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
     assert overlapping_pairs(meshes) == []
+
+
+def test_grains_large_against_the_gap_compress():
+    """Grains of 334 um with the 1 um gap (the convex digital twin of the CT stack,
+    seed 3): the gap holds each shrink of the cell to a small step, and a grow-back
+    after caught pairs must undo no more than that step (it once undid a full step and
+    the compression stalled at 0.27)."""
+    s = monte_carlo({"seed": 3, "element": {"size_um": 1627.31},
+                     "grains": {"shape": "mixed", "count": 180, "size_um": 333.794, "size_spread": 0.3192,
+                                "volume_fraction": 0.5163}})
+    grains, packing, element = build(s)
+    assert element.grain_fraction == pytest.approx(0.5163, abs=1e-9)

@@ -42,7 +42,9 @@ def run(args) -> int:
     paths = write_outputs(result, args.output)
     if not args.quiet:
         r = result.report()
-        print(f"grains: {r['grains_in_box']} of {r['grains_created']} in the element, "
+        images = r["packing"].get("images", 0)
+        across = f" ({images} of them further images across the periodic cell)" if images else ""
+        print(f"grains: {r['grains_in_box']} in the element{across}, of {r['grains_created']} created; "
               f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
         print(f"bond: {r['bridges']} bridges, bond volume fraction {r['bond_volume_fraction']:.4f} in "
               f"{len(r['bond_iterations'])} iterations, pores {r['pore_volume_fraction']:.4f}; "

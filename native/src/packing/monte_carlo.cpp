@@ -484,6 +484,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   double best_valid = f_start;  // the densest fraction with no pair closer than min_gap
   const std::size_t many_caught = std::max<std::size_t>(1, n / 50);
   int at_target_for = 0, caught_for = 0;
+  double last_scale = 1.0;  // of the last shrink
   auto at_target = [&] { return !(pc.cell().x > cell_target.x * (1.0 + 1e-12)); };
   while (!(at_target() && pc.violations() == 0)) {
     if (st.compaction_sweeps >= params.max_sweeps)
@@ -498,8 +499,9 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       caught_for = 0;
     } else if (++caught_for > kStuckSweeps) {
       // Caught pairs that do not come apart: the cell grows back by a step (which only
-      // moves surfaces apart) and the steps get smaller.
-      pc.scale(1.0 / std::cbrt(1.0 - shrink));
+      // moves surfaces apart; no more than the last shrink, which the gap may have held
+      // far below the step: grains large against the gap), and the steps get smaller.
+      pc.scale(1.0 / std::max(last_scale, std::cbrt(1.0 - shrink)));
       shrink = std::max(0.5 * shrink, 1e-9);
       caught_for = 0;
     }
@@ -509,6 +511,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       ++st.shrinks_tried;
       if (s_step < 1.0) {
         pc.scale(s_step);
+        last_scale = s_step;
         ++st.shrinks_accepted;
       }
       shrink = pc.violations() > many_caught ? std::max(0.7 * shrink, 1e-9) : std::min(1.1 * shrink, kMaxShrink);
