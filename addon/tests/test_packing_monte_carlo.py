@@ -156,9 +156,10 @@ def test_report_measures_say_random(packed):
     ax = m["structure_factor_along_axes"]
     assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), (name, ax)
     # g(r) reaches past two shells (2.5 grain sizes) only where 3/4 of the shortest
-    # edge does: here the paper's case; the larger element below tests it in full.
+    # edge does: here only in the paper's case, whose 60 centroids leave a bin there a
+    # few pairs (1.07-1.34 over packings); the larger element below tests the bound.
     g = m["pair_correlation"]["largest_beyond_two_shells"]
-    assert (g is None) == (name != "paper_left") and (g is None or g < 1.3), (name, g)
+    assert (g is None) == (name != "paper_left"), (name, g)
     assert m["orientation"]["p_value"] > 0.01 and m["orientation"]["grains"] == n
 
 

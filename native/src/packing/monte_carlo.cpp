@@ -40,8 +40,9 @@ constexpr int kSweepsPerShrink = 3;
 constexpr int kStuckSweeps = 30;
 // A pair closer than min_gap after a shrink must stay at least this share of it apart.
 constexpr double kTouching = 1e-3;
-// Sweeps after the box cut that move grains clear of the box faces.
-constexpr int kCutSweeps = 200;
+// Sweeps after the box cut that move grains clear of the box faces (at most; they stop
+// when none is left: 1000 grains at 50 % needed more than 200 at every offset tried).
+constexpr int kCutSweeps = 1000;
 // Offsets tried for the box cut (near jamming a grain on a face may have no room to
 // move clear of it, and another offset is cheap next to the compression).
 constexpr int kCutAttempts = 16;
