@@ -2,7 +2,7 @@
 would try first, as a reference for the Monte Carlo packing (docs/packing.md).
 
     blender -b --factory-startup --python-exit-code 1 --python scripts/bullet_pour.py -- \
-        [--count 125] [--seed 1] [--frames 300]
+        [--count 125] [--seed 1] [--frames 600]
 
 The grains of the default spec (the same randomized tetrahedra, same seed) are dropped
 from a loose grid into a box open at the top whose floor is the element's 160 um square,
@@ -44,7 +44,7 @@ def args():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=125)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--frames", type=int, default=600)
     return ap.parse_args(argv)
 
 

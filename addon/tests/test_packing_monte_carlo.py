@@ -146,7 +146,7 @@ def test_report_and_grains_json_say_how_it_was_packed(tmp_path):
 def test_report_measures_say_random(packed):
     """The report's measures (pipeline.randomness.packing_measures, as report.json has
     them): S(lambda) of the density fluctuations below the random reference along every
-    axis, g(r) below 1.3 beyond the first two neighbour shells, uniform orientations."""
+    axis, g(r) beyond two shells where the box reaches there, uniform orientations."""
     name, s, grains, packing, element = packed
     n = s["grains"]["count"]
     lo, hi = element.box

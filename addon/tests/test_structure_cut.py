@@ -77,11 +77,11 @@ def test_delesse_20_random_sections_estimate_the_volume_fractions(paper_run):
     assert planes == sc.random_planes(20, pts.min(axis=0), pts.max(axis=0), 1)  # seeded
     fr = [sc.section_image(pts, tets, region, cells["grain_id"], ax, pos, 1.0).area_fractions() for ax, pos in planes]
     # Delesse: the mean area fraction estimates the volume fraction, within three
-    # standard errors of the 20 sections' mean.
+    # standard errors of the 20 sections' mean (and 0.02 at most).
     for name, r in (("grain", 1), ("bond", 2)):
         f = np.array([x[name] for x in fr])
         se = f.std(ddof=1) / np.sqrt(len(f))
-        assert se < 0.03 and abs(f.mean() - vol[region == r].sum() / vol.sum()) < 3 * se, (name, f.mean(), se)
+        assert abs(f.mean() - vol[region == r].sum() / vol.sum()) < min(3 * se, 0.02), (name, f.mean(), se)
 
 
 def test_section_command_writes_images_and_json_that_agree(paper_run):

@@ -69,13 +69,16 @@ def bingham_test(axes: np.ndarray) -> tuple[float, float]:
     Statistics, 2000, section 10.7): with T the mean of u u^T, the statistic
     (15 n / 2) (tr T^2 - 1/3) is chi-squared with 5 degrees of freedom for uniform axes.
     Returns (statistic, p-value)."""
-    from scipy import stats
+    import math
 
     u = np.asarray(axes, dtype=float)
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
     t = u.T @ u / len(u)
-    statistic = 7.5 * len(u) * (np.trace(t @ t) - 1.0 / 3.0)
-    return float(statistic), float(stats.chi2.sf(statistic, 5))
+    x = float(7.5 * len(u) * (np.trace(t @ t) - 1.0 / 3.0))
+    # The chi-squared survival function for 5 degrees of freedom in closed form (odd
+    # degrees: erfc plus a finite series), so that a report needs no SciPy.
+    p = math.erfc(math.sqrt(x / 2)) + math.sqrt(2 * x / math.pi) * math.exp(-x / 2) * (1 + x / 3)
+    return x, min(1.0, max(0.0, p))
 
 
 def principal_axes(vertices: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -133,6 +136,7 @@ def pair_correlation(points: np.ndarray, box_size, r_max: float, dr: float) -> t
     Returns (bin centres, g)."""
     r_max = min(float(r_max), float(min(box_size)))
     edges = np.arange(0.0, r_max + 0.5 * dr, dr)
+    edges = edges[edges <= r_max * (1 + 1e-12)]  # the covariogram holds up to the shortest edge
     counts = np.zeros(len(edges) - 1)
     for d in pair_distances(points):
         counts += np.histogram(d, bins=edges)[0]
@@ -219,7 +223,10 @@ def packing_measures(centres: np.ndarray, box_lo, box_hi, grain_size: float, ver
                                if n else 0.0)
         axes["random_99th_percentile"].append(references[key])
     shortest = float(size.min())
-    q = np.linspace(2 * np.pi / (0.5 * shortest), 2 * np.pi / (0.25 * grain_size), 120)
+    # Above the box's own forward scattering (about 12 pi n / (q L)^4, which grows with
+    # the number of centres) and from a wavelength of two grains, whatever the box.
+    q = np.linspace(max(2 * np.pi / (0.5 * shortest), 2 * np.pi / (2.0 * grain_size)), 2 * np.pi / (0.25 * grain_size),
+                    120)
     sq = isotropic_structure_factor(c, q)
     r, g = pair_correlation(c, size, 0.75 * shortest, 0.1 * grain_size)
     beyond = r > 2.5 * grain_size
@@ -239,7 +246,7 @@ def packing_measures(centres: np.ndarray, box_lo, box_hi, grain_size: float, ver
             "q_per_um": [float(x) for x in q], "s": [float(x) for x in sq],
             "largest": float(sq[j]), "at_q_per_um": float(q[j]),
             "definition": "Debye's orientation average 1 + (2/n) sum sin(q r)/(q r) over pairs, q from "
-                          "2 pi / (half the shortest edge) to 2 pi / (a quarter grain)",
+                          "2 pi / (two grains, or half the shortest edge if longer) to 2 pi / (a quarter grain)",
         },
         "pair_correlation": {
             "r_um": [float(x) for x in r], "g": [float(x) for x in g],
