@@ -38,17 +38,6 @@ def structure_factor(x: np.ndarray, lengths: np.ndarray, box_size: float | None 
     return (re**2 + im**2) / len(x)
 
 
-def largest_structure_factor(centres: np.ndarray, lengths: np.ndarray) -> tuple[list[float], list[float]]:
-    """Per axis, the largest S(lambda) and the wavelength where it is."""
-    peaks, where = [], []
-    for k in range(3):
-        s = structure_factor(np.asarray(centres)[:, k], lengths)
-        i = int(np.argmax(s))
-        peaks.append(float(s[i]))
-        where.append(float(lengths[i]))
-    return peaks, where
-
-
 def random_reference(n: int, box_size: float, lengths: np.ndarray, draws: int = 1000, quantile: float = 0.99,
                      seed: int = 0, fluctuations: bool = False) -> float:
     """The ``quantile`` of the largest S(lambda) over ``lengths`` for n centres placed
@@ -126,6 +115,43 @@ def pair_distances(points: np.ndarray):
         yield d[i, j]
 
 
+def _pair_histograms(points: np.ndarray, edges: np.ndarray | None, resolution: float | None):
+    """One pass over the pair distances: their counts in the bins ``edges`` (for g(r))
+    and in bins of ``resolution`` from 0 (for S(q)); either may be None."""
+    counts = np.zeros(len(edges) - 1) if edges is not None else None
+    fine = np.zeros(0)
+    for d in pair_distances(points):
+        if edges is not None:
+            counts += np.histogram(d, bins=edges)[0]
+        if resolution is not None:
+            k = np.bincount(np.floor(d / resolution).astype(np.int64))
+            fine = np.pad(fine, (0, max(0, len(k) - len(fine))))
+            fine[: len(k)] += k
+    return counts, fine
+
+
+def _correlation_bins(box_size, r_max: float, dr: float) -> np.ndarray:
+    r_max = min(float(r_max), float(min(box_size)))
+    edges = np.arange(0.0, r_max + 0.5 * dr, dr)
+    return edges[edges <= r_max * (1 + 1e-12)]  # the covariogram holds up to the shortest edge
+
+
+def _g_of(counts: np.ndarray, edges: np.ndarray, n: int, box_size) -> tuple[np.ndarray, np.ndarray]:
+    volume = float(np.prod(np.asarray(box_size, dtype=float)))
+    weight = _shell_weight(edges[:-1], edges[1:], box_size)
+    g = volume**2 * 2.0 * counts / (n * (n - 1) * weight) if n > 1 else np.zeros_like(counts)
+    return 0.5 * (edges[:-1] + edges[1:]), g
+
+
+def _s_of(fine: np.ndarray, resolution: float, q: np.ndarray, n: int) -> np.ndarray:
+    if n < 2:
+        return np.ones_like(q)
+    r = (np.arange(len(fine)) + 0.5) * resolution
+    used = fine > 0
+    qr = q[:, None] * r[None, used]
+    return 1.0 + 2.0 / n * (fine[used][None, :] * np.sinc(qr / np.pi)).sum(axis=1)
+
+
 def pair_correlation(points: np.ndarray, box_size, r_max: float, dr: float) -> tuple[np.ndarray, np.ndarray]:
     """The radial distribution function g(r) of points in a box (the box's origin at 0),
     edge-corrected by the isotropised covariogram of the box (Ohser & Stoyan, Biometrical
@@ -134,17 +160,8 @@ def pair_correlation(points: np.ndarray, box_size, r_max: float, dr: float) -> t
     the pairs in the shell over the integral of 4 pi r^2 gamma(r) on it, so uniformly
     random points give g = 1 in expectation at every r up to the shortest box edge.
     Returns (bin centres, g)."""
-    r_max = min(float(r_max), float(min(box_size)))
-    edges = np.arange(0.0, r_max + 0.5 * dr, dr)
-    edges = edges[edges <= r_max * (1 + 1e-12)]  # the covariogram holds up to the shortest edge
-    counts = np.zeros(len(edges) - 1)
-    for d in pair_distances(points):
-        counts += np.histogram(d, bins=edges)[0]
-    n = len(points)
-    volume = float(np.prod(np.asarray(box_size, dtype=float)))
-    weight = _shell_weight(edges[:-1], edges[1:], box_size)
-    g = volume**2 * 2.0 * counts / (n * (n - 1) * weight) if n > 1 else np.zeros_like(counts)
-    return 0.5 * (edges[:-1] + edges[1:]), g
+    edges = _correlation_bins(box_size, r_max, dr)
+    return _g_of(_pair_histograms(points, edges, None)[0], edges, len(points), box_size)
 
 
 def isotropic_structure_factor(points: np.ndarray, q: np.ndarray, resolution: float = 0.05) -> np.ndarray:
@@ -153,18 +170,9 @@ def isotropic_structure_factor(points: np.ndarray, q: np.ndarray, resolution: fl
     pair distances binned at ``resolution`` (um). A finite box adds its own forward
     scattering at q below about 2 pi / (box edge / 2); scan above it."""
     q = np.asarray(q, dtype=float)
-    n = len(points)
-    if n < 2:
+    if len(points) < 2:
         return np.ones_like(q)
-    total = np.zeros(0)
-    for d in pair_distances(points):
-        k = np.bincount(np.floor(d / resolution).astype(np.int64))
-        total = np.pad(total, (0, max(0, len(k) - len(total))))
-        total[: len(k)] += k
-    r = (np.arange(len(total)) + 0.5) * resolution
-    used = total > 0
-    qr = q[:, None] * r[None, used]
-    return 1.0 + 2.0 / n * (total[used][None, :] * np.sinc(qr / np.pi)).sum(axis=1)
+    return _s_of(_pair_histograms(points, None, resolution)[1], resolution, q, len(points))
 
 
 def orientation_uniformity(vertices: list, rotations: list) -> dict:
@@ -227,8 +235,11 @@ def packing_measures(centres: np.ndarray, box_lo, box_hi, grain_size: float, ver
     # the number of centres) and from a wavelength of two grains, whatever the box.
     q = np.linspace(max(2 * np.pi / (0.5 * shortest), 2 * np.pi / (2.0 * grain_size)), 2 * np.pi / (0.25 * grain_size),
                     120)
-    sq = isotropic_structure_factor(c, q)
-    r, g = pair_correlation(c, size, 0.75 * shortest, 0.1 * grain_size)
+    # g(r) and S(q) from one pass over the pair distances (O(n^2)).
+    edges = _correlation_bins(size, 0.75 * shortest, 0.1 * grain_size)
+    counts, fine = _pair_histograms(c, edges, 0.05)
+    sq = _s_of(fine, 0.05, q, n)
+    r, g = _g_of(counts, edges, n, size)
     beyond = r > 2.5 * grain_size
     j = int(np.argmax(sq))
     return {
