@@ -11,6 +11,7 @@ void bind_element(py::module_& m) {
       .def_readonly("id", &ElementGrain::id)
       .def_readonly("volume", &ElementGrain::volume)
       .def_readonly("cut", &ElementGrain::cut)
+      .def_readonly("source_id", &ElementGrain::source_id, "The grain this one is an image of, else its own id.")
       .def_property_readonly("vertices", [](const ElementGrain& g) { return vertices_array(g.mesh.vertices); })
       .def_property_readonly("triangles", [](const ElementGrain& g) { return triangles_array(g.mesh.triangles); })
       .def_property_readonly("face_tags", [](const ElementGrain& g) { return vector_array(g.face_tags); },
@@ -20,12 +21,13 @@ void bind_element(py::module_& m) {
   py::class_<Element>(m, "Element")
       .def_readonly("grains", &Element::grains)
       .def_readonly("grain_fraction", &Element::grain_fraction)
+      .def_readonly("periodic", &Element::periodic)
       .def_property_readonly("box", [](const Element& e) { return box_tuple(e.box); });
   m.def("cut_element",
-        [](const std::vector<Grain>& grains, const Packing& packing, const BoxPair& box, int threads) {
-          return cut_element(grains, packing.poses, to_box(box), threads);
+        [](const std::vector<Grain>& grains, const Packing& packing, const BoxPair& box, int threads, bool periodic) {
+          return cut_element(grains, packing.poses, to_box(box), threads, periodic, packing.image_of);
         },
-        py::arg("grains"), py::arg("packing"), py::arg("box"), py::arg("threads") = 0,
+        py::arg("grains"), py::arg("packing"), py::arg("box"), py::arg("threads") = 0, py::arg("periodic") = false,
         py::call_guard<py::gil_scoped_release>());
 }
 

@@ -48,7 +48,8 @@ void bind_packing(py::module_& m) {
       .def_readwrite("relax", &PackingParams::relax)
       .def_readwrite("relax_sweeps", &PackingParams::relax_sweeps)
       .def_readwrite("min_gap_um", &PackingParams::min_gap)
-      .def_readwrite("max_sweeps", &PackingParams::max_sweeps);
+      .def_readwrite("max_sweeps", &PackingParams::max_sweeps)
+      .def_readwrite("periodic", &PackingParams::periodic);
 
   // The packing statistics under the names of report.json's "packing" section and
   // its octant and core fractions (timings: the report's packing.* stage times).
@@ -99,6 +100,21 @@ void bind_packing(py::module_& m) {
       .def_readonly("stats", &Packing::stats);
   m.def("with_images", &with_images, py::arg("grains"), py::arg("packing"),
         "The grains with one copy per image of the packing (new ids after the largest).");
+  m.def("periodic_images",
+        [](const std::vector<Grain>& grains, const Packing& packing, const std::array<double, 3>& shift, const BoxPair& box) {
+          if (packing.poses.size() < grains.size())
+            throw std::invalid_argument("periodic_images: the packing has fewer poses than grains");
+          std::vector<Pose> poses(packing.poses.begin(), packing.poses.begin() + static_cast<std::ptrdiff_t>(grains.size()));
+          for (Pose& p : poses) p.translation += Vec3{shift[0], shift[1], shift[2]};
+          return periodic_images(grains, poses, to_box(box));
+        },
+        py::arg("grains"), py::arg("packing"), py::arg("shift"), py::arg("box"),
+        "The periodic packing of the box from the grains' poses in the packing moved by the shift (wrapped "
+        "into the box, with the images).");
+  m.def("grains_filling", &grains_filling, py::arg("grains"), py::arg("volume_um3"),
+        "The first grains whose volumes sum closest to the volume, scaled by one factor to sum to it.");
+  m.def("grains_filling_count", &grains_filling_count, py::arg("grains"), py::arg("volume_um3"),
+        "How many of the grains grains_filling takes (0: they hold too little).");
   m.def("pack_grains", &pack_grains, py::arg("grains"), py::arg("params"), py::arg("seed"),
         py::arg("progress") = ProgressCallback{}, py::call_guard<py::gil_scoped_release>());
 }

@@ -32,6 +32,7 @@ add_library(vitrify_core STATIC
   packing/packing.cpp
   element/element.cpp
   mesh/plc.cpp
+  mesh/periodic_plc.cpp
   mesh/worker_process.cpp
   mesh/regions.cpp
   mesh/tetmesh.cpp

@@ -1,6 +1,7 @@
 // vitrify-tetgen: runs TetGen on one PLC file and writes the mesh file, in its own
 // process (see src/mesh/worker_process.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
 // Exit status: tetgen_io::kExit*; a one-line reason on stderr.
+#include <cstdlib>
 #include <sys/resource.h>
 #include <tetgen.h>
 #include <unistd.h>
@@ -142,7 +143,11 @@ int main(int argc, char** argv) {
   tetgenio in, out;
   fill(input.plc, in, input.max_grain_face_area);
   char sw[128];
-  std::snprintf(sw, sizeof sw, "pq%.6ga%.17gAnQO2/3", input.radius_edge, input.max_tet_volume);
+  // Y (periodic elements): no Steiner points on the input surfaces (TetGen 1.5 then
+  // neither splits nor merges any facet, the grains' included), which the PLC has
+  // already refined (mesh/periodic_plc.h).
+  std::snprintf(sw, sizeof sw, "p%sq%.6ga%.17gAnQO2/3", input.plc.keep_surfaces ? "Y" : "", input.radius_edge,
+                input.max_tet_volume);
   try {
     tetrahedralize(sw, &in, &out);
   } catch (int code) {

@@ -44,8 +44,14 @@ def run(args) -> int:
         r = result.report()
         images = r["packing"].get("images", 0)
         across = f" ({images} of them further images across the periodic cell)" if images else ""
-        print(f"grains: {r['grains_in_box']} in the element{across}, of {r['grains_created']} created; "
-              f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
+        if "periodic" in r:
+            print(f"grains: {r['grains_in_box']} in the periodic element{across}: the first "
+                  f"{r['periodic']['grains']} of {spec['grains']['count']} created fill it, scaled by "
+                  f"{r['periodic']['grain_scale']:.4f}; grain volume fraction {r['grain_volume_fraction']:.4f}",
+                  file=sys.stderr)
+        else:
+            print(f"grains: {r['grains_in_box']} in the element{across}, of {r['grains_created']} created; "
+                  f"grain volume fraction {r['grain_volume_fraction']:.4f}", file=sys.stderr)
         print(f"bond: {r['bridges']} bridges, bond volume fraction {r['bond_volume_fraction']:.4f} in "
               f"{len(r['bond_iterations'])} iterations, pores {r['pore_volume_fraction']:.4f}; "
               f"{r['tetrahedra']} tetrahedra", file=sys.stderr)

@@ -34,12 +34,15 @@ def element_grains_ply(element) -> bytes:
 
 def element_vtu(result) -> bytes:
     """The tetrahedral mesh with cell data region (0 pore, 1 grain, 2 bond), grain_id
-    and bridge_id (-1 where none)."""
+    and bridge_id (-1 where none); a periodic element's also with point data
+    periodic_x, periodic_y and periodic_z (the node's copy on the low face, or -1)."""
     grain = result.mesh.grain
     bridge = result.bond.cell_bridge
     region = tet_regions(grain, bridge)
+    # A periodic element's node pairs on opposite faces (element_arrays.periodic_partners).
+    point_data = result.periodic_partners() if result.element.periodic else None
     return vtu_bytes(result.mesh.points, result.mesh.tets,
-                     {"region": region, "grain_id": grain, "bridge_id": bridge})
+                     {"region": region, "grain_id": grain, "bridge_id": bridge}, point_data)
 
 
 def bridges_ply(result) -> bytes:

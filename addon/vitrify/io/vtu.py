@@ -12,7 +12,8 @@ import numpy as np
 _VTK_TETRA = 10
 
 
-def vtu_bytes(points: np.ndarray, tets: np.ndarray, cell_data: dict[str, np.ndarray]) -> bytes:
+def vtu_bytes(points: np.ndarray, tets: np.ndarray, cell_data: dict[str, np.ndarray],
+              point_data: dict[str, np.ndarray] | None = None) -> bytes:
     points = np.ascontiguousarray(points, dtype="<f8")
     tets = np.ascontiguousarray(tets, dtype="<i8")
     if points.ndim != 2 or points.shape[1] != 3:
@@ -31,6 +32,12 @@ def vtu_bytes(points: np.ndarray, tets: np.ndarray, cell_data: dict[str, np.ndar
         if values.shape != (m,):
             raise ValueError(f"cell data {name} has shape {values.shape} for {m} cells")
         blocks.append((name, "Int32", 1, values))
+    n_cell_arrays = len(blocks) - 4
+    for name, values in (point_data or {}).items():
+        values = np.ascontiguousarray(values, dtype="<i4")
+        if values.shape != (len(points),):
+            raise ValueError(f"point data {name} has shape {values.shape} for {len(points)} points")
+        blocks.append((name, "Int32", 1, values))
 
     offsets, payload, pos = {}, io.BytesIO(), 0
     for name, _, _, data in blocks:
@@ -45,12 +52,14 @@ def vtu_bytes(points: np.ndarray, tets: np.ndarray, cell_data: dict[str, np.ndar
         label = f' Name="{attr_name or name}"' if (attr_name or name) != "Points" else ""
         return f'<DataArray type="{vtype}"{label}{comps} format="appended" offset="{offsets[name]}"/>'
 
-    cell_arrays = "\n".join("        " + array(n, t, c) for n, t, c, _ in blocks[4:])
+    cell_arrays = "\n".join("        " + array(n, t, c) for n, t, c, _ in blocks[4:4 + n_cell_arrays])
+    point_arrays = "\n".join("        " + array(n, t, c) for n, t, c, _ in blocks[4 + n_cell_arrays:])
+    point_block = f"\n      <PointData>\n{point_arrays}\n      </PointData>" if point_data else ""
     first = next(iter(cell_data), None)
     header = f"""<?xml version="1.0"?>
 <VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">
   <UnstructuredGrid>
-    <Piece NumberOfPoints="{len(points)}" NumberOfCells="{m}">
+    <Piece NumberOfPoints="{len(points)}" NumberOfCells="{m}">{point_block}
       <Points>
         {array("Points", "Float64", 3)}
       </Points>

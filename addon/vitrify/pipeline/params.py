@@ -47,6 +47,7 @@ def packing_params(spec: dict, native) -> Any:
     p.max_sweeps = sweeps if sweeps > 0 else AUTOMATIC_MAX_SWEEPS[spec["packing"]["method"]]
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
     p.volume_fraction = spec["grains"]["volume_fraction"]
+    p.periodic = spec["element"]["periodic"]
     return p
 
 

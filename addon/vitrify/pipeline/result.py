@@ -40,6 +40,14 @@ class Result:
                 [np.asarray(g.vertices) for g in created], list(self.packing.rotations)[: len(created)])
         return self.__dict__["_randomness"]
 
+    def periodic_partners(self) -> dict:
+        """A periodic element's node pairs (io.element_arrays.periodic_partners), cached."""
+        if getattr(self, "_partners", None) is None:
+            from ..io.element_arrays import periodic_partners
+
+            self._partners = periodic_partners(self.mesh.points, self.element.box)
+        return self._partners
+
     def region_volumes(self) -> dict:
         """Volumes of pore, grain and bond cells (um^3) from the tetrahedra."""
         import numpy as np
@@ -127,6 +135,18 @@ class Result:
             },
             "timings_s": _with_total(self.timings_s, after_timings or {}),
         }
+        if self.element.periodic:
+            report["periodic"] = {
+                "grains": report["grains_created"],
+                "grain_scale": self.grain_source.get("periodic_grain_scale", 1.0),
+                "node_pairs": {axis: int((p >= 0).sum()) for axis, p in
+                               ((k[-1], v) for k, v in self.periodic_partners().items())},
+                "definition": "the element is the packing's periodic cell: a grain crossing a face comes in "
+                              "again across the opposite one (its images are further grains, image_of in "
+                              "grains.json), opposite mesh faces match node for node (element.vtu point data "
+                              "periodic_x/y/z: the copy on the low face of a node on the high face), and a "
+                              "bridge across a face is listed once per face it lies at",
+            }
         if self.spec["packing"]["method"] == "monte_carlo":
             report["packing"].update({"method": "monte_carlo",
                                       **{k: getattr(st, k) for k in _MONTE_CARLO_REPORT}})

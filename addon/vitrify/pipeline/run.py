@@ -10,6 +10,7 @@ the stages before it. Progress goes to an optional callback
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -18,7 +19,7 @@ from typing import Callable
 from ..native import load as _load_native
 from ..spec import SpecError
 from .result import Result
-from .params import bond_params, grain_params, mesh_options, packing_params
+from .params import bond_params, box_size, grain_params, mesh_options, packing_params
 
 ProgressFn = Callable[[str, float], bool]
 
@@ -51,10 +52,13 @@ def build_element(spec: dict, progress: ProgressFn | None = None, threads: int =
         from .grain_sources import library_grains
 
         grains, source = library_grains(spec, native, threads, cb)
+    params = packing_params(spec, native)
+    if params.periodic:
+        grains, scale = _periodic_grains(spec, native, grains, params)
+        source = {**source, "periodic_grain_scale": scale}
     timings["grains"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    params = packing_params(spec, native)
     try:
         packing = native.pack_grains(grains, params, seed, cb)
     except native.UnreachableTarget as exc:
@@ -73,9 +77,31 @@ def build_element(spec: dict, progress: ProgressFn | None = None, threads: int =
     if not cb("cut", 0.0):
         raise native.Cancelled("cancelled by the caller")
     t = time.perf_counter()
-    element = native.cut_element(grains, packing, params.box, threads)
+    element = native.cut_element(grains, packing, params.box, threads, params.periodic)
     timings["cut"] = time.perf_counter() - t
     return grains, packing, element, source
+
+
+def _periodic_grains(spec: dict, native, grains, params):
+    """A periodic element holds the first grains that fill it at the grain fraction,
+    scaled by one factor (native.grains_filling): (grains, factor). SpecError naming
+    grains.count when the spec makes too few, element.size_um when the cell is narrower
+    than a grain."""
+    size = box_size(spec)
+    volume = params.volume_fraction * size[0] * size[1] * size[2]
+    if native.grains_filling_count(grains, volume) == 0:
+        mean = sum(g.volume for g in grains) / len(grains)
+        raise SpecError("grains.count", f"a periodic element of {size[0]:g} x {size[1]:g} x {size[2]:g} um at "
+                        f"grains.volume_fraction = {params.volume_fraction:g} holds about {math.ceil(volume / mean)} "
+                        f"grains; grains.count = {len(grains)} makes too few")
+    before = native.grains_filling_count(grains, volume)
+    created = sum(g.volume for g in list(grains)[:before])
+    grains = native.grains_filling(grains, volume)
+    widest = max(2.0 * g.bounding_sphere[1] for g in grains) + params.min_gap_um
+    if min(size) < widest:
+        raise SpecError("element.size_um", f"a periodic element must be wider than the largest grain plus the "
+                        f"gap ({widest:.1f} um), got {min(size):g} um")
+    return grains, (volume / created) ** (1.0 / 3.0)
 
 
 def solid_bond(spec: dict, grains, packing, element, progress: ProgressFn | None = None, threads: int = 0):

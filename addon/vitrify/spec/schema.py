@@ -51,6 +51,12 @@ SCHEMA: dict[str, Any] = {
     "element": {
         "size_um": Field("size", 160.0, "Edge of the cubic element, or [x, y, z] for a box.", "um",
                          0.0, 1e5, True),
+        "periodic": Field("bool", False, "The element is the packing's periodic cell: grains crossing a "
+                          "face come in again across the opposite one, opposite mesh faces match node for "
+                          "node, and bridges cross the faces. It holds the first grains that fill it at "
+                          "grains.volume_fraction, scaled by one factor (within half a grain's share), so "
+                          "grains.count must be at least that many. Needs packing.method = 'monte_carlo' "
+                          "and bond.model = 'solid' (docs/packing.md)."),
     },
     "grains": {
         "source": Field("str", "convex", "Where grain shapes come from: randomized platonic solids "
@@ -308,6 +314,13 @@ def _cross_checks(spec: dict) -> None:
                             "NRRD or .npy)")
         if not g["ct"]["voxel_size_um"] > 0:
             raise SpecError("grains.ct.voxel_size_um", "source = 'ct' needs the voxel size (> 0 um)")
+    if spec["element"]["periodic"]:
+        if p["method"] != "monte_carlo":
+            raise SpecError("element.periodic", "needs packing.method = 'monte_carlo' (the paper's lattice, "
+                            f"compaction and relaxation are not periodic), got '{p['method']}'")
+        if spec["bond"]["model"] != "solid":
+            raise SpecError("element.periodic", "needs bond.model = 'solid' (the paper's model grows the "
+                            f"bond through the mesh's cells, which end at the box), got '{spec['bond']['model']}'")
     if p["min_gap_um"] < 1e-3 * g["size_um"]:
         raise SpecError("packing.min_gap_um",
                         f"must be at least a thousandth of grains.size_um ({1e-3 * g['size_um']:g} um), "

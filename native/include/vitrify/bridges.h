@@ -115,8 +115,10 @@ TriMesh bridge_surface(const Bridge& b, int rotations);
 // Eq. 1: pairs of grains (ids from `centers`) with centre distance below R r_bs,max,
 // R uniform in [adjacency_min, adjacency_max] per pair from the seed. Sorted by
 // (grain_i, grain_j).
+// rng_ids (optional, one per grain): the ids R is drawn for instead, lower one
+// first; the two images of one pair across a periodic element's faces get one R.
 std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centers, double r_bs_max,
-                                 const BondParams& params, std::uint64_t seed);
+                                 const BondParams& params, std::uint64_t seed, const std::vector<int>& rng_ids = {});
 
 // Eqs. 2-12 for every bridge: axis exits, circle positions and radii. `scene`
 // holds the posed grains in the order of `ids` (scene geometry k is grain ids[k]).

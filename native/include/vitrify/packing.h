@@ -42,6 +42,10 @@ struct PackingParams {
   double min_gap = 1.0;                  // minimum surface distance between grains, micrometres
   int max_sweeps = 4000;                 // compaction stops after this many sweeps at the latest
   double fraction_tolerance = 1e-9;      // how closely the scaling/compaction meets the target
+  // Monte Carlo only: the periodic cell is the box itself. The grains must fill
+  // volume_fraction of it (grains_filling); no box cut, and every grain that crosses a
+  // face reaches in again across the opposite one as an image (Packing::image_of).
+  bool periodic = false;
 };
 
 struct PackingStats {
@@ -84,6 +88,22 @@ struct Packing {
   std::vector<std::int32_t> image_of;
   PackingStats stats;
 };
+
+// The first grains (in order) whose volumes sum closest to `volume`, all scaled by
+// one factor (1 within half a grain's share) so that they sum to it exactly: what a
+// periodic cell of that grain volume holds. Throws std::invalid_argument when all
+// the grains together hold less than `volume` less half the last grain's.
+std::vector<Grain> grains_filling(const std::vector<Grain>& grains, double volume);
+// Whether grains_filling can fill `volume` from these grains, and how many of them
+// it takes (the count a periodic element needs); 0 when they hold too little.
+std::size_t grains_filling_count(const std::vector<Grain>& grains, double volume);
+
+// A periodic packing of the box from one pose per grain: each grain moved by whole
+// boxes so that its bounding-sphere centre lies in the box, then one image (pose and
+// image_of entry) per further shift by whole boxes that reaches into the box. What
+// PackingParams::periodic returns (its stats aside); also for moving a periodic
+// packing through its cell.
+Packing periodic_images(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box);
 
 // The grains with a copy per image (Packing::image_of), in the order of
 // packing.poses; copy k gets id (largest id + 1 + k). The grains themselves when

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
+#include <tuple>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -19,6 +21,59 @@ namespace vitrify {
 namespace {
 
 constexpr double kMinFactor = 0.01;
+
+// A grain as the bond sees it: element grain `id`, grains[grain] moved by `shift`.
+struct Instance {
+  int id = 0;
+  int source_id = 0;
+  std::size_t grain = 0;
+  Vec3 shift{};
+};
+
+// The grains bridges are sought among: the element's; for a periodic element also
+// every further image of a grain (a shift by whole boxes) whose centre lies within
+// (adjacency_max + 1.5) r_bs,max of the box, since a bridge from a grain in the box
+// to its neighbour's image beyond the face reaches into the box, and so does the
+// other image of the same pair at the opposite face. Images not in the element get
+// ids after every id there; every image names the grain it is an image of.
+std::vector<Instance> bond_grains(const Element& element, const std::vector<Grain>& grains,
+                                  const std::vector<Pose>& poses, const BondParams& params, double r_bs_max,
+                                  const std::unordered_map<int, std::size_t>& index_of_id) {
+  std::vector<Instance> out;
+  for (const ElementGrain& eg : element.grains) out.push_back({eg.id, eg.source_id, index_of_id.at(eg.id), {}});
+  if (!element.periodic) return out;
+  const Vec3 L = element.box.size();
+  const double margin = (params.adjacency_max + 1.5) * r_bs_max;
+  int next = 0;
+  for (const Grain& g : grains) next = std::max(next, g.id + 1);
+  // The element's images by (grain, shift in whole boxes).
+  std::map<std::tuple<int, long long, long long, long long>, bool> present;
+  auto shift_of = [&](std::size_t image, std::size_t source) {
+    const Vec3 d = poses[image].translation - poses[source].translation;
+    return std::make_tuple(std::llround(d.x / L.x), std::llround(d.y / L.y), std::llround(d.z / L.z));
+  };
+  for (const ElementGrain& eg : element.grains) {
+    const std::size_t i = index_of_id.at(eg.id), s = index_of_id.at(eg.source_id);
+    const auto [x, y, z] = shift_of(i, s);
+    present[{eg.source_id, x, y, z}] = true;
+  }
+  for (const ElementGrain& eg : element.grains) {
+    if (eg.source_id != eg.id) continue;
+    const std::size_t i = index_of_id.at(eg.id);
+    const Vec3 c = poses[i].apply(grains[i].center);
+    for (long long sz = -1; sz <= 1; ++sz)
+      for (long long sy = -1; sy <= 1; ++sy)
+        for (long long sx = -1; sx <= 1; ++sx) {
+          if (present.count({eg.id, sx, sy, sz})) continue;
+          const Vec3 shift{static_cast<double>(sx) * L.x, static_cast<double>(sy) * L.y, static_cast<double>(sz) * L.z};
+          const Vec3 p = c + shift;
+          const Vec3 q = cwise_min(cwise_max(p, element.box.lo), element.box.hi);
+          if (norm(p - q) > margin) continue;
+          out.push_back({next++, eg.id, i, shift});
+        }
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -413,16 +468,37 @@ BondResult bond_iteration(const TetMesh* mesh, const Element& element, const std
   for (std::size_t i = 0; i < grains.size(); ++i) index_of_id[grains[i].id] = i;
   double r_bs_max = 0;
   for (const Grain& g : grains) r_bs_max = std::max(r_bs_max, g.bounding_sphere.radius);
-  for (const ElementGrain& eg : element.grains) {
-    const std::size_t i = index_of_id.at(eg.id);
-    ids.push_back(eg.id);
+  std::vector<int> rng_ids;  // periodic: the grain each one is an image of
+  std::unordered_map<int, int> source_of;
+  for (const Instance& in : bond_grains(element, grains, poses, params, r_bs_max, index_of_id)) {
+    const std::size_t i = in.grain;
+    ids.push_back(in.id);
+    rng_ids.push_back(in.source_id);
+    source_of[in.id] = in.source_id;
+    Pose pose = poses[i];
+    pose.translation += in.shift;
     // c_i of eq. 1: the centroid, or a point inside a bent grain (Grain::centre).
-    centers.push_back(poses[i].apply(grains[i].center));
-    world.push_back(grains[i].mesh.transformed(poses[i]));
+    centers.push_back(pose.apply(grains[i].center));
+    world.push_back(grains[i].mesh.transformed(pose));
     convex.push_back(grains[i].convex);
     radius.push_back(grains[i].bounding_sphere.radius);
   }
-  result.bridges = find_bridges(ids, centers, r_bs_max, params, seed);
+  result.bridges = find_bridges(ids, centers, r_bs_max, params, seed, element.periodic ? rng_ids : std::vector<int>{});
+  if (element.periodic) {
+    // Only the bridges that can reach into the box (within r_bs,max of their axis,
+    // plus the attachments' reach): the others only cost queries.
+    const Aabb& box = element.box;
+    auto reaches = [&](const Bridge& b) {
+      for (int k = 0; k <= 32; ++k) {
+        const Vec3 p = b.ci + (b.cj - b.ci) * (k / 32.0);
+        const Vec3 q = cwise_min(cwise_max(p, box.lo), box.hi);
+        if (norm(p - q) <= 1.5 * r_bs_max) return true;
+      }
+      return false;
+    };
+    result.bridges.erase(std::remove_if(result.bridges.begin(), result.bridges.end(), [&](const Bridge& b) { return !reaches(b); }),
+                         result.bridges.end());
+  }
   const GrainScene scene(world);
   result.queries_seconds = init_bridges(result.bridges, ids, scene, radius, params, threads);
   result.init_seconds = seconds_since(t0);
@@ -435,6 +511,9 @@ BondResult bond_iteration(const TetMesh* mesh, const Element& element, const std
   std::shared_ptr<const BondTopology> topology;
   std::shared_ptr<SolidModel> solid;
   if (params.model == BondParams::Model::Paper) {
+    if (element.periodic)
+      throw std::invalid_argument("bond: the paper model grows the bond through the mesh's cells, which end at the "
+                                  "box; a periodic element needs the solid model");
     if (!mesh) throw std::invalid_argument("bond: the paper model grows the bond in the mesh's cells and needs the mesh");
     topology = bond_topology(*mesh);
     evaluate = [&](double f) {
@@ -480,7 +559,28 @@ BondResult bond_iteration(const TetMesh* mesh, const Element& element, const std
   }
   if (solid) {
     solid->measure(result, threads);
+    if (element.periodic) {
+      // The bridges of images outside the box that add nothing in it are dropped (the
+      // volume and the fraction stay those of the last evaluation).
+      std::vector<std::int32_t> new_index(result.bridges.size(), -1);
+      std::size_t kept = 0;
+      for (std::size_t k = 0; k < result.bridges.size(); ++k) {
+        if (!(result.measures[k].volume > 0)) continue;
+        new_index[k] = static_cast<std::int32_t>(kept);
+        result.bridges[kept] = result.bridges[k];
+        result.measures[kept] = result.measures[k];
+        ++kept;
+      }
+      result.bridges.resize(kept);
+      result.measures.resize(kept);
+      solid->renumber(new_index);
+    }
     result.solid = solid;
+  }
+  // A bridge to an image outside the element names the grain it is an image of.
+  for (Bridge& b : result.bridges) {
+    if (index_of_id.count(b.grain_i) == 0) b.grain_i = source_of.at(b.grain_i);
+    if (index_of_id.count(b.grain_j) == 0) b.grain_j = source_of.at(b.grain_j);
   }
   const BondIteration& last = result.iterations.back();
   result.converged = std::abs(last.fraction - target) < params.tolerance;

@@ -92,8 +92,9 @@ TriMesh bridge_surface(const Bridge& b, int rotations) {
 }
 
 std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<Vec3>& centers, double r_bs_max,
-                                 const BondParams& params, std::uint64_t seed) {
+                                 const BondParams& params, std::uint64_t seed, const std::vector<int>& rng_ids) {
   if (ids.size() != centers.size()) throw std::invalid_argument("find_bridges: one centre per grain");
+  if (!rng_ids.empty() && rng_ids.size() != ids.size()) throw std::invalid_argument("find_bridges: one rng id per grain");
   const double reach = params.adjacency_max * r_bs_max;
   SpatialGrid grid(reach);
   for (std::size_t k = 0; k < centers.size(); ++k) grid.insert(static_cast<int>(k), centers[k]);
@@ -103,7 +104,8 @@ std::vector<Bridge> find_bridges(const std::vector<int>& ids, const std::vector<
       const auto b = static_cast<std::size_t>(bb);
       if (ids[b] <= ids[a]) return true;  // each pair once, from its lower id
       // Eq. 1: adjacent if d_ij < R r_bs,max, with R drawn per pair from the seed.
-      Rng rng(seed, Stream::Bond, static_cast<std::uint64_t>(ids[a]), static_cast<std::uint64_t>(ids[b]));
+      const int ra = rng_ids.empty() ? ids[a] : rng_ids[a], rb = rng_ids.empty() ? ids[b] : rng_ids[b];
+      Rng rng(seed, Stream::Bond, static_cast<std::uint64_t>(std::min(ra, rb)), static_cast<std::uint64_t>(std::max(ra, rb)));
       const double R = rng.uniform(params.adjacency_min, params.adjacency_max);
       if (distance(centers[a], centers[b]) < R * r_bs_max) {
         Bridge br;

@@ -692,4 +692,15 @@ BondSurface solid_surface(const std::vector<SolidPiece>& pieces, const std::vect
 
 BondSurface SolidModel::surface(int threads) const { return solid_surface(pieces_, grains_, threads); }
 
+void SolidModel::renumber(const std::vector<std::int32_t>& new_index) {
+  std::vector<SolidPiece> kept;
+  for (SolidPiece& p : pieces_) {
+    const std::int32_t to = new_index.at(static_cast<std::size_t>(p.bridge));
+    if (to < 0) continue;
+    p.bridge = to;
+    kept.push_back(std::move(p));
+  }
+  pieces_ = std::move(kept);
+}
+
 }  // namespace vitrify

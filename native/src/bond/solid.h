@@ -104,6 +104,9 @@ class SolidModel {
   void label(BondResult& result, const TetMesh& mesh) const;
   // The bond solid's surface of the last evaluation (solid_surface).
   BondSurface surface(int threads) const;
+  // Keeps the pieces of the bridges with new_index >= 0, renumbered to it (bridges
+  // dropped after the last evaluation, which then adds nothing).
+  void renumber(const std::vector<std::int32_t>& new_index);
   // The last evaluation's pieces and the grains.
   const std::vector<SolidPiece>& pieces() const { return pieces_; }
   const std::vector<SolidGrain>& grains() const { return grains_; }

@@ -4,6 +4,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
+#include <map>
 #include <stdexcept>
 
 namespace vitrify {
@@ -18,12 +19,9 @@ using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
 // point; finding one below is how a crossing is reported (no exception mid-build).
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, Tds, CGAL::Exact_predicates_tag>;
 
-}  // namespace
-
-std::vector<std::array<std::int32_t, 3>> triangulate_face(const std::vector<Point2>& points,
-                                                          const std::vector<std::int32_t>& ids,
-                                                          const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
-                                                          const std::string& what) {
+std::vector<std::array<std::int32_t, 3>> triangulate(const std::vector<Point2>& points, const std::vector<std::int32_t>& ids,
+                                                     const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
+                                                     const std::string& what, bool inside_only) {
   if (points.size() != ids.size()) throw std::invalid_argument("triangulate_face: one id per point");
   Cdt cdt;
   std::vector<Cdt::Vertex_handle> handle(points.size());
@@ -44,12 +42,54 @@ std::vector<std::array<std::int32_t, 3>> triangulate_face(const std::vector<Poin
     if (!cdt.is_edge(handle[static_cast<std::size_t>(a)], handle[static_cast<std::size_t>(b)], f, k))
       throw std::runtime_error(what + ": a point lies on the outline of a grain cut there");
   }
+  // Nesting depth by flood fill from the infinite faces, crossing constraints adds one.
+  std::map<Cdt::Face_handle, int> depth;
+  if (inside_only) {
+    std::vector<Cdt::Face_handle> front{cdt.infinite_face()}, next;
+    depth[cdt.infinite_face()] = 0;
+    for (int level = 0; !front.empty(); ++level) {
+      while (!front.empty()) {
+        const Cdt::Face_handle f = front.back();
+        front.pop_back();
+        for (int k = 0; k < 3; ++k) {
+          const Cdt::Face_handle n = f->neighbor(k);
+          if (depth.count(n)) continue;
+          if (cdt.is_constrained({f, k})) {
+            next.push_back(n);
+          } else {
+            depth[n] = level;
+            front.push_back(n);
+          }
+        }
+      }
+      for (const Cdt::Face_handle& f : next)
+        if (!depth.count(f)) depth[f] = level + 1, front.push_back(f);
+      next.clear();
+    }
+  }
   std::vector<std::array<std::int32_t, 3>> out;
   out.reserve(static_cast<std::size_t>(cdt.number_of_faces()));
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+    if (!inside_only || depth[f] % 2 == 1)
     out.push_back({ids[static_cast<std::size_t>(f->vertex(0)->info())], ids[static_cast<std::size_t>(f->vertex(1)->info())],
                    ids[static_cast<std::size_t>(f->vertex(2)->info())]});
   return out;
+}
+
+}  // namespace
+
+std::vector<std::array<std::int32_t, 3>> triangulate_face(const std::vector<Point2>& points,
+                                                          const std::vector<std::int32_t>& ids,
+                                                          const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
+                                                          const std::string& what) {
+  return triangulate(points, ids, constraints, what, false);
+}
+
+std::vector<std::array<std::int32_t, 3>> triangulate_region(const std::vector<Point2>& points,
+                                                            const std::vector<std::int32_t>& ids,
+                                                            const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
+                                                            const std::string& what) {
+  return triangulate(points, ids, constraints, what, true);
 }
 
 }  // namespace vitrify

@@ -25,4 +25,12 @@ std::vector<std::array<std::int32_t, 3>> triangulate_face(const std::vector<Poin
                                                           const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
                                                           const std::string& what);
 
+// As triangulate_face, but only the triangles inside the region the constraints
+// enclose (nesting depth odd from the outside): a planar polygon, possibly with
+// holes, whose points may include points inside it.
+std::vector<std::array<std::int32_t, 3>> triangulate_region(const std::vector<Point2>& points,
+                                                            const std::vector<std::int32_t>& ids,
+                                                            const std::vector<std::pair<std::int32_t, std::int32_t>>& constraints,
+                                                            const std::string& what);
+
 }  // namespace vitrify

@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "mesh/face_triangulation.h"
+#include "mesh/periodic_plc.h"
 #include "vitrify/geometry/distance.h"
 #include "vitrify/random.h"
 #include "vitrify/tetmesh.h"
@@ -27,8 +28,8 @@ bool on_box_surface(const Vec3& p, const Aabb& b) {
   return p.x == b.lo.x || p.x == b.hi.x || p.y == b.lo.y || p.y == b.hi.y || p.z == b.lo.z || p.z == b.hi.z;
 }
 
-// A point strictly inside the box and outside every grain, for the pore region's
-// seed. Deterministic: a fixed random stream.
+}  // namespace
+
 Vec3 pore_seed(const Element& e) {
   Rng rng(0x9e3779b9ULL);
   const Vec3 lo = e.box.lo, s = e.box.size();
@@ -45,6 +46,8 @@ Vec3 pore_seed(const Element& e) {
   }
   throw MeshingError("no point of the pore space found for its region seed (is the box full of grain?)");
 }
+
+namespace {
 
 // Facet markers for a grain's own triangles (cap triangles, tag >= 0, are skipped):
 // TetGen merges adjacent facets of equal marker within 0.1 degrees of coplanar and may
@@ -94,7 +97,8 @@ std::vector<std::int32_t> surface_colours(const TriMesh& m, const std::vector<st
 
 }  // namespace
 
-Plc element_plc(const Element& e) {
+Plc element_plc(const Element& e, double face_spacing) {
+  if (e.periodic) return periodic_element_plc(e, face_spacing);
   Plc plc;
   const Aabb& box = e.box;
   std::map<Key, std::int32_t> boundary;  // points on the box surface, shared by exact position

@@ -23,6 +23,9 @@ struct Plc {
     double attribute = 0.0;
   };
   std::vector<Region> regions;
+  // The mesher may not split the box faces or the grains' surfaces (a periodic
+  // element's opposite faces must keep the same triangles; TetGen's 'Y' switch).
+  bool keep_surfaces = false;
 };
 
 // Facet markers. A grain's own triangles carry one of four markers (kGrainSurface to
@@ -37,6 +40,12 @@ inline bool is_grain_surface(std::int32_t marker) {
 
 // The PLC of a structure element. Grain regions get attribute id + 1, the pore
 // space 0 (so that an unseeded region would show up as pore, never as grain 0).
-Plc element_plc(const Element& element);
+// A periodic element's PLC is periodic_element_plc's (mesh/periodic_plc.h), its
+// surfaces refined to about `face_spacing`.
+Plc element_plc(const Element& element, double face_spacing = 0.0);
+
+// A point strictly inside the box and outside every grain, for the pore region's
+// seed. Deterministic: a fixed random stream.
+Vec3 pore_seed(const Element& e);
 
 }  // namespace vitrify

@@ -12,7 +12,7 @@
 
 namespace vitrify::tetgen_io {
 
-constexpr char kPlcMagic[8] = {'V', 'T', 'P', 'L', 'C', '2', 0, 0};
+constexpr char kPlcMagic[8] = {'V', 'T', 'P', 'L', 'C', '3', 0, 0};
 constexpr char kMeshMagic[8] = {'V', 'T', 'M', 'S', 'H', '1', 0, 0};
 
 // Worker exit codes.
@@ -89,6 +89,7 @@ inline void write_plc(const std::string& path, const PlcFile& in) {
   f.write(&in.max_tet_volume, sizeof(double));
   f.write(&in.radius_edge, sizeof(double));
   f.write(&in.max_grain_face_area, sizeof(double));
+  f.put_u64(in.plc.keep_surfaces ? 1 : 0);
   f.put_vector(in.plc.points);
   f.put_u64(in.plc.facets.size());
   for (const auto& facet : in.plc.facets) {
@@ -111,6 +112,7 @@ inline PlcFile read_plc(const std::string& path) {
   f.read(&out.max_tet_volume, sizeof(double));
   f.read(&out.radius_edge, sizeof(double));
   f.read(&out.max_grain_face_area, sizeof(double));
+  out.plc.keep_surfaces = f.get_u64() != 0;
   f.get_vector(out.plc.points);
   out.plc.facets.resize(f.get_u64());
   for (auto& facet : out.plc.facets) {

@@ -2,7 +2,11 @@
 // mapped back to grains and checked.
 #include "vitrify/tetmesh.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "mesh/plc.h"
 #include "mesh/regions.h"
@@ -25,8 +29,35 @@ Vec3 TetMesh::centroid(std::size_t t) const {
          0.25;
 }
 
+namespace {
+
+// A periodic element's mesh: every node on a box face has its copy (the same in-plane
+// coordinates, exactly) on the opposite face. The PLC is built so and TetGen's 'Y'
+// keeps the faces; this checks the result.
+void check_periodic_faces(const TetMesh& mesh, const Aabb& box) {
+  for (std::size_t n = 0; n < 3; ++n) {
+    const std::size_t a = (n + 1) % 3, b = (n + 2) % 3;
+    std::vector<std::pair<double, double>> low, high;
+    for (const Vec3& p : mesh.points) {
+      if (p[n] == box.lo[n]) low.emplace_back(p[a], p[b]);
+      else if (p[n] == box.hi[n]) high.emplace_back(p[a], p[b]);
+    }
+    std::sort(low.begin(), low.end());
+    std::sort(high.begin(), high.end());
+    if (low != high)
+      throw MeshingError(std::string("the periodic element's mesh has unmatched nodes on its faces ") + "xyz"[n] +
+                         " = min and max (" + std::to_string(low.size()) + " and " + std::to_string(high.size()) + ")");
+  }
+}
+
+}  // namespace
+
 TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
-  TetMesh mesh = tetrahedralize(element_plc(element), options, progress);
+  // A periodic element's box faces are refined to about the edge of a regular
+  // tetrahedron of the largest volume, (6 sqrt(2) V)^(1/3), since the mesher keeps them.
+  const double spacing = element.periodic ? std::cbrt(6.0 * std::sqrt(2.0) * options.max_tet_volume) : 0.0;
+  TetMesh mesh = tetrahedralize(element_plc(element, spacing), options, progress);
+  if (element.periodic) check_periodic_faces(mesh, element.box);
   label_unseeded_regions(mesh, element);
   check_grain_regions(mesh, element);
   return mesh;

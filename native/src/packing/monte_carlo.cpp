@@ -372,6 +372,88 @@ double safe_volume_in_box(const Arrangement& arr, std::size_t i, const Arrangeme
   }
 }
 
+// The periodic element (PackingParams::periodic): the cell is the box. The box faces
+// are cleared as after a box cut (Arrangement::clear_of_faces: no grain within min_gap
+// of a face plane, no grazing cut), but periodically: a grain moves with its images
+// and may move anywhere, since no move changes the fraction in the cell, and its
+// wrapped pose (bounding-sphere centre in the cell) stands for all of them, as every
+// image crosses the opposite face just as the grain crosses its own. Then the poses:
+// every grain at its wrapped pose, and one image per further shift by whole cells
+// that reaches into the box.
+void finish_periodic(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                     PeriodicCell& pc, Packing& result) {
+  const std::size_t n = grains.size();
+  const Aabb& box = params.box;
+  const double gap = params.min_gap;
+  PackingStats& st = result.stats;
+  const Arrangement faces(grains, params);
+  Arrangement::Candidate ac;
+  PeriodicCell::Candidate cand;
+  // Also no vertex within half the gap of a face plane: the mesher may not split a
+  // periodic element's faces (mesh/periodic_plc.h), so the cut may leave no feature
+  // much smaller than the gap there (a vertex just beyond a face leaves a cap corner of
+  // that size).
+  auto clear = [&](std::size_t i, const Pose& pose) {
+    faces.make_candidate(i, pose, ac);
+    for (const Vec3& q : ac.world)
+      for (std::size_t k = 0; k < 3; ++k)
+        if (std::abs(q[k] - box.lo[k]) < 0.5 * gap || std::abs(q[k] - box.hi[k]) < 0.5 * gap) return false;
+    return faces.clear_of_faces(i, ac);
+  };
+  std::vector<bool> stuck(n, false);
+  auto count_stuck = [&] {
+    int c = 0;
+    for (std::size_t i = 0; i < n; ++i) c += (stuck[i] = !clear(i, pc.pose(i)));
+    return c;
+  };
+  const Vec3 L = box.size();
+  auto near = [&](std::size_t i, std::size_t j) {
+    Vec3 d = pc.center(j) - pc.center(i);
+    for (std::size_t k = 0; k < 3; ++k) d[k] -= L[k] * std::round(d[k] / L[k]);
+    const double rr = grains[i].bounding_sphere.radius + grains[j].bounding_sphere.radius + 2.0 * gap;
+    return norm2(d) < rr * rr;
+  };
+  for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
+    for (std::size_t i = 0; i < n; ++i) {
+      // Stuck grains and the grains that may have to make room for them.
+      bool move = stuck[i];
+      for (std::size_t j = 0; j < n && !move; ++j) move = stuck[j] && near(i, j);
+      if (!move) continue;
+      Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
+      Pose p = pc.pose(i);
+      const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / grains[i].bounding_sphere.radius);
+      p.rotation = rotation_about_axis(rng.unit_vector(), angle) * p.rotation;
+      p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
+      ++st.cut_moves_tried;
+      pc.make(i, p, cand);
+      pc.wrap(cand);
+      const bool now_clear = clear(i, cand.pose);
+      if ((stuck[i] || now_clear) && pc.try_move(i, cand)) {
+        ++st.cut_moves_accepted;
+        stuck[i] = !now_clear;
+      }
+    }
+  st.face_clearance_violations = count_stuck();
+  if (st.face_clearance_violations > 0)
+    throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
+                                " grains clear of the periodic cell's faces (min_gap from every face plane, no grazing "
+                                "cut); another seed, or a lower grain fraction, may",
+                            params.volume_fraction);
+  std::vector<Pose> poses(n);
+  for (std::size_t i = 0; i < n; ++i) poses[i] = pc.pose(i);
+  const Packing imaged = periodic_images(grains, poses, box);
+  result.poses = imaged.poses;
+  result.image_of = imaged.image_of;
+  st.images = static_cast<int>(result.image_of.size());
+  st.box_offset = {};
+  const std::vector<Grain> all = with_images(grains, result);
+  st.fraction = box_fraction(all, result.poses, box);
+  const Vec3 centre = box.center(), quarter = box.size() * 0.25;
+  const Aabb core{centre - quarter, centre + quarter};
+  st.octant_grain_fractions = st.octant_grain_fractions_before_relaxation = octant_fractions(all, result.poses, box);
+  st.core_grain_fraction = st.core_grain_fraction_before_relaxation = box_fraction(all, result.poses, core);
+}
+
 }  // namespace
 
 Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
@@ -390,8 +472,13 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // The cell holds every grain at the target fraction; it has the box's shape and
   // must hold the box, and be at least an interaction length wide so that no grain
   // meets its own image.
-  const double scale_target = std::cbrt(total / target / vbox);
-  const Vec3 cell_target = box.size() * scale_target;
+  const double scale_target = params.periodic ? 1.0 : std::cbrt(total / target / vbox);
+  // Periodic: the cell is the box, so the grains must be what it holds at the target
+  // (grains_filling); a box cut would not change the fraction.
+  if (params.periodic && !(std::abs(total / (target * vbox) - 1.0) <= 1e-9))
+    throw std::invalid_argument("packing: a periodic cell needs grains of total volume volume_fraction x box volume "
+                                "(grains_filling); these hold " + fmt(total / vbox, 6) + " of it");
+  const Vec3 cell_target = params.periodic ? box.size() : box.size() * scale_target;
   if (scale_target < 1.0) {
     const double per_grain = total / static_cast<double>(n);
     const auto needed = static_cast<long long>(std::ceil(target * vbox / per_grain));
@@ -540,6 +627,12 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   }
   st.relaxed_grains = static_cast<int>(n);
   st.cell_size = pc.cell();
+  if (params.periodic) {
+    finish_periodic(grains, params, seed, pc, result);
+    st.relaxation_seconds = seconds_since(t0);
+    report.report(1.0);
+    return result;
+  }
 
   // --- 4. The box cut: an offset whose box holds the target fraction, by bisection
   // between two sampled offsets on either side of it (the fraction is continuous in

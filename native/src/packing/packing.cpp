@@ -62,6 +62,72 @@ std::array<double, 8> octant_fractions(const std::vector<Grain>& grains, const s
   return f;
 }
 
+std::size_t grains_filling_count(const std::vector<Grain>& grains, double volume) {
+  // The prefix whose sum is nearest `volume`: the first that reaches it, or the one
+  // before when that is nearer.
+  double sum = 0.0;
+  for (std::size_t k = 0; k < grains.size(); ++k) {
+    const double next = sum + grains[k].volume;
+    if (next >= volume) return (k > 0 && volume - sum < next - volume) ? k : k + 1;
+    sum = next;
+  }
+  const bool near_enough = !grains.empty() && volume - sum < 0.5 * grains.back().volume;
+  return near_enough ? grains.size() : 0;
+}
+
+std::vector<Grain> grains_filling(const std::vector<Grain>& grains, double volume) {
+  if (!(volume > 0)) throw std::invalid_argument("grains_filling: the volume must be > 0");
+  const std::size_t k = grains_filling_count(grains, volume);
+  if (k == 0) throw std::invalid_argument("grains_filling: the grains hold less than the volume");
+  std::vector<Grain> out(grains.begin(), grains.begin() + static_cast<std::ptrdiff_t>(k));
+  double sum = 0.0;
+  for (const Grain& g : out) sum += g.volume;
+  const double s = std::cbrt(volume / sum);
+  for (Grain& g : out) {
+    for (Vec3& v : g.mesh.vertices) v = v * s;
+    g.volume = signed_volume(g.mesh);
+    g.size *= s;
+    g.mean_width *= s;
+    g.bounding_sphere.center = g.bounding_sphere.center * s;
+    g.bounding_sphere.radius *= s;
+    g.center = g.center * s;
+  }
+  return out;
+}
+
+Packing periodic_images(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box) {
+  if (grains.size() != poses.size()) throw std::invalid_argument("periodic_images: one pose per grain is required");
+  const Vec3 L = box.size();
+  Packing out;
+  out.poses = poses;
+  std::vector<Pose> extra;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    Pose& p = out.poses[i];
+    const Vec3 c = p.apply(grains[i].bounding_sphere.center);
+    for (std::size_t k = 0; k < 3; ++k) p.translation[k] -= std::floor((c[k] - box.lo[k]) / L[k]) * L[k];
+    const TriMesh world = grains[i].mesh.transformed(p);
+    const Aabb b = world.bounds();
+    for (int sz = -1; sz <= 1; ++sz)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (int sx = -1; sx <= 1; ++sx) {
+          if (sx == 0 && sy == 0 && sz == 0) continue;
+          const Vec3 shift{sx * L.x, sy * L.y, sz * L.z};
+          const Vec3 lo = b.lo + shift, hi = b.hi + shift;
+          if (!(lo.x < box.hi.x && lo.y < box.hi.y && lo.z < box.hi.z && hi.x > box.lo.x && hi.y > box.lo.y &&
+                hi.z > box.lo.z))
+            continue;
+          Pose q = p;
+          q.translation += shift;
+          extra.push_back(q);
+          out.image_of.push_back(static_cast<std::int32_t>(i));
+        }
+  }
+  out.poses.insert(out.poses.end(), extra.begin(), extra.end());
+  out.stats.images = static_cast<int>(extra.size());
+  out.stats.cell_size = L;
+  return out;
+}
+
 std::vector<Grain> with_images(const std::vector<Grain>& grains, const Packing& packing) {
   std::vector<Grain> out = grains;
   int next = 0;
