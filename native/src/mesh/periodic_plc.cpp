@@ -132,8 +132,14 @@ class Builder {
   void add_grain(const ElementGrain& g) {
     const TriMesh& m = g.mesh;
     const std::size_t nt = m.triangles.size();
-    std::vector<std::int32_t> global(m.vertices.size());
-    for (std::size_t v = 0; v < m.vertices.size(); ++v) global[v] = point(m.vertices[v]);
+    // Only the vertices of the grain's own surface: the caps' other vertices (the
+    // points where one cap's diagonals meet a box edge, fan centres) are not the same
+    // for a grain and its image, and the faces are triangulated from the outlines.
+    std::vector<std::int32_t> global(m.vertices.size(), -1);
+    for (std::size_t t = 0; t < nt; ++t)
+      if (g.face_tags[t] < 0)
+        for (std::int32_t v : m.triangles[t])
+          if (global[static_cast<std::size_t>(v)] < 0) global[static_cast<std::size_t>(v)] = point(m.vertices[static_cast<std::size_t>(v)]);
     // Triangles by undirected edge, and unit normals.
     std::map<Segment, std::vector<std::size_t>> by_edge;
     for (std::size_t t = 0; t < nt; ++t)
@@ -162,14 +168,14 @@ class Builder {
     }
     auto part = [&](std::size_t t) { return g.face_tags[t] >= 0 ? -1 - static_cast<long long>(g.face_tags[t])
                                                                  : static_cast<long long>(find(t)); };
-    // Feature edges (between two parts, or a part and a cap, or caps of two faces),
+    // Feature edges (between two parts, or a part and a cap),
     // each split into pieces of at most the spacing, from its first end by periodic key
     // so that a cap outline and its copy on the opposite face split alike (their ends
     // differ only in the face coordinate, which the split keeps exactly).
     std::map<Segment, std::vector<std::int32_t>> chain;  // from the lower local index
     for (const auto& [edge, ts] : by_edge) {
       if (ts.size() != 2) throw MeshingError("grain " + std::to_string(g.id) + ": its clipped surface is not closed");
-      if (part(ts[0]) == part(ts[1])) continue;
+      if (part(ts[0]) == part(ts[1]) || (g.face_tags[ts[0]] >= 0 && g.face_tags[ts[1]] >= 0)) continue;
       const Vec3& pu = m.vertices[static_cast<std::size_t>(edge.first)];
       const Vec3& pv = m.vertices[static_cast<std::size_t>(edge.second)];
       const Vec3 cu = canonical(pu), cv = canonical(pv);
@@ -188,7 +194,7 @@ class Builder {
       ids.push_back(global[static_cast<std::size_t>(forward ? edge.second : edge.first)]);
       if (!forward) std::reverse(ids.begin(), ids.end());
       chain[edge] = std::move(ids);
-      // A cap's outline on its face (cap-cap edges lie on a box edge: the face's ring).
+      // A cap's outline on its face.
       const std::int32_t tag0 = g.face_tags[ts[0]], tag1 = g.face_tags[ts[1]];
       if ((tag0 >= 0) != (tag1 >= 0)) {
         const auto face = static_cast<std::size_t>(std::max(tag0, tag1));

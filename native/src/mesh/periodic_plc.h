@@ -4,7 +4,7 @@
 // so that a finite element solution can be made periodic by tying each node to its
 // copy. The mesher (TetGen 1.5) only guarantees that with its 'Y' switch, under which
 // it splits no input facet at all, the grains' surfaces included, and merges none
-// (docs/mesh.md). So this PLC is refined by itself, to about `spacing`:
+// (docs/packing.md, periodic elements). So this PLC is refined by itself, to about `spacing`:
 //  - each planar part of a grain's surface (its triangles coplanar to rounding, as a
 //    convex grain's faces and their clipped pieces are) is triangulated afresh, a
 //    constrained Delaunay triangulation of its outline with the outline's edges split

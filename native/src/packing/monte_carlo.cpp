@@ -393,11 +393,30 @@ void finish_periodic(const std::vector<Grain>& grains, const PackingParams& para
   // periodic element's faces (mesh/periodic_plc.h), so the cut may leave no feature
   // much smaller than the gap there (a vertex just beyond a face leaves a cap corner of
   // that size).
+  // Likewise no grain edge within a tenth of the gap of a box edge, where two faces
+  // would cut it at nearly one point.
   auto clear = [&](std::size_t i, const Pose& pose) {
     faces.make_candidate(i, pose, ac);
+    const double h = 0.5 * gap;
     for (const Vec3& q : ac.world)
       for (std::size_t k = 0; k < 3; ++k)
-        if (std::abs(q[k] - box.lo[k]) < 0.5 * gap || std::abs(q[k] - box.hi[k]) < 0.5 * gap) return false;
+        if (std::abs(q[k] - box.lo[k]) < h || std::abs(q[k] - box.hi[k]) < h) return false;
+    for (const Triangle& t : grains[i].mesh.triangles)
+      for (std::size_t e = 0; e < 3; ++e) {
+        const Vec3& u = ac.world[static_cast<std::size_t>(t[e])];
+        const Vec3& v = ac.world[static_cast<std::size_t>(t[(e + 1) % 3])];
+        for (std::size_t along = 0; along < 3; ++along) {
+          const std::size_t a = (along + 1) % 3, b = (along + 2) % 3;
+          for (const double ca : {box.lo[a], box.hi[a]})
+            for (const double cb : {box.lo[b], box.hi[b]}) {
+              // The segment and the line in the plane normal to the line.
+              const double dx = v[a] - u[a], dy = v[b] - u[b], len2 = dx * dx + dy * dy;
+              const double s = len2 > 0 ? std::clamp(((ca - u[a]) * dx + (cb - u[b]) * dy) / len2, 0.0, 1.0) : 0.0;
+              const double ex = u[a] + s * dx - ca, ey = u[b] + s * dy - cb;
+              if (ex * ex + ey * ey < 0.04 * h * h) return false;
+            }
+        }
+      }
     return faces.clear_of_faces(i, ac);
   };
   std::vector<bool> stuck(n, false);
@@ -413,31 +432,54 @@ void finish_periodic(const std::vector<Grain>& grains, const PackingParams& para
     const double rr = grains[i].bounding_sphere.radius + grains[j].bounding_sphere.radius + 2.0 * gap;
     return norm2(d) < rr * rr;
   };
-  for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
-    for (std::size_t i = 0; i < n; ++i) {
-      // Stuck grains and the grains that may have to make room for them.
-      bool move = stuck[i];
-      for (std::size_t j = 0; j < n && !move; ++j) move = stuck[j] && near(i, j);
-      if (!move) continue;
-      Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
-      Pose p = pc.pose(i);
-      const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / grains[i].bounding_sphere.radius);
-      p.rotation = rotation_about_axis(rng.unit_vector(), angle) * p.rotation;
-      p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
-      ++st.cut_moves_tried;
-      pc.make(i, p, cand);
-      pc.wrap(cand);
-      const bool now_clear = clear(i, cand.pose);
-      if ((stuck[i] || now_clear) && pc.try_move(i, cand)) {
-        ++st.cut_moves_accepted;
-        stuck[i] = !now_clear;
+  // Sweeps of small random moves of the grains off the faces and of their neighbours
+  // (which make room, staying clear), until none is left on a face.
+  auto clear_faces = [&](int attempt) {
+    for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
+      for (std::size_t i = 0; i < n; ++i) {
+        bool move = stuck[i];
+        for (std::size_t j = 0; j < n && !move; ++j) move = stuck[j] && near(i, j);
+        if (!move) continue;
+        const auto stream = static_cast<std::uint64_t>(attempt) * kCutSweeps + static_cast<std::uint64_t>(sweep_cut);
+        Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + stream, i);
+        Pose p = pc.pose(i);
+        const double angle = rng.uniform(-1.0, 1.0) * std::min(0.1, 2.0 * gap / grains[i].bounding_sphere.radius);
+        p.rotation = rotation_about_axis(rng.unit_vector(), angle) * p.rotation;
+        p.translation += rng.unit_vector() * (rng.uniform() * 2.0 * gap);
+        ++st.cut_moves_tried;
+        pc.make(i, p, cand);
+        pc.wrap(cand);
+        const bool now_clear = clear(i, cand.pose);
+        if ((stuck[i] || now_clear) && pc.try_move(i, cand)) {
+          ++st.cut_moves_accepted;
+          stuck[i] = !now_clear;
+        }
       }
+  };
+  // Near jamming a grain on a face may find no room to move clear; the whole packing
+  // then moves through the cell by a random offset (the same periodic packing, cut
+  // elsewhere) and the clearing starts again, up to kCutAttempts times.
+  Rng offsets(seed, Stream::MonteCarlo, kCutStream);
+  for (int attempt = 0; attempt < kCutAttempts && count_stuck() > 0; ++attempt) {
+    if (attempt > 0) {
+      const Vec3 offset{offsets.uniform() * L.x, offsets.uniform() * L.y, offsets.uniform() * L.z};
+      for (std::size_t k = 0; k < 3; ++k) st.box_offset[k] = std::fmod(st.box_offset[k] + offset[k], L[k]);
+      for (std::size_t i = 0; i < n; ++i) {
+        Pose p = pc.pose(i);
+        p.translation += offset;
+        pc.make(i, p, cand);
+        pc.commit(i, cand);  // every grain moves alike: the gaps stay
+      }
+      if (count_stuck() == 0) break;
     }
+    clear_faces(attempt);
+  }
   st.face_clearance_violations = count_stuck();
   if (st.face_clearance_violations > 0)
     throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
                                 " grains clear of the periodic cell's faces (min_gap from every face plane, no grazing "
-                                "cut); another seed, or a lower grain fraction, may",
+                                "cut, no vertex within half the gap of one) at " + std::to_string(kCutAttempts) +
+                                " places of the cell; another seed, or a lower grain fraction, may",
                             params.volume_fraction);
   std::vector<Pose> poses(n);
   for (std::size_t i = 0; i < n; ++i) poses[i] = pc.pose(i);
@@ -445,7 +487,6 @@ void finish_periodic(const std::vector<Grain>& grains, const PackingParams& para
   result.poses = imaged.poses;
   result.image_of = imaged.image_of;
   st.images = static_cast<int>(result.image_of.size());
-  st.box_offset = {};
   const std::vector<Grain> all = with_images(grains, result);
   st.fraction = box_fraction(all, result.poses, box);
   const Vec3 centre = box.center(), quarter = box.size() * 0.25;
