@@ -208,3 +208,27 @@ def test_grains_large_against_the_gap_compress():
                                 "volume_fraction": 0.5163}})
     grains, packing, element = build(s)
     assert element.grain_fraction == pytest.approx(0.5163, abs=1e-9)
+
+
+def test_stickiness_makes_contacts():
+    """packing.stickiness: the sweeps at the final fraction attract grains within
+    min_gap + contact_range of each other; the mean number of such neighbours rises
+    from the hard grains' and the fraction, gaps and randomness tests still hold."""
+    base = {"seed": 2, "grains": {"shape": "octahedron", "count": 60, "size_um": 40.0, "volume_fraction": 0.35},
+            "element": {"size_um": 100.0}, "packing": {"relax_sweeps": 200, "contact_range_um": 2.0}}
+    hard = monte_carlo(base)
+    sticky = monte_carlo({**base, "packing": {**base["packing"], "stickiness": 4.0}})
+    _, p_hard, _ = build(hard)
+    grains, p_sticky, element = build(sticky)
+    assert p_sticky.stats.mean_contacts > p_hard.stats.mean_contacts + 1.0
+    assert element.grain_fraction == pytest.approx(0.35, abs=1e-9)
+    in_box = {g.id for g in element.grains}
+    meshes = [(posed(g, r, t), np.asarray(g.triangles))
+              for g, r, t in zip(grains, p_sticky.rotations, p_sticky.translations) if g.id in in_box]
+    assert overlapping_pairs(meshes) == []
+
+
+def test_stickiness_needs_the_monte_carlo_method():
+    with pytest.raises(spec.SpecError) as err:
+        spec.validate({"packing": {"method": "paper", "stickiness": 1.0}})
+    assert err.value.key == "packing.stickiness"

@@ -10,6 +10,7 @@ import importlib
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from overlap import overlapping_pairs, posed
 from vitrify import spec
 from vitrify.native import load
@@ -154,3 +155,31 @@ def test_cell_narrower_than_a_grain_names_the_size():
     with pytest.raises(SpecError) as err:
         run.build_element(s)
     assert err.value.key == "element.size_um"
+
+
+SMALL_PERIODIC = """seed = 4
+[element]
+periodic = true
+size_um = 100.0
+[grains]
+shape = "octahedron"
+count = 60
+size_um = 40.0
+volume_fraction = 0.30
+"""
+
+
+def test_same_seed_identical_bytes_any_thread_count(tmp_path):
+    spec_file = tmp_path / "periodic.toml"
+    spec_file.write_text(SMALL_PERIODIC)
+    outs = []
+    for name, threads in (("a", "1"), ("b", "2")):
+        proc = run_cli("generate", str(spec_file), "-o", str(tmp_path / name), "--threads", threads, "-q")
+        assert proc.returncode == 0, proc.stderr
+        outs.append({f: (tmp_path / name / f).read_bytes() for f in
+                     ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply")})
+    assert outs[0] == outs[1]
+    import meshio
+
+    mesh = meshio.read(tmp_path / "a" / "element.vtu")
+    assert set(mesh.point_data) == {"periodic_x", "periodic_y", "periodic_z"}

@@ -49,7 +49,10 @@ void bind_packing(py::module_& m) {
       .def_readwrite("relax_sweeps", &PackingParams::relax_sweeps)
       .def_readwrite("min_gap_um", &PackingParams::min_gap)
       .def_readwrite("max_sweeps", &PackingParams::max_sweeps)
-      .def_readwrite("periodic", &PackingParams::periodic);
+      .def_readwrite("periodic", &PackingParams::periodic)
+      .def_readwrite("stickiness", &PackingParams::stickiness)
+      .def_readwrite("contacts_by_removal", &PackingParams::contacts_by_removal)
+      .def_readwrite("contact_range_um", &PackingParams::contact_range);
 
   // The packing statistics under the names of report.json's "packing" section and
   // its octant and core fractions (timings: the report's packing.* stage times).
@@ -82,7 +85,10 @@ void bind_packing(py::module_& m) {
       .def_property_readonly("box_offset_um", [](const PackingStats& s) { return std::array<double, 3>{s.box_offset.x, s.box_offset.y, s.box_offset.z}; })
       .def_readonly("images", &PackingStats::images)
       .def_readonly("cut_moves_tried", &PackingStats::cut_moves_tried)
-      .def_readonly("cut_moves_accepted", &PackingStats::cut_moves_accepted);
+      .def_readonly("cut_moves_accepted", &PackingStats::cut_moves_accepted)
+      .def_readonly("mean_contacts", &PackingStats::mean_contacts)
+      .def_readonly("jammed_fraction", &PackingStats::jammed_fraction)
+      .def_readonly("removed_grains", &PackingStats::removed_grains);
 
   py::class_<Packing>(m, "Packing")
       .def_property_readonly("rotations", [](const Packing& p) {

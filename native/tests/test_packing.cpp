@@ -380,5 +380,74 @@ TEST(MonteCarloPacking, WithImagesCopiesGrainsWithNewIds) {
   EXPECT_EQ(with_images(grains, Packing{}).size(), 3u);
 }
 
+
+TEST(PeriodicPacking, GrainsFillingSumToTheVolumeExactly) {
+  const auto grains = grains_for(GrainShape::Tetrahedron, 50, 46.0, 2);
+  double total = 0;
+  for (const Grain& g : grains) total += g.volume;
+  const double volume = 0.6 * total;
+  const std::size_t k = grains_filling_count(grains, volume);
+  double before = 0;
+  for (std::size_t i = 0; i + 1 < k; ++i) before += grains[i].volume;
+  // The prefix nearest the volume: one grain fewer or more is farther from it.
+  const double with_k = before + grains[k - 1].volume;
+  EXPECT_LE(std::abs(with_k - volume), std::abs(before - volume));
+  EXPECT_LE(std::abs(with_k - volume), std::abs(with_k + grains[k].volume - volume));
+  const std::vector<Grain> filled = grains_filling(grains, volume);
+  ASSERT_EQ(filled.size(), k);
+  double sum = 0;
+  for (const Grain& g : filled) sum += g.volume;
+  EXPECT_NEAR(sum / volume, 1.0, 1e-13);
+  const double s = std::cbrt(volume / with_k);
+  EXPECT_NEAR(filled[3].size, grains[3].size * s, 1e-12);
+  EXPECT_NEAR(filled[3].bounding_sphere.radius, grains[3].bounding_sphere.radius * s, 1e-12);
+  EXPECT_NEAR(signed_volume(filled[3].mesh), grains[3].volume * s * s * s, 1e-9);
+  EXPECT_EQ(grains_filling_count(grains, 2.0 * total), 0u);
+  EXPECT_THROW(grains_filling(grains, 2.0 * total), std::invalid_argument);
+}
+
+TEST(PeriodicPacking, ImagesOfAGrainAtACornerAndInTheMiddle) {
+  const auto grains = grains_for(GrainShape::Octahedron, 2, 40.0, 3);
+  const Aabb box{{0, 0, 0}, {100, 100, 100}};
+  std::vector<Pose> poses(2);
+  poses[0].translation = {101.0, -1.0, 199.0};  // wraps to (1, 99, 99): a corner, 7 images
+  poses[1].translation = {50.0, 50.0, 50.0};    // clear of every face: none
+  const Packing pk = periodic_images(grains, poses, box);
+  EXPECT_EQ(pk.image_of, std::vector<std::int32_t>(7, 0));
+  EXPECT_NEAR(pk.poses[0].translation.x, 1.0, 1e-12);
+  EXPECT_NEAR(pk.poses[0].translation.y, 99.0, 1e-12);
+  EXPECT_NEAR(pk.poses[0].translation.z, 99.0, 1e-12);
+  const std::vector<Grain> all = with_images(grains, pk);
+  // The grain's pieces in the box add up to the whole grain.
+  EXPECT_NEAR(box_fraction(all, pk.poses, box) * box.volume(), grains[0].volume + grains[1].volume, 1e-9);
+}
+
+TEST(PeriodicPacking, FillsTheCellWithGapsAcrossItsFaces) {
+  const auto created = grains_for(GrainShape::Tetrahedron, 80, 46.0, 1);
+  PackingParams p;
+  p.method = PackingMethod::MonteCarlo;
+  p.periodic = true;
+  const std::vector<Grain> grains = grains_filling(created, p.volume_fraction * p.box.volume());
+  const Packing pk = pack_grains(grains, p, 1);
+  const std::vector<Grain> all = with_images(grains, pk);
+  EXPECT_NEAR(pk.stats.fraction, 0.40, 1e-12);
+  EXPECT_NEAR(box_fraction(all, pk.poses, p.box), 0.40, 1e-12);
+  EXPECT_EQ(pk.stats.face_clearance_violations, 0);
+  EXPECT_GT(pk.image_of.size(), 20u);
+  // Exact surface distances between every grain and image near each other: the gaps
+  // hold across the faces.
+  EXPECT_GT(expect_gap_respected(all, pk.poses, p.min_gap), 100);
+  const Element e = cut_element(all, pk.poses, p.box, 0, true, pk.image_of);
+  EXPECT_TRUE(e.periodic);
+  EXPECT_NEAR(e.grain_fraction, 0.40, 1e-12);
+  for (const ElementGrain& g : e.grains)
+    if (g.id >= static_cast<int>(grains.size())) {
+      EXPECT_LT(g.source_id, static_cast<int>(grains.size()));
+    }
+  // Grains that do not fill the cell are refused.
+  std::vector<Grain> fewer(grains.begin(), grains.end() - 1);
+  EXPECT_THROW(pack_grains(fewer, p, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vitrify

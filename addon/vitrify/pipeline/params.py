@@ -42,12 +42,14 @@ AUTOMATIC_MAX_SWEEPS = {"paper": 4000, "monte_carlo": 500000}
 
 def packing_params(spec: dict, native) -> Any:
     p = _copy(native.PackingParams(), spec["packing"], (
-        "method", "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um"))
+        "method", "compact_toward", "plane_axis", "rotations", "relax", "relax_sweeps", "min_gap_um", "stickiness",
+        "contact_range_um"))
     sweeps = spec["packing"]["max_sweeps"]
     p.max_sweeps = sweeps if sweeps > 0 else AUTOMATIC_MAX_SWEEPS[spec["packing"]["method"]]
     p.box = ((0.0, 0.0, 0.0), tuple(box_size(spec)))
     p.volume_fraction = spec["grains"]["volume_fraction"]
     p.periodic = spec["element"]["periodic"]
+    p.contacts_by_removal = spec["packing"]["contacts"] == "jammed"
     return p
 
 

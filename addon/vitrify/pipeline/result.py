@@ -189,7 +189,8 @@ def solid_report(bond) -> dict:
 
 # With the Monte Carlo method also these (docs/packing.md).
 _MONTE_CARLO_REPORT = ("cell_size_um", "start_fraction", "shrinks_tried", "shrinks_accepted", "box_offset_um",
-                       "images", "cut_moves_tried", "cut_moves_accepted")
+                       "images", "cut_moves_tried", "cut_moves_accepted", "mean_contacts", "jammed_fraction",
+                       "removed_grains")
 
 # report.json's "packing" section: native PackingStats fields of the same names.
 _PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fraction_before_cut",

@@ -46,6 +46,17 @@ struct PackingParams {
   // volume_fraction of it (grains_filling); no box cut, and every grain that crosses a
   // face reaches in again across the opposite one as an image (Packing::image_of).
   bool periodic = false;
+  // Monte Carlo only: contacts. With stickiness > 0 the sweeps at the final fraction
+  // (relax_sweeps) attract grains that come within min_gap + contact_range of each
+  // other: a move that changes a grain's such contacts by dN is kept with probability
+  // min(1, exp(stickiness dN)) (sticky hard particles). 0: hard grains only.
+  double stickiness = 0.0;
+  // Monte Carlo only: contacts by removal. The grains are compressed until they jam,
+  // then grains drawn at random are taken out until the cell holds the target fraction:
+  // a skeleton of grains held at the gap by their neighbours, the removed grains' room
+  // pores. No sweeps at the final fraction (they would loosen the contacts).
+  bool contacts_by_removal = false;
+  double contact_range = 1.0;            // micrometres beyond min_gap
 };
 
 struct PackingStats {
@@ -79,6 +90,12 @@ struct PackingStats {
   Vec3 box_offset{};
   int images = 0;
   long long cut_moves_tried = 0, cut_moves_accepted = 0;
+  // Monte Carlo: the mean number of grains within min_gap + contact_range of a grain
+  // after the sweeps at the final fraction (before the box cut).
+  double mean_contacts = 0.0;
+  // Contacts by removal: the fraction the grains jammed at, and the grains taken out.
+  double jammed_fraction = 0.0;
+  int removed_grains = 0;
 };
 
 struct Packing {

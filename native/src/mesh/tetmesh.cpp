@@ -31,6 +31,8 @@ Vec3 TetMesh::centroid(std::size_t t) const {
 
 namespace {
 
+constexpr double kPeriodicSpacing = 0.7;
+
 // A periodic element's mesh: every node on a box face has its copy (the same in-plane
 // coordinates, exactly) on the opposite face. The PLC is built so and TetGen's 'Y'
 // keeps the faces; this checks the result.
@@ -53,9 +55,13 @@ void check_periodic_faces(const TetMesh& mesh, const Aabb& box) {
 }  // namespace
 
 TetMesh mesh_element(const Element& element, const MeshOptions& options, const ProgressCallback& progress) {
-  // A periodic element's box faces are refined to about the edge of a regular
-  // tetrahedron of the largest volume, (6 sqrt(2) V)^(1/3), since the mesher keeps them.
-  const double spacing = element.periodic ? std::cbrt(6.0 * std::sqrt(2.0) * options.max_tet_volume) : 0.0;
+  // A periodic element's surfaces are refined to 0.7 of the edge of a regular
+  // tetrahedron of the largest volume, (6 sqrt(2) V)^(1/3), since the mesher keeps them
+  // and cannot refine next to a surface triangle much larger than its tetrahedra
+  // (measured, octahedra at 40 %: tetrahedra above the bound hold 24 % of the volume
+  // at 1.0, 11 % at 0.7, 9 % at 0.5, where the worst 1 % get flatter: docs/packing.md).
+  const double spacing =
+      element.periodic ? kPeriodicSpacing * std::cbrt(6.0 * std::sqrt(2.0) * options.max_tet_volume) : 0.0;
   TetMesh mesh = tetrahedralize(element_plc(element, spacing), options, progress);
   if (element.periodic) check_periodic_faces(mesh, element.box);
   label_unseeded_regions(mesh, element);

@@ -48,7 +48,7 @@ constexpr int kCutSweeps = 1000;
 constexpr int kCutAttempts = 16;
 
 // Sub-stream indices of Stream::MonteCarlo beyond the sweeps.
-constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1;
+constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1, kRemoveStream = (1ULL << 40) - 1;
 
 // The grains in a periodic cell [origin, origin + cell): poses with their bounding
 // sphere centres wrapped into the cell, world vertices, and a bin grid of the centres.
@@ -172,6 +172,25 @@ class PeriodicCell {
     return s;
   }
   bool too_close(std::size_t i) const { return too_close_[i] > 0; }
+  bool placed(std::size_t i) const { return placed_[i]; }
+  // Takes grain i out of the cell (PackingParams::contacts_by_removal).
+  void remove(std::size_t i) {
+    if (!placed_[i]) return;
+    unbin(i);
+    placed_[i] = false;
+  }
+
+  // The placed grains other than i within `range` of the grain at (pose, world) (the
+  // nearest image of each, or more when the cell is narrow).
+  int contacts(std::size_t i, const Pose& pose, const std::vector<Vec3>& world, const Vec3& center, double range) const {
+    int c = 0;
+    neighbours(center, [&](std::size_t j) {
+      if (j != i && !pair_separated(i, pose, world, center, j, center_[j], poses_[j], world_[j], cell_, range)) ++c;
+      return true;
+    });
+    return c;
+  }
+  int contacts(std::size_t i, double range) const { return contacts(i, poses_[i], world_[i], center_[i], range); }
 
   // The candidate is kept if it has no more neighbours closer than min_gap than the
   // grain has now (none, in a valid packing): a grain caught too close after a shrink
@@ -333,6 +352,7 @@ std::vector<std::pair<std::size_t, Pose>> instances(const std::vector<Grain>& gr
   std::vector<std::pair<std::size_t, Pose>> out;
   const Vec3 L = pc.cell();
   for (std::size_t i = 0; i < grains.size(); ++i) {
+    if (!pc.placed(i)) continue;  // taken out (contacts by removal)
     const double r = grains[i].bounding_sphere.radius;
     for (int sz = -2; sz <= 2; ++sz)
       for (int sy = -2; sy <= 2; ++sy)
@@ -372,6 +392,46 @@ double safe_volume_in_box(const Arrangement& arr, std::size_t i, const Arrangeme
   }
 }
 
+// Contacts by removal (PackingParams::contacts_by_removal): the compression has gone
+// as far as the grains go (jammed, every grain held within reach of the gap by its
+// neighbours); grains drawn in a random order (seed) are taken out while the cell
+// keeps at least the target fraction. The box cut then meets it exactly.
+void remove_to_target(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
+                      PeriodicCell& pc, double total, double jammed_at, PackingStats& st) {
+  const std::size_t n = grains.size();
+  const Vec3 c = pc.cell();
+  const double vcell = c.x * c.y * c.z, target = params.volume_fraction;
+  st.jammed_fraction = total / vcell;
+  if (st.jammed_fraction < target)
+    throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                "compression jammed at " + fmt(jammed_at, 4) + ", below it, before grains are taken out",
+                            jammed_at);
+  const Vec3 b = params.box.size();
+  if (c.x < b.x || c.y < b.y || c.z < b.z) {
+    const auto needed = static_cast<long long>(
+        std::ceil(static_cast<double>(n) * (b.x * b.y * b.z) / vcell * 1.05));
+    throw UnreachableTarget("the jammed periodic cell (" + fmt(c.x, 1) + " um) is smaller than the box: more grains "
+                                "(grains.count: at least " + std::to_string(needed) + ")",
+                            jammed_at);
+  }
+  // The grains with the fewest contacts (within min_gap + contact_range) go first,
+  // ties in a random order: the skeleton keeps the contacts it has.
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  Rng rng(seed, Stream::MonteCarlo, kRemoveStream);
+  for (std::size_t k = n; k > 1; --k) std::swap(order[k - 1], order[static_cast<std::size_t>(rng.uniform() * k) % k]);
+  std::vector<int> contacts(n);
+  for (std::size_t i = 0; i < n; ++i) contacts[i] = pc.contacts(i, params.min_gap + params.contact_range);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) { return contacts[u] < contacts[v]; });
+  double left = total;
+  for (std::size_t i : order) {
+    if ((left - grains[i].volume) / vcell < target) continue;  // a smaller grain may still go
+    left -= grains[i].volume;
+    pc.remove(i);
+    ++st.removed_grains;
+  }
+}
+
 // The periodic element (PackingParams::periodic): the cell is the box. The box faces
 // are cleared as after a box cut (Arrangement::clear_of_faces: no grain within min_gap
 // of a face plane, no grazing cut), but periodically: a grain moves with its images
@@ -389,18 +449,21 @@ void finish_periodic(const std::vector<Grain>& grains, const PackingParams& para
   const Arrangement faces(grains, params);
   Arrangement::Candidate ac;
   PeriodicCell::Candidate cand;
-  // Also no vertex within half the gap of a face plane: the mesher may not split a
-  // periodic element's faces (mesh/periodic_plc.h), so the cut may leave no feature
-  // much smaller than the gap there (a vertex just beyond a face leaves a cap corner of
-  // that size).
+  // Also no vertex of a convex grain within half the gap of a face plane: the mesher
+  // may not split a periodic element's faces (mesh/periodic_plc.h), so the cut may
+  // leave no feature much smaller than the gap there (a vertex just beyond a face
+  // leaves a cap corner of that size).
   // Likewise no grain edge within a tenth of the gap of a box edge, where two faces
   // would cut it at nearly one point.
   auto clear = [&](std::size_t i, const Pose& pose) {
     faces.make_candidate(i, pose, ac);
     const double h = 0.5 * gap;
-    for (const Vec3& q : ac.world)
-      for (std::size_t k = 0; k < 3; ++k)
-        if (std::abs(q[k] - box.lo[k]) < h || std::abs(q[k] - box.hi[k]) < h) return false;
+    // A non-convex (CT) grain has vertices everywhere along a face it crosses; its
+    // vertices keep Arrangement::clear_of_faces' distance (a twentieth of the gap).
+    if (grains[i].convex)
+      for (const Vec3& q : ac.world)
+        for (std::size_t k = 0; k < 3; ++k)
+          if (std::abs(q[k] - box.lo[k]) < h || std::abs(q[k] - box.hi[k]) < h) return false;
     for (const Triangle& t : grains[i].mesh.triangles)
       for (std::size_t e = 0; e < 3; ++e) {
         const Vec3& u = ac.world[static_cast<std::size_t>(t[e])];
@@ -519,7 +582,11 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   if (params.periodic && !(std::abs(total / (target * vbox) - 1.0) <= 1e-9))
     throw std::invalid_argument("packing: a periodic cell needs grains of total volume volume_fraction x box volume "
                                 "(grains_filling); these hold " + fmt(total / vbox, 6) + " of it");
-  const Vec3 cell_target = params.periodic ? box.size() : box.size() * scale_target;
+  // Contacts by removal: compressed as far as the grains go (toward an unreachable
+  // 0.95), then grains are taken out down to the target.
+  const bool jam_mode = params.contacts_by_removal;
+  const Vec3 cell_target = jam_mode ? box.size() * std::cbrt(total / 0.95 / vbox)
+                           : params.periodic ? box.size() : box.size() * scale_target;
   if (scale_target < 1.0) {
     const double per_grain = total / static_cast<double>(n);
     const auto needed = static_cast<long long>(std::ceil(target * vbox / per_grain));
@@ -575,10 +642,16 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   std::vector<double> history;
   // One sweep of moves of every grain (or only of those closer than min_gap to a
   // neighbour, after a shrink; their steps do not adapt the sizes).
-  auto mc_sweep = [&](long long& tried, long long& accepted, bool only_too_close) {
+  // sticky: the sweeps at the final fraction with the contact attraction
+  // (PackingParams::stickiness): a valid move that changes the grain's contacts by dN
+  // is kept with probability min(1, exp(stickiness dN)), Metropolis's rule for an
+  // energy of -stickiness kT per contact (a square well of width contact_range
+  // beyond the gap: sticky hard particles).
+  const double contact_range = gap + params.contact_range;
+  auto mc_sweep = [&](long long& tried, long long& accepted, bool only_too_close, bool sticky = false) {
     long long ok = 0, moved = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (only_too_close && !pc.too_close(i)) continue;
+      if ((only_too_close && !pc.too_close(i)) || !pc.placed(i)) continue;
       ++moved;
       Rng rng(seed, Stream::MonteCarlo, sweep, i);
       Pose p = pc.pose(i);
@@ -589,6 +662,15 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       p.rotation = turn * p.rotation;
       p.translation = c + move - p.rotation * grains[i].bounding_sphere.center;
       pc.make(i, p, cand);
+      if (sticky) {
+        const double u = rng.uniform();
+        if (!pc.separated(i, cand)) continue;
+        const int dn = pc.contacts(i, cand.pose, cand.world, cand.center, contact_range) - pc.contacts(i, contact_range);
+        if (dn < 0 && !(u < std::exp(params.stickiness * dn))) continue;
+        pc.commit(i, cand);
+        ++ok;
+        continue;
+      }
       if (pc.try_move(i, cand)) ++ok;
     }
     ++sweep;
@@ -615,8 +697,16 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   int at_target_for = 0, caught_for = 0;
   double last_scale = 1.0;  // of the last shrink
   auto at_target = [&] { return !(pc.cell().x > cell_target.x * (1.0 + 1e-12)); };
+  bool jammed = false;
+  int jammed_for = 0;
   while (!(at_target() && pc.violations() == 0)) {
-    if (st.compaction_sweeps >= params.max_sweeps)
+    if (jammed && pc.violations() == 0) break;
+    if (jammed && ++jammed_for > kSettleSweeps)
+      throw UnreachableTarget("the Monte Carlo compression jammed with " + std::to_string(pc.violations()) +
+                                  " pairs closer than min_gap left after " + std::to_string(kSettleSweeps) + " sweeps",
+                              best_valid);
+    if (jam_mode && st.compaction_sweeps >= params.max_sweeps) jammed = true;
+    if (st.compaction_sweeps >= params.max_sweeps && !jam_mode)
       throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
                                   "compression reached " + fmt(best_valid, 4) + " after " +
                                   std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
@@ -630,11 +720,12 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       // Caught pairs that do not come apart: the cell grows back by a step (which only
       // moves surfaces apart; no more than the last shrink, which the gap may have held
       // far below the step: grains large against the gap), and the steps get smaller.
-      pc.scale(1.0 / std::max(last_scale, std::cbrt(1.0 - shrink)));
+      // Jammed, the steps are too small to free a pair: the cell grows by 1e-3.
+      pc.scale(jammed ? 1.001 : 1.0 / std::max(last_scale, std::cbrt(1.0 - shrink)));
       shrink = std::max(0.5 * shrink, 1e-9);
       caught_for = 0;
     }
-    if (!at_target() && st.compaction_sweeps % kSweepsPerShrink == 0) {
+    if (!at_target() && !jammed && st.compaction_sweeps % kSweepsPerShrink == 0) {
       const double s_step = std::max({std::cbrt(1.0 - shrink), cell_target.x / pc.cell().x,
                                       1.0 - 0.5 * gap / pc.reach(), pc.shrink_limit(kTouching * gap)});
       ++st.shrinks_tried;
@@ -652,7 +743,10 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     }
     history.push_back(fraction_now());
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
-        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target())
+        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && jam_mode)
+      jammed = true;
+    if (history.size() > static_cast<std::size_t>(kJamWindow) &&
+        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && !jam_mode)
       throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
                                   "compression jammed at " + fmt(best_valid, 4) + " after " +
                                   std::to_string(st.compaction_sweeps) + " sweeps",
@@ -660,11 +754,20 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
   }
   st.compaction_seconds = seconds_since(t0);
+  if (jam_mode) remove_to_target(grains, params, seed, pc, total, best_valid, st);
   t0 = Clock::now();
-  for (int k = 0; k < params.relax_sweeps; ++k) {
+  // Sweeps at the final fraction would let a removal's contacts drift apart.
+  for (int k = 0; k < (jam_mode ? 0 : params.relax_sweeps); ++k) {
     ++st.relax_sweeps;
-    mc_sweep(st.relax_moves_tried, st.relax_moves_accepted, false);
+    mc_sweep(st.relax_moves_tried, st.relax_moves_accepted, false, params.stickiness > 0);
     report.report(0.7 + 0.2 * (k + 1.0) / params.relax_sweeps);
+  }
+  {
+    double sum = 0;
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (pc.placed(i)) sum += pc.contacts(i, contact_range), ++kept;
+    st.mean_contacts = sum / static_cast<double>(kept);
   }
   st.relaxed_grains = static_cast<int>(n);
   st.cell_size = pc.cell();

@@ -28,6 +28,10 @@ void validate(const std::vector<Grain>& grains, const PackingParams& p) {
   if (p.plane_axis < 0 || p.plane_axis > 2) throw std::invalid_argument("packing: plane_axis must be 0, 1 or 2");
   if (p.relax_sweeps < 0) throw std::invalid_argument("packing: relax_sweeps must be >= 0");
   if (p.max_sweeps < 1) throw std::invalid_argument("packing: max_sweeps must be >= 1");
+  if (!(p.stickiness >= 0) || !(p.contact_range >= 0))
+    throw std::invalid_argument("packing: stickiness and contact_range must be >= 0");
+  if (p.stickiness > 0 && p.method != PackingMethod::MonteCarlo)
+    throw std::invalid_argument("packing: stickiness needs the Monte Carlo method");
 }
 
 std::vector<TriMesh> posed_meshes(const std::vector<Grain>& grains, const std::vector<Pose>& poses) {
