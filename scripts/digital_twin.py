@@ -115,6 +115,8 @@ def main() -> int:
     ap.add_argument("--library", default="", help="grain library of the volume (else the cache)")
     ap.add_argument("--grains", choices=("convex", "ct", "both"), default="both")
     ap.add_argument("--in-box", type=int, default=90, help="grains in the twin's element")
+    ap.add_argument("--contacts", choices=("none", "jammed"), default="none",
+                    help="packing.contacts of the twin's specs (docs/twin.md)")
     ap.add_argument("--sections", type=int, default=20, help="random planes per element")
     ap.add_argument("--min-area-px", type=float, default=9.0, help="detection limit, pixels of area")
     ap.add_argument("--real-2d", default="", help="reuse this 'vitrify analyze-image' output")
@@ -138,6 +140,7 @@ def main() -> int:
     if not done(os.path.join(tw, "estimate.json")):
         times["twin"] = vitrify("twin", args.volume, "--voxel-um", f"{px:g}", "--mask", args.mask,
                                 "--min-area-um2", min_area, "--grains", args.grains, "--in-box", str(args.in_box),
+                                "--contacts", args.contacts,
                                 *(("--library", args.library) if args.library else ()), "-o", tw)
     with open(os.path.join(tw, "estimate.json"), encoding="utf-8") as fh:
         t1, t2 = json.load(fh)["thresholds"]

@@ -232,3 +232,35 @@ def test_stickiness_needs_the_monte_carlo_method():
     with pytest.raises(spec.SpecError) as err:
         spec.validate({"packing": {"method": "paper", "stickiness": 1.0}})
     assert err.value.key == "packing.stickiness"
+
+
+def test_jammed_contacts_keep_a_skeleton():
+    """packing.contacts = 'jammed': compressed until the grains jam, then the grains
+    with the fewest contacts for their surface taken out to the fraction: far more
+    contacts than hard grains at the same fraction, the fraction met exactly, no
+    overlaps, and the removed grains absent from the box."""
+    base = {"seed": 2, "grains": {"shape": "octahedron", "count": 80, "size_um": 40.0, "volume_fraction": 0.30},
+            "element": {"size_um": 90.0}, "packing": {"contact_range_um": 2.0}}
+    _, hard, _ = build(monte_carlo(base))
+    grains, packing, element = build(monte_carlo({**base, "packing": {**base["packing"], "contacts": "jammed"}}))
+    st = packing.stats
+    assert st.jammed_fraction > 0.5  # jammed (octahedra with the 1 um gap: 0.567)
+    # The jammed fraction is that of all grains in the final cell; about a half of
+    # them go to bring 0.567 down to 0.30.
+    assert sum(g.volume for g in list(grains)[:80]) / np.prod(st.cell_size_um) == pytest.approx(st.jammed_fraction)
+    assert 25 < st.removed_grains < 50
+    assert st.mean_contacts > 2.5 * hard.stats.mean_contacts  # 5.3 against 1.5
+    assert element.grain_fraction == pytest.approx(0.30, abs=1e-9)
+    in_box = {g.id for g in element.grains}
+    meshes = [(posed(g, r, t), np.asarray(g.triangles))
+              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    assert overlapping_pairs(meshes) == []
+
+
+def test_jammed_contacts_need_the_monte_carlo_method_and_no_periodic_cell():
+    with pytest.raises(spec.SpecError) as err:
+        spec.validate({"packing": {"method": "paper", "contacts": "jammed"}})
+    assert err.value.key == "packing.contacts"
+    with pytest.raises(spec.SpecError) as err:
+        spec.validate({"element": {"periodic": True}, "packing": {"contacts": "jammed"}})
+    assert err.value.key == "packing.contacts"

@@ -164,10 +164,12 @@ def volume_sections(vol: np.ndarray, est: dict, step: int = 1, min_area_um2: flo
 
 
 def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
-              ct_volume: str = "", ct_library: str = "") -> dict:
+              ct_volume: str = "", ct_library: str = "", contacts: str = "none") -> dict:
     """A complete spec whose element matches the estimate: the grain and bond
     fractions, the mean grain volume (so the grains per volume), and for convex grains
-    the spread of sizes. The element holds about ``in_box`` grains.
+    the spread of sizes. The element holds about ``in_box`` grains. ``contacts =
+    "jammed"`` packs them with contacts like the real ones (packing.contacts, with
+    sticky sweeps after the removal; the contact range 1.5 % of the grain size).
 
     The nominal size that gives the measured mean volume is found by making the
     grains once at 100 um and scaling by the cube root of the volume ratio (volume
@@ -205,6 +207,13 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
     spec["grains"]["size_um"] = float(f"{size:.6g}")
     box = (in_box * g["mean_volume_um3"] / f["grain"]) ** (1.0 / 3.0)
     spec["element"] = {"size_um": float(f"{box:.6g}")}
+    if contacts != "none":
+        # Twice the grains the box holds cover it also jammed (the shared stack's twin
+        # jams at 0.65: a cell 1.16 times the box's edge).
+        # Sticky sweeps after the removal bring more contacts (docs/twin.md: the touching
+        # sections 45 % without, 57 % with, seed 1).
+        spec["packing"] = {"contacts": contacts, "contact_range_um": float(f"{0.015 * size:.3g}"),
+                           "stickiness": 6.0, "relax_sweeps": 500}
     # The paper's right element's cells per grain: 155 um^3 tetrahedra at 91 um. The
     # gap between grains stays the default 1 um, not scaled: real grains touch, and a
     # wider gap moves the gap distribution away from the real one (docs/twin.md).

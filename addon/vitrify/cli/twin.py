@@ -33,6 +33,8 @@ def add_arguments(tw) -> None:
     tw.add_argument("--library", default="", metavar="DIR", help="grain library folder for the CT spec")
     tw.add_argument("--in-box", type=int, default=90, metavar="N", help="grains in the twin's element (default: 90)")
     tw.add_argument("--seed", type=int, default=1, metavar="N", help="seed of the specs (default: 1)")
+    tw.add_argument("--contacts", choices=("none", "jammed"), default="none",
+                    help="packing.contacts of the specs: 'jammed' packs the grains with contacts (default: none)")
     tw.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
 
 
@@ -70,7 +72,8 @@ def run(args) -> int:
     for source in (("convex", "ct") if args.grains == "both" else (args.grains,)):
         specs[source] = twin.twin_spec(public, source, native, args.in_box, args.seed,
                                        ct_volume=os.path.abspath(args.volume),
-                                       ct_library=os.path.abspath(args.library) if args.library else "")
+                                       ct_library=os.path.abspath(args.library) if args.library else "",
+                                       contacts=args.contacts)
         sp = specs[source]
         say(f"{source} twin: {sp['element']['size_um']} um box, {sp['grains']['count']} grains of nominal "
             f"{sp['grains']['size_um']} um")

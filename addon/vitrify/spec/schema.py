@@ -127,18 +127,19 @@ SCHEMA: dict[str, Any] = {
                               maximum=100000),
         "min_gap_um": _f(1.0, "Smallest surface distance between two grains.", "um", 0.0, 1e3, True),
         "contacts": Field("str", "none", "monte_carlo: 'none' packs hard grains at the target fraction; "
-                          "'jammed' compresses them until they jam (each held at min_gap_um by its "
-                          "neighbours) and then takes grains drawn at random out until the fraction is the "
-                          "target, as in a pressed wheel whose missing grains' room is pore; it needs more "
-                          "grains (the error says how many) and no sweeps at the final fraction are made "
-                          "(docs/packing.md).", choices=("none", "jammed")),
+                          "'jammed' compresses them until they jam (each held near min_gap_um by its "
+                          "neighbours) and then takes out the grains with the fewest contacts for their "
+                          "surface until the fraction is the target, as in a pressed wheel whose missing "
+                          "grains' room is pore; it needs more grains (the error says how many), and only "
+                          "sticky sweeps follow (docs/packing.md).", choices=("none", "jammed")),
         "stickiness": _f(0.0, "monte_carlo: contacts like a pressed wheel's. The sweeps at the final "
                          "fraction (relax_sweeps) attract grains that come within min_gap_um + "
                          "contact_range_um of each other, as sticky hard particles: a move that changes a "
                          "grain's contacts by dN is kept with probability min(1, exp(stickiness dN)). "
                          "0: hard grains only (docs/packing.md).", "", 0.0, 20.0),
-        "contact_range_um": _f(1.0, "monte_carlo with stickiness > 0: how far beyond min_gap_um two "
-                               "grains count as in contact.", "um", 0.0, 1e3),
+        "contact_range_um": _f(1.0, "monte_carlo (stickiness, contacts = 'jammed', report.json "
+                               "mean_contacts): how far beyond min_gap_um two grains count as in contact.",
+                               "um", 0.0, 1e3),
         "max_sweeps": Field("int", 0, "Compaction gives up (and reports the best fraction) "
                             "after this many passes; 0: 4000 for the paper's method, 500000 for the Monte "
                             "Carlo compression (which stops earlier where it jams).", minimum=0, maximum=1000000),

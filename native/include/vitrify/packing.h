@@ -52,9 +52,10 @@ struct PackingParams {
   // min(1, exp(stickiness dN)) (sticky hard particles). 0: hard grains only.
   double stickiness = 0.0;
   // Monte Carlo only: contacts by removal. The grains are compressed until they jam,
-  // then grains drawn at random are taken out until the cell holds the target fraction:
-  // a skeleton of grains held at the gap by their neighbours, the removed grains' room
-  // pores. No sweeps at the final fraction (they would loosen the contacts).
+  // then the grains with the fewest contacts for their surface are taken out until the
+  // cell holds the target fraction: a skeleton of grains held near the gap by their
+  // neighbours, the removed grains' room pores. Only sticky sweeps follow (hard ones
+  // would loosen the contacts).
   bool contacts_by_removal = false;
   double contact_range = 1.0;            // micrometres beyond min_gap
 };

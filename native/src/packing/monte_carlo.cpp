@@ -394,8 +394,8 @@ double safe_volume_in_box(const Arrangement& arr, std::size_t i, const Arrangeme
 
 // Contacts by removal (PackingParams::contacts_by_removal): the compression has gone
 // as far as the grains go (jammed, every grain held within reach of the gap by its
-// neighbours); grains drawn in a random order (seed) are taken out while the cell
-// keeps at least the target fraction. The box cut then meets it exactly.
+// neighbours); grains are taken out in the order below while the cell keeps at least
+// the target fraction. The box cut then meets it exactly.
 void remove_to_target(const std::vector<Grain>& grains, const PackingParams& params, std::uint64_t seed,
                       PeriodicCell& pc, double total, double jammed_at, PackingStats& st) {
   const std::size_t n = grains.size();
@@ -414,15 +414,20 @@ void remove_to_target(const std::vector<Grain>& grains, const PackingParams& par
                                 "(grains.count: at least " + std::to_string(needed) + ")",
                             jammed_at);
   }
-  // The grains with the fewest contacts (within min_gap + contact_range) go first,
-  // ties in a random order: the skeleton keeps the contacts it has.
+  // The grains with the fewest contacts (within min_gap + contact_range) for their
+  // surface (contacts / sieve size^2; a grain's expected number of neighbours within a
+  // range grows with its surface) go first, ties in a random order: the skeleton keeps
+  // the contacts it has, and removal does not favour small grains (ranked by contacts
+  // alone, the convex twin lost mostly small grains: mean section diameter 266 um
+  // against 237 um for a random removal).
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   Rng rng(seed, Stream::MonteCarlo, kRemoveStream);
   for (std::size_t k = n; k > 1; --k) std::swap(order[k - 1], order[static_cast<std::size_t>(rng.uniform() * k) % k]);
-  std::vector<int> contacts(n);
-  for (std::size_t i = 0; i < n; ++i) contacts[i] = pc.contacts(i, params.min_gap + params.contact_range);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) { return contacts[u] < contacts[v]; });
+  std::vector<double> key(n);
+  for (std::size_t i = 0; i < n; ++i)
+    key[i] = pc.contacts(i, params.min_gap + params.contact_range) / (grains[i].size * grains[i].size);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) { return key[u] < key[v]; });
   double left = total;
   for (std::size_t i : order) {
     if ((left - grains[i].volume) / vcell < target) continue;  // a smaller grain may still go
@@ -743,8 +748,8 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     }
     history.push_back(fraction_now());
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
-        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && jam_mode)
-      jammed = true;
+        history.back() - history[history.size() - 1 - kJamWindow] < 0.1 * kJamGain && !at_target() && jam_mode)
+      jammed = true;  // jammed for the contacts: a tenth of the gain that ends a plain compression
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
         history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && !jam_mode)
       throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
@@ -756,11 +761,13 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   st.compaction_seconds = seconds_since(t0);
   if (jam_mode) remove_to_target(grains, params, seed, pc, total, best_valid, st);
   t0 = Clock::now();
-  // Sweeps at the final fraction would let a removal's contacts drift apart.
-  for (int k = 0; k < (jam_mode ? 0 : params.relax_sweeps); ++k) {
+  // Sweeps at the final fraction of hard grains would let a removal's contacts drift
+  // apart; sticky ones may follow it.
+  const int final_sweeps = jam_mode && !(params.stickiness > 0) ? 0 : params.relax_sweeps;
+  for (int k = 0; k < final_sweeps; ++k) {
     ++st.relax_sweeps;
     mc_sweep(st.relax_moves_tried, st.relax_moves_accepted, false, params.stickiness > 0);
-    report.report(0.7 + 0.2 * (k + 1.0) / params.relax_sweeps);
+    report.report(0.7 + 0.2 * (k + 1.0) / final_sweeps);
   }
   {
     double sum = 0;
