@@ -238,7 +238,7 @@ def test_jammed_contacts_keep_a_skeleton():
     """packing.contacts = 'jammed': compressed until the grains jam, then the grains
     with the fewest contacts for their surface taken out to the fraction: far more
     contacts than hard grains at the same fraction, the fraction met exactly, no
-    overlaps, and the removed grains absent from the box."""
+    overlaps."""
     base = {"seed": 2, "grains": {"shape": "octahedron", "count": 80, "size_um": 40.0, "volume_fraction": 0.30},
             "element": {"size_um": 90.0}, "packing": {"contact_range_um": 2.0}}
     _, hard, _ = build(monte_carlo(base))

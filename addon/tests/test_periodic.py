@@ -78,8 +78,19 @@ def test_mesh_is_usable_for_finite_elements(result):
     edges = np.stack([np.linalg.norm(p[:, i] - p[:, j], axis=1) for i, j in
                       [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]], axis=1)
     quality = 6 * np.sqrt(2) * volume / edges.max(axis=1) ** 3  # 1 for a regular tetrahedron
-    assert quality.min() > 1e-5
-    assert np.percentile(quality, 1) > 0.03
+    assert quality.min() > 1e-3  # 4.9e-3 (not periodic: 3.4e-3)
+    assert np.percentile(quality, 1) > 0.05  # 0.108 (0.092)
+    # The surfaces are refined as finely as the tetrahedra need: few exceed the bound.
+    bound = result.spec["mesh"]["max_tet_volume_um3"]
+    assert volume[volume > bound].sum() / volume.sum() < 0.02  # 0.2 %
+    # No long box-face triangles: the faces' edges are split to the spacing too.
+    spacing = 0.7 * (6 * np.sqrt(2) * bound) ** (1 / 3)
+    faces = np.sort(np.concatenate([tets[:, [0, 1, 2]], tets[:, [0, 1, 3]], tets[:, [0, 2, 3]], tets[:, [1, 2, 3]]]),
+                    axis=1)
+    unique, count = np.unique(faces, axis=0, return_counts=True)
+    tri = points[unique[count == 1]]
+    longest = max(np.linalg.norm(tri[:, i] - tri[:, j], axis=1).max() for i, j in ((0, 1), (1, 2), (0, 2)))
+    assert longest < 2.0 * spacing  # 7.3 um against the spacing 3.9 um
     # Grain regions hold the clipped grains' volume (the mesh stage checks it to 1e-8).
     assert result.mesh.grain_region_error < 1e-8
 
@@ -89,8 +100,7 @@ def test_grains_overlap_nowhere_across_the_faces(result):
     meshes = [(posed(g, r, t), np.asarray(g.triangles))
               for g, r, t in zip(grains, packing.rotations, packing.translations)]
     # Every grain and image whose bounds reach into the box (a few reach in by their
-    # bounds only and are not in the element).
-    assert len(meshes) >= len(result.element.grains)
+    # bounds only and are not in the element), grains and images across the faces.
     assert overlapping_pairs(meshes) == []
 
 

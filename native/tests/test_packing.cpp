@@ -432,8 +432,17 @@ TEST(PeriodicPacking, FillsTheCellWithGapsAcrossItsFaces) {
   const std::vector<Grain> all = with_images(grains, pk);
   EXPECT_NEAR(pk.stats.fraction, 0.40, 1e-12);
   EXPECT_NEAR(box_fraction(all, pk.poses, p.box), 0.40, 1e-12);
-  EXPECT_EQ(pk.stats.face_clearance_violations, 0);
   EXPECT_GT(pk.image_of.size(), 20u);
+  // The periodic face rule: no vertex of a (convex) grain within half the gap of a
+  // face plane, at the grain's place in the cell and so at every image.
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    for (const Vec3& v : grains[i].mesh.vertices) {
+      const Vec3 w = pk.poses[i].apply(v);
+      for (std::size_t k = 0; k < 3; ++k) {
+        EXPECT_GE(std::abs(w[k] - p.box.lo[k]), 0.5 * p.min_gap) << "grain " << i;
+        EXPECT_GE(std::abs(w[k] - p.box.hi[k]), 0.5 * p.min_gap) << "grain " << i;
+      }
+    }
   // Exact surface distances between every grain and image near each other: the gaps
   // hold across the faces.
   EXPECT_GT(expect_gap_respected(all, pk.poses, p.min_gap), 100);

@@ -97,10 +97,13 @@ def _periodic_grains(spec: dict, native, grains, params):
     before = native.grains_filling_count(grains, volume)
     created = sum(g.volume for g in list(grains)[:before])
     grains = native.grains_filling(grains, volume)
-    widest = max(2.0 * g.bounding_sphere[1] for g in grains) + params.min_gap_um
-    if min(size) < widest:
+    r_max = max(g.bounding_sphere[1] for g in grains)
+    # Wider than a grain plus the gap (the packing), and than the longest bridge (eq. 1:
+    # centres closer than R r_bs,max), so that no grain bridges to its own image.
+    widest = max(2.0 * r_max + params.min_gap_um, spec["bond"]["adjacency_factor"][1] * r_max)
+    if min(size) <= widest:
         raise SpecError("element.size_um", f"a periodic element must be wider than the largest grain plus the "
-                        f"gap ({widest:.1f} um), got {min(size):g} um")
+                        f"gap and than the longest bridge ({widest:.1f} um), got {min(size):g} um")
     return grains, (volume / created) ** (1.0 / 3.0)
 
 

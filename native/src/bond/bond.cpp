@@ -57,19 +57,25 @@ std::vector<Instance> bond_grains(const Element& element, const std::vector<Grai
     const auto [x, y, z] = shift_of(i, s);
     present[{eg.source_id, x, y, z}] = true;
   }
-  for (const ElementGrain& eg : element.grains) {
-    if (eg.source_id != eg.id) continue;
-    const std::size_t i = index_of_id.at(eg.id);
+  // Every grain with a piece in the element, by the grain it is an image of (that
+  // grain itself may have no piece there: a bent grain's centre can lie in the box
+  // with its mesh outside).
+  std::vector<int> sources;
+  for (const ElementGrain& eg : element.grains) sources.push_back(eg.source_id);
+  std::sort(sources.begin(), sources.end());
+  sources.erase(std::unique(sources.begin(), sources.end()), sources.end());
+  for (const int source : sources) {
+    const std::size_t i = index_of_id.at(source);
     const Vec3 c = poses[i].apply(grains[i].center);
     for (long long sz = -1; sz <= 1; ++sz)
       for (long long sy = -1; sy <= 1; ++sy)
         for (long long sx = -1; sx <= 1; ++sx) {
-          if (present.count({eg.id, sx, sy, sz})) continue;
+          if (present.count({source, sx, sy, sz})) continue;
           const Vec3 shift{static_cast<double>(sx) * L.x, static_cast<double>(sy) * L.y, static_cast<double>(sz) * L.z};
           const Vec3 p = c + shift;
           const Vec3 q = cwise_min(cwise_max(p, element.box.lo), element.box.hi);
           if (norm(p - q) > margin) continue;
-          out.push_back({next++, eg.id, i, shift});
+          out.push_back({next++, source, i, shift});
         }
   }
   return out;

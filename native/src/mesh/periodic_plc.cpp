@@ -47,10 +47,11 @@ double segment_distance2(const Point2& p, const Point2& u, const Point2& v) {
   return ex * ex + ey * ey;
 }
 
-// Grid points of `spacing` inside the region the segments enclose (crossing parity)
-// and at least kClearance * spacing from every segment; segments are bucketed on the
-// grid.
-std::vector<Point2> grid_points(const std::vector<std::pair<Point2, Point2>>& segs, double spacing) {
+// Grid points of `spacing` inside the region the `outline` segments enclose (crossing
+// parity) and at least kClearance * spacing from every segment of `segs`; segments
+// are bucketed on the grid.
+std::vector<Point2> grid_points(const std::vector<std::pair<Point2, Point2>>& segs,
+                                const std::vector<std::pair<Point2, Point2>>& outline, double spacing) {
   std::vector<Point2> out;
   if (segs.empty() || !(spacing > 0)) return out;
   Point2 lo = segs.front().first, hi = lo;
@@ -83,7 +84,7 @@ std::vector<Point2> grid_points(const std::vector<std::pair<Point2, Point2>>& se
         if (segment_distance2(p, segs[s].first, segs[s].second) < clearance * clearance) { clear = false; break; }
       if (!clear) continue;
       bool inside = false;  // crossings of the ray to +x
-      for (const auto& [u, v] : segs)
+      for (const auto& [u, v] : outline)
         if ((u.y > p.y) != (v.y > p.y) && p.x < u.x + (p.y - u.y) / (v.y - u.y) * (v.x - u.x)) inside = !inside;
       if (inside) out.push_back(p);
     }
@@ -92,7 +93,8 @@ std::vector<Point2> grid_points(const std::vector<std::pair<Point2, Point2>>& se
 
 class Builder {
  public:
-  Builder(const Element& e, double spacing) : e_(e), box_(e.box), spacing_(spacing), outlines_(6) {}
+  Builder(const Element& e, double spacing, double grain_spacing)
+      : e_(e), box_(e.box), spacing_(spacing), grain_spacing_(grain_spacing), outlines_(6) {}
 
   Plc build() {
     for (const ElementGrain& g : e_.grains) add_grain(g);
@@ -182,7 +184,7 @@ class Builder {
       const bool forward = std::make_tuple(cu.x, cu.y, cu.z) < std::make_tuple(cv.x, cv.y, cv.z);
       const Vec3& a = forward ? pu : pv;
       const Vec3& b = forward ? pv : pu;
-      const int pieces = std::max(1, static_cast<int>(std::ceil(norm(b - a) / spacing_)));
+      const int pieces = std::max(1, static_cast<int>(std::ceil(norm(b - a) / grain_spacing_)));
       std::vector<std::int32_t> ids{global[static_cast<std::size_t>(forward ? edge.first : edge.second)]};
       for (int k = 1; k < pieces; ++k) {
         Vec3 q = a + (b - a) * (static_cast<double>(k) / pieces);
@@ -255,7 +257,7 @@ class Builder {
       tri2.push_back({f.at(m.vertices[static_cast<std::size_t>(m.triangles[t][0])]),
                       f.at(m.vertices[static_cast<std::size_t>(m.triangles[t][1])]),
                       f.at(m.vertices[static_cast<std::size_t>(m.triangles[t][2])])});
-    for (const Point2& p : grid_points(segs, spacing_)) {
+    for (const Point2& p : grid_points(segs, segs, grain_spacing_)) {
       for (std::size_t k = 0; k < ts.size(); ++k) {
         const auto& [a, b, c] = tri2[k];
         const double d = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
@@ -287,6 +289,14 @@ class Builder {
         const Vec3& p = plc_.points[static_cast<std::size_t>(entry.second)];
         if (is_face(p, a1) && is_face(p, a2)) at.insert(p[along]);
       }
+      // Each interval split to at most the spacing (alike on the four edges).
+      std::vector<double> split;
+      for (auto it = at.begin(); std::next(it) != at.end(); ++it) {
+        const double x0 = *it, x1 = *std::next(it);
+        const int pieces = static_cast<int>(std::ceil((x1 - x0) / spacing_));
+        for (int k = 1; k < pieces; ++k) split.push_back(x0 + (x1 - x0) * (static_cast<double>(k) / pieces));
+      }
+      at.insert(split.begin(), split.end());
       for (int c = 0; c < 4; ++c)
         for (double x : at) {
           Vec3 p;
@@ -397,7 +407,9 @@ class Builder {
         if (!along_box_edge(u, v)) outline.insert({std::min(u, v), std::max(u, v)});
       }
     for (const auto& [u, v] : outline) constrain(u, v);
-    for (const Point2& q : grid_points(segs, spacing_)) {
+    // Inside the face (its ring), caps included: they are box face as much as the pore.
+    const std::vector<std::pair<Point2, Point2>> ring_segs(segs.begin(), segs.begin() + static_cast<std::ptrdiff_t>(ring.size()));
+    for (const Point2& q : grid_points(segs, ring_segs, spacing_)) {
       Vec3 x;
       x[n] = box_.lo[n];
       x[a] = q.x;
@@ -420,7 +432,7 @@ class Builder {
 
   const Element& e_;
   const Aabb box_;
-  double spacing_;
+  double spacing_, grain_spacing_;  // of the box faces, of the grains' surfaces
   Plc plc_;
   std::map<Key, std::int32_t> boundary_;
   std::vector<std::vector<Segment>> outlines_;  // per box face: cap outline segments
@@ -428,9 +440,9 @@ class Builder {
 
 }  // namespace
 
-Plc periodic_element_plc(const Element& element, double spacing) {
+Plc periodic_element_plc(const Element& element, double spacing, double grain_spacing) {
   if (!(spacing > 0)) throw std::invalid_argument("periodic_element_plc: the spacing must be > 0");
-  return Builder(element, spacing).build();
+  return Builder(element, spacing, grain_spacing > 0 ? std::min(spacing, grain_spacing) : spacing).build();
 }
 
 }  // namespace vitrify

@@ -97,8 +97,8 @@ std::vector<std::int32_t> surface_colours(const TriMesh& m, const std::vector<st
 
 }  // namespace
 
-Plc element_plc(const Element& e, double face_spacing) {
-  if (e.periodic) return periodic_element_plc(e, face_spacing);
+Plc element_plc(const Element& e, double face_spacing, double grain_spacing) {
+  if (e.periodic) return periodic_element_plc(e, face_spacing, grain_spacing);
   Plc plc;
   const Aabb& box = e.box;
   std::map<Key, std::int32_t> boundary;  // points on the box surface, shared by exact position

@@ -42,7 +42,7 @@ inline bool is_grain_surface(std::int32_t marker) {
 // space 0 (so that an unseeded region would show up as pore, never as grain 0).
 // A periodic element's PLC is periodic_element_plc's (mesh/periodic_plc.h), its
 // surfaces refined to about `face_spacing`.
-Plc element_plc(const Element& element, double face_spacing = 0.0);
+Plc element_plc(const Element& element, double face_spacing = 0.0, double grain_spacing = 0.0);
 
 // A point strictly inside the box and outside every grain, for the pore region's
 // seed. Deterministic: a fixed random stream.

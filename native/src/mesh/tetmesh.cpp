@@ -62,7 +62,10 @@ TetMesh mesh_element(const Element& element, const MeshOptions& options, const P
   // at 1.0, 11 % at 0.7, 9 % at 0.5, where the worst 1 % get flatter: docs/packing.md).
   const double spacing =
       element.periodic ? kPeriodicSpacing * std::cbrt(6.0 * std::sqrt(2.0) * options.max_tet_volume) : 0.0;
-  TetMesh mesh = tetrahedralize(element_plc(element, spacing), options, progress);
+  // mesh.max_grain_face_area: the side of an equilateral triangle of that area.
+  const double grain_spacing =
+      element.periodic && options.max_grain_face_area > 0 ? std::sqrt(4.0 * options.max_grain_face_area / std::sqrt(3.0)) : 0.0;
+  TetMesh mesh = tetrahedralize(element_plc(element, spacing, grain_spacing), options, progress);
   if (element.periodic) check_periodic_faces(mesh, element.box);
   label_unseeded_regions(mesh, element);
   check_grain_regions(mesh, element);

@@ -180,8 +180,8 @@ class PeriodicCell {
     placed_[i] = false;
   }
 
-  // The placed grains other than i within `range` of the grain at (pose, world) (the
-  // nearest image of each, or more when the cell is narrow).
+  // The placed grains other than i within `range` of the grain at (pose, world), each
+  // counted once (whichever of its images is within range).
   int contacts(std::size_t i, const Pose& pose, const std::vector<Vec3>& world, const Vec3& center, double range) const {
     int c = 0;
     neighbours(center, [&](std::size_t j) {
@@ -682,7 +682,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     tried += moved;
     accepted += ok;
     if (only_too_close) return;
-    const double acc = static_cast<double>(ok) / static_cast<double>(n);
+    const double acc = moved > 0 ? static_cast<double>(ok) / static_cast<double>(moved) : 0.0;
     const double f = acc > kTargetAcceptance ? 1.1 : 0.9;
     dt = std::clamp(dt * f, 1e-4 * mean_size, 0.5 * mean_size);
     dr = std::clamp(dr * f, 1e-4, 0.5);

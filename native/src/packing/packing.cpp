@@ -30,8 +30,10 @@ void validate(const std::vector<Grain>& grains, const PackingParams& p) {
   if (p.max_sweeps < 1) throw std::invalid_argument("packing: max_sweeps must be >= 1");
   if (!(p.stickiness >= 0) || !(p.contact_range >= 0))
     throw std::invalid_argument("packing: stickiness and contact_range must be >= 0");
-  if (p.stickiness > 0 && p.method != PackingMethod::MonteCarlo)
-    throw std::invalid_argument("packing: stickiness needs the Monte Carlo method");
+  if ((p.stickiness > 0 || p.contacts_by_removal) && p.method != PackingMethod::MonteCarlo)
+    throw std::invalid_argument("packing: stickiness and contacts by removal need the Monte Carlo method");
+  if (p.contacts_by_removal && p.periodic)
+    throw std::invalid_argument("packing: contacts by removal need a cell larger than the box, not a periodic one");
 }
 
 std::vector<TriMesh> posed_meshes(const std::vector<Grain>& grains, const std::vector<Pose>& poses) {
