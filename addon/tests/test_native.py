@@ -199,13 +199,16 @@ def test_native_parameters_carry_the_spec_key_names():
                                      "corner_cut_depth": [0.2, 0.4], "edge_cut_probability": 0.2,
                                      "edge_cut_depth": [0.15, 0.45], "cut_tilt_deg": 12.0}},
         "packing": {"compact_toward": "plane", "plane_axis": "y", "rotations": False, "relax": False,
-                    "relax_sweeps": 77, "min_gap_um": 0.7, "max_sweeps": 1234},
+                    "relax_sweeps": 77, "min_gap_um": 0.7, "max_sweeps": 1234, "stickiness": 0.5,
+                    "contact_range_um": 2.5},
         "mesh": {"max_tet_volume_um3": 17.0, "max_grain_face_area_um2": 3.0},
         "bond": {"volume_fraction": 0.13, "tolerance": 0.002, "max_iterations": 7, "adjacency_factor": [1.4, 2.4],
                  "circle_positions": 8, "skip_occluded": False, "skip_unspannable": False,
                  "growth": {"alpha1_deg": [40.0], "alpha2_deg": 20.0}, "model": "solid",
                  "attachment": {"width": 0.7, "thickness": 0.3}}})
-    not_keys = {"GrainParams": {"shapes", "randomization"}, "PackingParams": {"box"},
+    # Written out by the builders: the box and the fraction, element.periodic, and
+    # packing.contacts = 'jammed' as contacts_by_removal.
+    not_keys = {"GrainParams": {"shapes", "randomization"}, "PackingParams": {"box", "periodic", "contacts_by_removal"},
                 "MeshOptions": {"worker"}, "BondParams": {"queries"}}
     tables = {"GrainParams": s["grains"], "GrainRandomization": s["grains"]["randomization"],
               "PackingParams": {**s["packing"], "volume_fraction": 0}, "MeshOptions": s["mesh"],

@@ -211,7 +211,7 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
         # Twice the grains the box holds cover it also jammed (the shared stack's twin
         # jams at 0.65: a cell 1.16 times the box's edge).
         # Sticky sweeps after the removal bring more contacts (docs/twin.md: the touching
-        # sections 45 % without, 57 % with, seed 1).
+        # sections 45 % without, 56.5 % with, seed 1).
         spec["packing"] = {"contacts": contacts, "contact_range_um": float(f"{0.015 * size:.3g}"),
                            "stickiness": 6.0, "relax_sweeps": 500}
     # The paper's right element's cells per grain: 155 um^3 tetrahedra at 91 um. The

@@ -1,8 +1,8 @@
 """The spec-to-native parameter builders: each stage's native parameter object from
 the validated spec (``spec.validate``). The native fields carry the spec's key names,
 so a builder copies keys by name (``_copy``); only what is not a plain copy is
-written out (the shape list, the box and the grain fraction the packing aims at, the worker's
-path)."""
+written out (the shape list, the box and the grain fraction the packing aims at,
+element.periodic, packing.contacts as contacts_by_removal, the worker's path)."""
 
 from __future__ import annotations
 
