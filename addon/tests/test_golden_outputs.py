@@ -30,6 +30,10 @@ CASES = {
     "paper_left": ["--preset", "paper_left"],
     "paper_right": ["--preset", "paper_right"],
     "mixed": [os.path.join(HERE, "data", "mixed.toml")],
+    # The default packing (Monte Carlo, the box cut from the periodic cell) and a
+    # periodic element, both small.
+    "monte_carlo_quick": ["--preset", "quick"],
+    "periodic": [os.path.join(HERE, "data", "periodic.toml")],
 }
 
 
@@ -83,7 +87,8 @@ def test_outputs_are_the_pinned_bytes(case, tmp_path):
     if golden["platform"] != platform_key():
         pytest.skip(f"hashes recorded on {golden['platform']!r}, this is {platform_key()!r}")
     # The paper presets (and mixed.toml) use the paper's bond model, whose outputs stay
-    # as recorded; the default run uses the solid model.
+    # as recorded; the quick preset and periodic.toml the solid model and the Monte
+    # Carlo packing.
     got = generate(case, str(tmp_path / case))
     assert got == golden["cases"][case]
 

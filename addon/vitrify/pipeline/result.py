@@ -198,11 +198,27 @@ _PACKING_REPORT = ("initial_fraction", "lattice_radius_um", "lattice_scale", "fr
                    "relax_sweeps", "relax_moves_accepted", "relax_moves_tried", "face_clearance_violations")
 
 
+_STAGE_ORDER = ("grains", "packing", "cut", "mesh", "bond")
+
+
+def _stage_rank(key: str) -> tuple:
+    """Pipeline order of a stage time: the stage, its whole time before its parts
+    (``bond`` before ``bond.cells``); the sort is stable, so the parts keep the order
+    in which the stage timed them."""
+    stage, _, part = key.partition(".")
+    rank = _STAGE_ORDER.index(stage) if stage in _STAGE_ORDER else len(_STAGE_ORDER)
+    return (rank, stage, part != "")
+
+
 def _with_total(timings: dict, after: dict) -> dict:
     """Stage times, the total, then the times of steps after the run (``after``, e.g.
     writing the files). The total is the run's wall time (``run``; stages can overlap)
     plus the steps after it; sub-stage keys, with a dot, are parts of a stage."""
-    out = {k: v for k, v in timings.items() if k != "run"}
+    # The mesh runs beside the bond, so the order in which their times arrive varies
+    # from run to run; the report lists them in the pipeline's order, the same bytes
+    # every run.
+    stages = sorted((k for k in timings if k != "run"), key=_stage_rank)
+    out = {k: timings[k] for k in stages}
     if "run" in timings:
         out["total"] = timings["run"] + sum(after.values())
     else:
