@@ -31,6 +31,7 @@ add_library(vitrify_core STATIC
   packing/monte_carlo.cpp
   packing/packing.cpp
   element/element.cpp
+  mesh/box_face.cpp
   mesh/plc.cpp
   mesh/periodic_plc.cpp
   mesh/worker_process.cpp

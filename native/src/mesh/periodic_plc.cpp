@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "mesh/box_face.h"
 #include "mesh/face_triangulation.h"
 #include "vitrify/geometry/distance.h"
 #include "vitrify/tetmesh.h"
@@ -222,17 +223,9 @@ class Builder {
     Vec3 n{};
     for (std::size_t t : ts) n += normal[t];
     const Frame f = frame_of(n);
-    std::vector<Point2> pts2;
-    std::vector<std::int32_t> ids;
-    std::map<std::int32_t, std::int32_t> local;
-    auto add = [&](std::int32_t id) {
-      auto [it, inserted] = local.try_emplace(id, static_cast<std::int32_t>(ids.size()));
-      if (inserted) {
-        pts2.push_back(f.at(plc_.points[static_cast<std::size_t>(id)]));
-        ids.push_back(id);
-      }
-      return it->second;
-    };
+    PlanarPoints planar(plc_.points, [&f](const Vec3& q) { return f.at(q); });
+    auto add = [&planar](std::int32_t id) { return planar.add(id); };
+    const std::vector<Point2>& pts2 = planar.points;
     for (std::size_t t : ts)
       for (std::int32_t v : m.triangles[t]) add(global[static_cast<std::size_t>(v)]);
     std::set<Segment> constraints;
@@ -272,7 +265,7 @@ class Builder {
         break;  // a point in no triangle (rounding at an edge) is left out
       }
     }
-    const auto triangles = triangulate_region(pts2, ids, {constraints.begin(), constraints.end()},
+    const auto triangles = triangulate_region(pts2, planar.ids, {constraints.begin(), constraints.end()},
                                               "the surface of grain " + std::to_string(g.id));
     for (const auto& tri : triangles) {
       plc_.facets.push_back({{tri.begin(), tri.end()}});
@@ -328,20 +321,6 @@ class Builder {
     }
   }
 
-  // The points of the box edge along `along` through `on_line`, in order.
-  std::vector<std::int32_t> edge_points(std::size_t along, const Vec3& on_line) const {
-    const std::size_t a1 = (along + 1) % 3, a2 = (along + 2) % 3;
-    std::vector<std::pair<double, std::int32_t>> pts;
-    for (const auto& entry : boundary_) {
-      const Vec3& p = plc_.points[static_cast<std::size_t>(entry.second)];
-      if (p[a1] == on_line[a1] && p[a2] == on_line[a2]) pts.emplace_back(p[along], entry.second);
-    }
-    std::sort(pts.begin(), pts.end());
-    std::vector<std::int32_t> ids;
-    for (const auto& pr : pts) ids.push_back(pr.second);
-    return ids;
-  }
-
   // Faces 2n and 2n + 1: one triangulation, used on both.
   void face_pair(std::size_t n) {
     static const char* const kNames[3] = {"box faces x = min and x = max", "box faces y = min and y = max",
@@ -360,18 +339,9 @@ class Builder {
         throw MeshingError(std::string(kNames[n]) + ": the faces of the periodic element do not match");
       to_low[id] = it->second;
     }
-    std::vector<Point2> pts2;
-    std::vector<std::int32_t> ids;
-    std::map<std::int32_t, std::int32_t> local;
-    auto add = [&](std::int32_t id) {
-      auto [it, inserted] = local.try_emplace(id, static_cast<std::int32_t>(ids.size()));
-      if (inserted) {
-        const Vec3& q = plc_.points[static_cast<std::size_t>(id)];
-        pts2.push_back({q[a], q[b]});
-        ids.push_back(id);
-      }
-      return it->second;
-    };
+    PlanarPoints planar(plc_.points, [a, b](const Vec3& q) { return Point2{q[a], q[b]}; });
+    auto add = [&planar](std::int32_t id) { return planar.add(id); };
+    const std::vector<Point2>& pts2 = planar.points;
     for (const auto& entry : low) add(entry.second);
     std::set<Segment> constraints;
     std::vector<std::pair<Point2, Point2>> segs;
@@ -380,20 +350,7 @@ class Builder {
       constraints.insert({std::min(lu, lv), std::max(lu, lv)});
       segs.push_back({pts2[static_cast<std::size_t>(lu)], pts2[static_cast<std::size_t>(lv)]});
     };
-    Vec3 p;
-    p[n] = box_.lo[n];
-    p[b] = box_.lo[b];
-    std::vector<std::int32_t> e0 = edge_points(a, p);
-    p[a] = box_.hi[a];
-    std::vector<std::int32_t> e1 = edge_points(b, p);
-    p[b] = box_.hi[b];
-    std::vector<std::int32_t> e2 = edge_points(a, p);
-    p[a] = box_.lo[a];
-    std::vector<std::int32_t> e3 = edge_points(b, p);
-    std::reverse(e2.begin(), e2.end());
-    std::reverse(e3.begin(), e3.end());
-    std::vector<std::int32_t> ring;
-    for (const auto* edge : {&e0, &e1, &e2, &e3}) ring.insert(ring.end(), edge->begin(), edge->end() - 1);
+    const std::vector<std::int32_t> ring = box_face_ring(boundary_, plc_.points, box_.lo, box_.hi, n, box_.lo[n]);
     for (std::size_t k = 0; k < ring.size(); ++k) constrain(ring[k], ring[(k + 1) % ring.size()]);
     auto along_box_edge = [&](std::int32_t u, std::int32_t v) {
       const Vec3& pu = plc_.points[static_cast<std::size_t>(u)];
@@ -419,7 +376,7 @@ class Builder {
       to_low[point(x)] = lo_id;
       add(lo_id);
     }
-    const auto triangles = triangulate_face(pts2, ids, {constraints.begin(), constraints.end()}, kNames[n]);
+    const auto triangles = triangulate_face(pts2, planar.ids, {constraints.begin(), constraints.end()}, kNames[n]);
     std::map<std::int32_t, std::int32_t> to_high;
     for (const auto& [hi_id, lo_id] : to_low) to_high[lo_id] = hi_id;
     for (const auto& tri : triangles) {
@@ -434,7 +391,7 @@ class Builder {
   const Aabb box_;
   double spacing_, grain_spacing_;  // of the box faces, of the grains' surfaces
   Plc plc_;
-  std::map<Key, std::int32_t> boundary_;
+  BoxSurfacePoints boundary_;
   std::vector<std::vector<Segment>> outlines_;  // per box face: cap outline segments
 };
 

@@ -13,6 +13,7 @@
 #include <tuple>
 #include <utility>
 
+#include "mesh/box_face.h"
 #include "mesh/face_triangulation.h"
 #include "mesh/periodic_plc.h"
 #include "vitrify/geometry/distance.h"
@@ -101,7 +102,7 @@ Plc element_plc(const Element& e, double face_spacing, double grain_spacing) {
   if (e.periodic) return periodic_element_plc(e, face_spacing, grain_spacing);
   Plc plc;
   const Aabb& box = e.box;
-  std::map<Key, std::int32_t> boundary;  // points on the box surface, shared by exact position
+  BoxSurfacePoints boundary;  // points on the box surface, shared by exact position
   auto boundary_point = [&](const Vec3& p) {
     auto [it, inserted] = boundary.try_emplace(Key{p.x, p.y, p.z}, static_cast<std::int32_t>(plc.points.size()));
     if (inserted) plc.points.push_back(p);
@@ -143,65 +144,28 @@ Plc element_plc(const Element& e, double face_spacing, double grain_spacing) {
   for (int c = 0; c < 8; ++c)
     boundary_point({c & 1 ? box.hi.x : box.lo.x, c & 2 ? box.hi.y : box.lo.y, c & 4 ? box.hi.z : box.lo.z});
 
-  // Points on each box edge, in order along it, so that the face boundaries pass
-  // through the cap vertices there (a point inside a segment would be an invalid PLC).
-  auto edge_points = [&](std::size_t along, const Vec3& on_line) {
-    const std::size_t a1 = (along + 1) % 3, a2 = (along + 2) % 3;
-    std::vector<std::pair<double, std::int32_t>> pts;
-    for (const auto& entry : boundary) {
-      const Vec3& p = plc.points[static_cast<std::size_t>(entry.second)];
-      if (p[a1] == on_line[a1] && p[a2] == on_line[a2]) pts.emplace_back(p[along], entry.second);
-    }
-    std::sort(pts.begin(), pts.end());
-    std::vector<std::int32_t> ids;
-    for (const auto& pr : pts) ids.push_back(pr.second);
-    return ids;  // ascending along `along`, both corners included
-  };
   for (std::size_t face = 0; face < 6; ++face) {
     const std::size_t n = face / 2, a = (n + 1) % 3, b = (n + 2) % 3;  // normal and in-plane axes
-    Vec3 p;
-    p[n] = face % 2 ? box.hi[n] : box.lo[n];
-    // The face boundary: c0 -> c1 along a (b low), c1 -> c2 along b (a high),
-    // c2 -> c3 back along a (b high), c3 -> c0 back along b (a low).
-    p[b] = box.lo[b];
-    std::vector<std::int32_t> e0 = edge_points(a, p);
-    p[a] = box.hi[a];
-    std::vector<std::int32_t> e1 = edge_points(b, p);
-    p[b] = box.hi[b];
-    std::vector<std::int32_t> e2 = edge_points(a, p);
-    p[a] = box.lo[a];
-    std::vector<std::int32_t> e3 = edge_points(b, p);
-    std::reverse(e2.begin(), e2.end());
-    std::reverse(e3.begin(), e3.end());
-    std::vector<std::int32_t> ring;
-    for (const auto* edge : {&e0, &e1, &e2, &e3}) ring.insert(ring.end(), edge->begin(), edge->end() - 1);
+    // The face boundary through every point on its edges, so that it passes through
+    // the cap vertices there (a point inside a segment would be an invalid PLC).
+    const std::vector<std::int32_t> ring =
+        box_face_ring(boundary, plc.points, box.lo, box.hi, n, face % 2 ? box.hi[n] : box.lo[n]);
     // The face is triangulated here (a constrained Delaunay triangulation of its
     // outline and the cap triangles' edges, exact predicates) and each triangle is a
     // facet: TetGen 1.5's own triangulation of a facet with hundreds of cap polygons
     // reports "two segments intersect" for segments that do not (CT elements, where
     // grains meet box edges and corners), then crashes.
-    std::vector<Point2> pts2;
-    std::vector<std::int32_t> ids;
-    std::map<std::int32_t, std::int32_t> local;
-    auto add = [&](std::int32_t id) {
-      auto [it, inserted] = local.try_emplace(id, static_cast<std::int32_t>(ids.size()));
-      if (inserted) {
-        const Vec3& q = plc.points[static_cast<std::size_t>(id)];
-        pts2.push_back({q[a], q[b]});
-        ids.push_back(id);
-      }
-      return it->second;
-    };
+    PlanarPoints planar(plc.points, [a, b](const Vec3& q) { return Point2{q[a], q[b]}; });
     std::set<std::pair<std::int32_t, std::int32_t>> constraints;
     auto constrain = [&](std::int32_t u, std::int32_t v) {
-      const std::int32_t lu = add(u), lv = add(v);
+      const std::int32_t lu = planar.add(u), lv = planar.add(v);
       constraints.insert({std::min(lu, lv), std::max(lu, lv)});
     };
     for (std::size_t k = 0; k < ring.size(); ++k) constrain(ring[k], ring[(k + 1) % ring.size()]);
     for (const auto& tri : caps[face])
       for (std::size_t k = 0; k < 3; ++k) constrain(tri[k], tri[(k + 1) % 3]);
     static const char* const kFaceNames[6] = {"x = min", "x = max", "y = min", "y = max", "z = min", "z = max"};
-    const auto triangles = triangulate_face(pts2, ids, {constraints.begin(), constraints.end()},
+    const auto triangles = triangulate_face(planar.points, planar.ids, {constraints.begin(), constraints.end()},
                                             std::string("box face ") + kFaceNames[face]);
     for (const auto& tri : triangles) {
       plc.facets.push_back({{tri.begin(), tri.end()}});
