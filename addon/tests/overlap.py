@@ -15,6 +15,13 @@ def posed(grain, rotation, translation) -> np.ndarray:
     return np.asarray(grain.vertices) @ np.asarray(rotation).T + np.asarray(translation)
 
 
+def posed_meshes(grains, packing, ids=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(world vertices, triangles) of every posed grain, or of those whose id is in
+    ``ids`` (e.g. the grains of an element), for overlapping_pairs."""
+    return [(posed(g, r, t), np.asarray(g.triangles))
+            for g, r, t in zip(grains, packing.rotations, packing.translations) if ids is None or g.id in ids]
+
+
 def _edges(tris: np.ndarray) -> np.ndarray:
     e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
     return np.unique(np.sort(e, axis=1), axis=0)

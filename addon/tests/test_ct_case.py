@@ -12,7 +12,7 @@ import os
 import numpy as np
 import pytest
 
-from overlap import overlapping_pairs, posed, winding_number
+from overlap import overlapping_pairs, posed_meshes, winding_number
 from vitrify.pipeline import grain_sources
 from vitrify import native, pipeline, spec
 from vitrify.io import outputs
@@ -62,8 +62,7 @@ def ct_spec(sub_stack, **changes) -> dict:
 
 
 def posed_grains(result) -> list:
-    return [(posed(g, r, t), np.asarray(g.triangles))
-            for g, r, t in zip(result.grains, result.packing.rotations, result.packing.translations)]
+    return posed_meshes(result.grains, result.packing)
 
 
 @pytest.fixture(scope="module")
@@ -166,6 +165,5 @@ def test_ct_grains_pack_by_monte_carlo_without_overlaps(ct_case, sub_stack):
     assert element.grain_fraction == pytest.approx(s["grains"]["volume_fraction"], abs=1e-5)
     assert packing.stats.face_clearance_violations == 0
     in_box = {g.id for g in element.grains}
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    meshes = posed_meshes(grains, packing, in_box)
     assert overlapping_pairs(meshes) == []

@@ -9,7 +9,7 @@ import importlib
 import numpy as np
 import pytest
 
-from overlap import overlapping_pairs, posed
+from overlap import overlapping_pairs, posed_meshes
 from vitrify import spec
 from vitrify.pipeline import randomness
 
@@ -56,8 +56,7 @@ def test_fraction_met_in_the_box_and_no_grains_overlap(packed):
     assert packing.stats.face_clearance_violations == 0
     # Every grain that reaches into the box, images included, against every other.
     in_box = {g.id for g in element.grains}
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    meshes = posed_meshes(grains, packing, in_box)
     assert len(meshes) == len(element.grains)
     assert overlapping_pairs(meshes) == []
 
@@ -179,22 +178,27 @@ def test_pair_correlation_of_a_larger_element_has_no_far_shells():
     assert all(a < b for a, b in zip(ax["largest"], ax["random_99th_percentile"])), ax
 
 
-GRID = [(shape, f) for shape in ("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")
-        for f in (0.30, 0.50)] + [("hexahedron", 0.58), ("octahedron", 0.55), ("icosahedron", 0.55), ("mixed", 0.55)]
+# (shape, fraction, min_gap_um). The dense end: the shrinking compression alone
+# stalls below these (octahedra 0.577, icosahedra 0.575, mixed 0.592, hexahedra 0.593
+# here); the isobaric sweeps after it reach them. Tetrahedra with the 1 um gap reach
+# about 0.57 (the gap adds 14 % to a 40 um tetrahedron's volume), with 0.1 um 0.60.
+GRID = [(shape, f, 1.0) for shape in ("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")
+        for f in (0.30, 0.50)] + [("hexahedron", 0.62, 1.0), ("octahedron", 0.60, 1.0), ("icosahedron", 0.60, 1.0),
+                                  ("mixed", 0.60, 1.0), ("tetrahedron", 0.60, 0.1)]
 
 
-@pytest.mark.parametrize("shape, fraction", GRID)
-def test_grid_of_shapes_and_fractions(shape, fraction):
-    """Every convex shape and the mixture, loose and dense: the fraction met in the box
-    and no two grains overlapping (the independent check). The densest fractions each
-    shape reaches are in docs/packing.md."""
-    s = monte_carlo({"seed": 11, "element": {"size_um": 100.0},
+@pytest.mark.parametrize("shape, fraction, gap", GRID)
+def test_grid_of_shapes_and_fractions(shape, fraction, gap):
+    """Every convex shape and the mixture, from 0.30 to 0.60 (0.62 for hexahedra): the
+    fraction met in the box and no two grains overlapping (the independent check; the
+    exact gaps of the dense end: MonteCarloPacking.DenseEndUnderPressure). The densest
+    fractions each shape reaches are in docs/packing.md."""
+    s = monte_carlo({"seed": 11, "element": {"size_um": 100.0}, "packing": {"min_gap_um": gap},
                      "grains": {"shape": shape, "count": 60, "size_um": 40.0, "volume_fraction": fraction}})
     grains, packing, element = build(s)
     assert element.grain_fraction == pytest.approx(fraction, abs=1e-9)
     in_box = {g.id for g in element.grains}
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    meshes = posed_meshes(grains, packing, in_box)
     assert overlapping_pairs(meshes) == []
 
 
@@ -223,8 +227,7 @@ def test_stickiness_makes_contacts():
     assert p_sticky.stats.mean_contacts > p_hard.stats.mean_contacts + 1.0
     assert element.grain_fraction == pytest.approx(0.35, abs=1e-9)
     in_box = {g.id for g in element.grains}
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, p_sticky.rotations, p_sticky.translations) if g.id in in_box]
+    meshes = posed_meshes(grains, p_sticky, in_box)
     assert overlapping_pairs(meshes) == []
 
 
@@ -244,16 +247,18 @@ def test_jammed_contacts_keep_a_skeleton():
     _, hard, _ = build(monte_carlo(base))
     grains, packing, element = build(monte_carlo({**base, "packing": {**base["packing"], "contacts": "jammed"}}))
     st = packing.stats
-    assert st.jammed_fraction > 0.5  # jammed (octahedra with the 1 um gap: 0.567)
+    # Jammed under the isobaric sweeps (0.630), beyond where the shrinking alone
+    # stops (0.567 for these octahedra with the 1 um gap).
+    assert st.pressure_sweeps > 0 and st.final_pressure > 0
+    assert st.jammed_fraction > 0.6
     # The jammed fraction is that of all grains in the final cell; about a half of
-    # them go to bring 0.567 down to 0.30.
+    # them go to bring 0.630 down to 0.30.
     assert sum(g.volume for g in list(grains)[:80]) / np.prod(st.cell_size_um) == pytest.approx(st.jammed_fraction)
     assert 25 < st.removed_grains < 50
-    assert st.mean_contacts > 2.5 * hard.stats.mean_contacts  # 5.3 against 1.5
+    assert st.mean_contacts > 2.5 * hard.stats.mean_contacts  # 6.2 against 1.5
     assert element.grain_fraction == pytest.approx(0.30, abs=1e-9)
     in_box = {g.id for g in element.grains}
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, packing.rotations, packing.translations) if g.id in in_box]
+    meshes = posed_meshes(grains, packing, in_box)
     assert overlapping_pairs(meshes) == []
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from overlap import overlapping_pairs, posed
+from overlap import overlapping_pairs, posed_meshes
 from vitrify import spec
 from vitrify.native import load
 from vitrify.pipeline.params import bond_params
@@ -97,8 +97,7 @@ def test_mesh_is_usable_for_finite_elements(result):
 
 def test_grains_overlap_nowhere_across_the_faces(result):
     grains, packing = result.grains, result.packing
-    meshes = [(posed(g, r, t), np.asarray(g.triangles))
-              for g, r, t in zip(grains, packing.rotations, packing.translations)]
+    meshes = posed_meshes(grains, packing)
     # Every grain and image whose bounds reach into the box (a few reach in by their
     # bounds only and are not in the element), grains and images across the faces.
     assert overlapping_pairs(meshes) == []

@@ -325,6 +325,36 @@ TEST(MonteCarloPacking, PaperCaseMeetsTheFractionWithGaps) {
   EXPECT_LE(e.grains.size(), 150u);
 }
 
+TEST(MonteCarloPacking, DenseEndUnderPressure) {
+  // Hexahedra at 0.62 with the 1 um gap (60 grains of 40 um, a 100 um box): the
+  // shrinking compression stalls below it (0.593); the isobaric sweeps after it reach
+  // it, and every pair keeps the gap. (The other shapes' dense end: the Python grid.)
+  {
+    const double target = 0.62;
+    const auto grains = grains_for(GrainShape::Hexahedron, 60, 40.0, 11);
+    PackingParams p;
+    p.method = PackingMethod::MonteCarlo;
+    p.box = {{0, 0, 0}, {100, 100, 100}};
+    p.volume_fraction = target;
+    p.max_sweeps = 500000;  // the spec's default for this method (0)
+    const Packing pk = pack_grains(grains, p, 11);
+    EXPECT_GT(pk.stats.pressure_sweeps, 0) << target;
+    EXPECT_GT(pk.stats.volume_moves_accepted, 0) << target;
+    EXPECT_GT(pk.stats.final_pressure, 0.0) << target;
+    const std::vector<Grain> all = with_images(grains, pk);
+    EXPECT_NEAR(box_fraction(all, pk.poses, p.box), target, 1e-9);
+    expect_gap_respected(all, pk.poses, p.min_gap);
+    EXPECT_EQ(pk.stats.face_clearance_violations, 0);
+  }
+  // Loose, the shrinking compression meets the target alone.
+  const auto grains = grains_for(GrainShape::Octahedron, 60, 40.0, 11);
+  PackingParams p;
+  p.method = PackingMethod::MonteCarlo;
+  p.box = {{0, 0, 0}, {100, 100, 100}};
+  p.volume_fraction = 0.40;
+  EXPECT_EQ(pack_grains(grains, p, 11).stats.pressure_sweeps, 0);
+}
+
 TEST(MonteCarloPacking, DeterministicForSameSeed) {
   const auto grains = grains_for(GrainShape::Octahedron, 60, 40.0, 4);
   PackingParams p;

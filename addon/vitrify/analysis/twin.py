@@ -210,10 +210,11 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
     if contacts != "none":
         # Twice the grains the box holds cover it also jammed (the shared stack's twin
         # jams at 0.65: a cell 1.16 times the box's edge).
-        # Sticky sweeps after the removal bring more contacts (docs/twin.md: the touching
-        # sections 45 % without, 56.5 % with, seed 1).
+        # Sticky sweeps after the removal bring more contacts (docs/twin.md: stickiness
+        # 12 keeps 55.8 % and 49.8 % of the sections touching for seeds 1 and 2, 6 keeps
+        # 51.4 % and 49.8 %; 20 gives what 12 gives: no contact is then ever lost).
         spec["packing"] = {"contacts": contacts, "contact_range_um": float(f"{0.015 * size:.3g}"),
-                           "stickiness": 6.0, "relax_sweeps": 500}
+                           "stickiness": 12.0, "relax_sweeps": 500}
     # The paper's right element's cells per grain: 155 um^3 tetrahedra at 91 um. The
     # gap between grains stays the default 1 um, not scaled: real grains touch, and a
     # wider gap moves the gap distribution away from the real one (docs/twin.md).

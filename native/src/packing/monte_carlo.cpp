@@ -32,6 +32,11 @@ constexpr double kMaxShrink = 0.05;
 // sweeps), so the window is long.
 constexpr double kJamGain = 1e-4;
 constexpr int kJamWindow = 1000;
+// The isobaric sweeps after the shrinking compression stalls: the reduced pressure
+// beta P <v> starts at kStartPressure and grows by kPressureRate every kPressureSweeps
+// sweeps up to kMaxPressure.
+constexpr double kStartPressure = 50.0, kPressureRate = 1.1, kMaxPressure = 1e5;
+constexpr int kPressureSweeps = 1000;
 // Sweeps at the target cell for the last pairs closer than min_gap to move apart.
 constexpr int kSettleSweeps = 2000;
 // Sweeps between two shrinks (a shrink re-tests every pair, about two sweeps' work).
@@ -46,6 +51,9 @@ constexpr int kCutSweeps = 1000;
 // Offsets tried for the box cut (near jamming a grain on a face may have no room to
 // move clear of it, and another offset is cheap next to the compression).
 constexpr int kCutAttempts = 16;
+// Offsets compared for each attempt after the first (the fewest grains ending near a
+// face plane wins).
+constexpr int kOffsetChoices = 8;
 
 // Sub-stream indices of Stream::MonteCarlo beyond the sweeps.
 constexpr std::uint64_t kStartStream = 1ULL << 40, kCutStream = (1ULL << 40) + 1, kRemoveStream = (1ULL << 40) - 1;
@@ -173,6 +181,52 @@ class PeriodicCell {
   }
   bool too_close(std::size_t i) const { return too_close_[i] > 0; }
   bool placed(std::size_t i) const { return placed_[i]; }
+
+  // The grains' places and the cell, to undo a rejected volume move exactly (scaling
+  // back would not restore the same bits).
+  struct Snapshot {
+    std::vector<Pose> poses;
+    std::vector<std::vector<Vec3>> world;
+    std::vector<Vec3> center;
+    Vec3 cell{};
+  };
+  void save(Snapshot& s) const {
+    s.poses = poses_;
+    s.world = world_;
+    s.center = center_;
+    s.cell = cell_;
+  }
+  void restore(const Snapshot& s) {
+    poses_ = s.poses;
+    world_ = s.world;
+    center_ = s.center;
+    set_cell(s.cell);
+  }
+  // No pair of placed grains closer than min_gap; stops at the first (a volume move
+  // is mostly rejected by one pair).
+  bool all_separated() const {
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+      if (!placed_[i]) continue;
+      const bool ok = neighbours(center_[i], [&](std::size_t j) {
+        return j <= i || pair_separated(i, poses_[i], world_[i], center_[i], j, center_[j], poses_[j], world_[j],
+                                        cell_, gap_);
+      });
+      if (!ok) return false;
+    }
+    return true;
+  }
+  // The cell scaled by s, centres with it, without any test (a volume move, tested
+  // by all_separated; the counts of close neighbours are not kept).
+  void scale_unchecked(double s) {
+    const Vec3 cell = cell_ * s;
+    for (std::size_t i = 0; i < grains_.size(); ++i) {
+      const Vec3 d = origin_ + (center_[i] - origin_) * s - center_[i];
+      poses_[i].translation += d;
+      center_[i] += d;
+      for (Vec3& p : world_[i]) p += d;
+    }
+    set_cell(cell);
+  }
   // Takes grain i out of the cell (PackingParams::contacts_by_removal).
   void remove(std::size_t i) {
     if (!placed_[i]) return;
@@ -372,6 +426,28 @@ std::vector<std::pair<std::size_t, Pose>> instances(const std::vector<Grain>& gr
 
 // The box's grain fraction for an offset; NaN where the clipper cannot cap a grain
 // (a non-convex grain's vertex on a face plane leaves a degenerate cut loop).
+// The grains (images counted apart) whose extent along an axis ends within `gap` of a
+// face plane of the box when the packing is moved by -offset: those the box cut must
+// move clear (Arrangement::clear_of_faces; grazing cuts not counted).
+int ends_near_faces(const std::vector<Grain>& grains, const PeriodicCell& pc, const Aabb& box, const Vec3& offset,
+                    double gap) {
+  int count = 0;
+  for (const auto& [i, pose] : instances(grains, pc, box, offset)) {
+    const auto& local = grains[i].mesh.vertices;
+    Vec3 lo = pose.apply(local.front()), hi = lo;
+    for (const Vec3& v : local) {
+      const Vec3 w = pose.apply(v);
+      lo = cwise_min(lo, w), hi = cwise_max(hi, w);
+    }
+    bool near = false;
+    for (std::size_t k = 0; k < 3 && !near; ++k)
+      for (const double face : {box.lo[k], box.hi[k]})
+        near = near || std::abs(lo[k] - face) < gap || std::abs(hi[k] - face) < gap;
+    count += near;
+  }
+  return count;
+}
+
 double fraction_at(const std::vector<Grain>& grains, const PeriodicCell& pc, const Aabb& box, const Vec3& offset) {
   double v = 0.0;
   try {
@@ -698,11 +774,82 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // shrinks when many pairs are caught and grows when few are. At the target cell the
   // sweeps go on until no pair is left closer than min_gap.
   double best_valid = f_start;  // the densest fraction with no pair closer than min_gap
+  // Isobaric (NPT) Monte Carlo of hard particles, as in the compressions of Haji-Akbari
+  // et al. 2009 (volume moves of Eppenga & Frenkel, Mol. Phys. 52, 1303, 1984): after
+  // each sweep a random change of ln V, kept with probability
+  // min(1, exp(-P* dV / <v> + N ln(V'/V))) if no pair comes closer than min_gap,
+  // where P* = beta P <v> is the reduced pressure. Unlike the shrinking compression
+  // (an infinite pressure) the cell may also grow, so caged grains get room to
+  // rearrange; the pressure rises step by step, a slow compression, until the
+  // fraction reaches the target. Every state is valid (no pair closer than min_gap).
+  // to_jam (contacts by removal): the sweeps end where the grains jam at the largest
+  // pressure, with no error.
+  auto compress_under_pressure = [&](bool to_jam) {
+    const double v_mean = total / static_cast<double>(n);
+    double pstar = kStartPressure;
+    double dlnv = 1e-3;
+    PeriodicCell::Snapshot snap;
+    std::vector<double> best_at;  // best_valid at each pressure step at the largest pressure
+    for (int k = 1;; ++k) {
+      const Vec3 c = pc.cell();
+      if (!(c.x > cell_target.x * (1.0 + 1e-12))) {
+        // Denser than the target: the cell grows to it if no pair comes closer than
+        // min_gap (growing moves centres apart, which nearly always holds).
+        pc.save(snap);
+        pc.scale_unchecked(cell_target.x / c.x);
+        if (pc.all_separated()) {
+          pc.scale(1.0);
+          return;
+        }
+        pc.restore(snap);
+      }
+      if (st.compaction_sweeps >= params.max_sweeps)
+        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                    "compression reached " + fmt(best_valid, 4) + " after " +
+                                    std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
+                                best_valid);
+      ++st.compaction_sweeps;
+      mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
+      Rng rng(seed, Stream::MonteCarlo, sweep, n);  // the sweep's grain streams are 0..n-1
+      const double lnv = rng.uniform(-1.0, 1.0) * dlnv, u = rng.uniform();
+      const double v = c.x * c.y * c.z, dv = v * std::expm1(lnv);
+      const double arg = -pstar * dv / v_mean + static_cast<double>(n) * lnv;
+      ++st.volume_moves_tried;
+      ++st.pressure_sweeps;
+      st.final_pressure = pstar;
+      bool kept = false;
+      if (arg >= 0.0 || u < std::exp(arg)) {
+        pc.save(snap);
+        pc.scale_unchecked(std::exp(lnv / 3.0));
+        kept = pc.all_separated();
+        if (!kept) pc.restore(snap);
+      }
+      if (kept) ++st.volume_moves_accepted;
+      dlnv = std::clamp(dlnv * (kept ? 1.05 : 0.98), 1e-8, 0.05);  // about 30 % kept
+      best_valid = std::max(best_valid, fraction_now());
+      if (k % kPressureSweeps == 0) {
+        if (pstar < kMaxPressure) {
+          pstar = std::min(pstar * kPressureRate, kMaxPressure);
+        } else {
+          best_at.push_back(best_valid);
+          const std::size_t w = kJamWindow / kPressureSweeps + 1;
+          if (best_at.size() > w && best_at.back() - best_at[best_at.size() - 1 - w] < kJamGain) {
+            if (to_jam) return;
+            throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte "
+                                        "Carlo compression jammed at " + fmt(best_valid, 4) + " after " +
+                                        std::to_string(st.compaction_sweeps) + " sweeps",
+                                    best_valid);
+          }
+        }
+      }
+      report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+    }
+  };
   const std::size_t many_caught = std::max<std::size_t>(1, n / 50);
   int at_target_for = 0, caught_for = 0;
   double last_scale = 1.0;  // of the last shrink
   auto at_target = [&] { return !(pc.cell().x > cell_target.x * (1.0 + 1e-12)); };
-  bool jammed = false;
+  bool jammed = false, stalled = false;
   int jammed_for = 0;
   while (!(at_target() && pc.violations() == 0)) {
     if (jammed && pc.violations() == 0) break;
@@ -751,13 +898,28 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         history.back() - history[history.size() - 1 - kJamWindow] < 0.1 * kJamGain && !at_target() && jam_mode)
       jammed = true;  // jammed for the contacts: a tenth of the gain that ends a plain compression
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
-        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && !jam_mode)
-      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                  "compression jammed at " + fmt(best_valid, 4) + " after " +
-                                  std::to_string(st.compaction_sweeps) + " sweeps",
-                              best_valid);
+        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && !jam_mode) {
+      stalled = true;
+      break;
+    }
     report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
   }
+  if (stalled) {
+    // The shrinking compression creeps here; isobaric sweeps go on from where it
+    // stalled. First no pair closer than min_gap: the cell grows back in small steps.
+    for (int k = 1; pc.violations() > 0; ++k) {
+      if (st.compaction_sweeps >= params.max_sweeps)
+        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                    "compression reached " + fmt(best_valid, 4) + " after " +
+                                    std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
+                                best_valid);
+      ++st.compaction_sweeps;
+      mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
+      if (k % kStuckSweeps == 0) pc.scale(1.001);
+    }
+    compress_under_pressure(false);
+  }
+  if (jam_mode) compress_under_pressure(true);
   st.compaction_seconds = seconds_since(t0);
   if (jam_mode) remove_to_target(grains, params, seed, pc, total, best_valid, st);
   t0 = Clock::now();
@@ -795,36 +957,51 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // be met, is tried again at other offsets (the offsets' stream goes on).
   for (int attempt = 0;; ++attempt) {
     try {
-      Vec3 below{}, above{};
-      double f_below = -1.0, f_above = 2.0;
-      bool have_below = false, have_above = false;
-      Vec3 closest{};
-      double closest_gap = 1e300;
-      for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
-        const Vec3 o = random_offset();
-        const double f = fraction_at(grains, pc, box, o);
-        if (std::isnan(f)) continue;
-        if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
-        if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
-        if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
-      }
-      Vec3 offset = closest;
-      if (have_below && have_above) {
-        double lo = 0.0, hi = 1.0;  // along below -> above
-        offset = below;
-        for (int it = 0; it < 60; ++it) {
-          double mid = 0.5 * (lo + hi);
-          Vec3 o = below + (above - below) * mid;
-          double f = fraction_at(grains, pc, box, o);
-          for (int nudge = 1; std::isnan(f) && nudge <= 10; ++nudge) {  // off a degenerate cut
-            mid = 0.5 * (lo + hi) + (hi - lo) * 1e-3 * nudge;
-            o = below + (above - below) * mid;
-            f = fraction_at(grains, pc, box, o);
+      auto find_offset = [&] {
+        Vec3 below{}, above{};
+        double f_below = -1.0, f_above = 2.0;
+        bool have_below = false, have_above = false;
+        Vec3 closest{};
+        double closest_gap = 1e300;
+        for (int k = 0; k < 256 && !(have_below && have_above); ++k) {
+          const Vec3 o = random_offset();
+          const double f = fraction_at(grains, pc, box, o);
+          if (std::isnan(f)) continue;
+          if (std::abs(f - target) < closest_gap) closest_gap = std::abs(f - target), closest = o;
+          if (f <= target && (!have_below || f > f_below)) below = o, f_below = f, have_below = true;
+          if (f >= target && (!have_above || f < f_above)) above = o, f_above = f, have_above = true;
+        }
+        Vec3 offset = closest;
+        if (have_below && have_above) {
+          double lo = 0.0, hi = 1.0;  // along below -> above
+          offset = below;
+          for (int it = 0; it < 60; ++it) {
+            double mid = 0.5 * (lo + hi);
+            Vec3 o = below + (above - below) * mid;
+            double f = fraction_at(grains, pc, box, o);
+            for (int nudge = 1; std::isnan(f) && nudge <= 10; ++nudge) {  // off a degenerate cut
+              mid = 0.5 * (lo + hi) + (hi - lo) * 1e-3 * nudge;
+              o = below + (above - below) * mid;
+              f = fraction_at(grains, pc, box, o);
+            }
+            if (std::isnan(f)) break;
+            offset = o;
+            if (std::abs(f - target) <= tol) break;
+            (f < target ? lo : hi) = mid;
           }
-          if (std::isnan(f)) break;
-          offset = o;
-          if (std::abs(f - target) <= tol) break;
-          (f < target ? lo : hi) = mid;
+        }
+        return offset;
+      };
+      // After a failed offset, the offset is the one of eight (each found as above) with
+      // the fewest grains ending within min_gap of a face plane: near jamming such a
+      // grain may have no room to move clear.
+      Vec3 offset = find_offset();
+      if (attempt > 0) {
+        int fewest = ends_near_faces(grains, pc, box, offset, gap);
+        for (int k = 1; k < kOffsetChoices && fewest > 0; ++k) {
+          const Vec3 o = find_offset();
+          const int e = ends_near_faces(grains, pc, box, o, gap);
+          if (e < fewest) fewest = e, offset = o;
         }
       }
       st.box_offset = offset;
@@ -909,6 +1086,43 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         }
         return c;
       };
+      // After a failed offset, a stuck grain first tries the shortest move along a face
+      // normal that puts its end min_gap off that face plane, out of the box or into it
+      // (near jamming the random moves rarely find room; outward is mostly free).
+      auto clear_along_normal = [&](std::size_t i) {
+        arr.make_candidate(i, arr.pose(i), ac);
+        Vec3 lo_w = ac.world.front(), hi_w = lo_w;
+        for (const Vec3& q : ac.world) lo_w = cwise_min(lo_w, q), hi_w = cwise_max(hi_w, q);
+        std::vector<std::pair<double, std::size_t>> moves;  // (shift along axis, axis)
+        for (std::size_t k = 0; k < 3; ++k)
+          for (const double face : {box.lo[k], box.hi[k]})
+            for (const double end : {lo_w[k], hi_w[k]})
+              if (std::abs(end - face) < gap)
+                for (const double side : {-1.0, 1.0}) moves.emplace_back(face + side * 1.01 * gap - end, k);
+        std::sort(moves.begin(), moves.end(), [](const auto& a, const auto& b) {
+          return std::abs(a.first) < std::abs(b.first) || (std::abs(a.first) == std::abs(b.first) && a < b);
+        });
+        const Pose from = arr.pose(i);
+        for (const auto& [shift, k] : moves) {
+          Pose p = from;
+          Vec3 d{};
+          d[k] = shift;
+          p.translation += d;
+          ++st.cut_moves_tried;
+          arr.make_candidate(i, p, ac);
+          const double vin = safe_volume_in_box(arr, i, ac);
+          const Vec3 dir = shift > 0 ? d / shift : d / -shift;
+          if (std::isfinite(vin) && arr.clear_of_faces(i, ac) && arr.separated(i, ac) &&
+              arr.path_separated(i, ac, dir, 0.0, scratch)) {
+            sphere_centre[i] = ac.center;
+            arr.commit(i, ac, vin);
+            ++st.cut_moves_accepted;
+            stuck[i] = false;
+            return true;
+          }
+        }
+        return false;
+      };
       for (int sweep_cut = 0; sweep_cut < kCutSweeps && count_stuck() > 0; ++sweep_cut)
         for (std::size_t i = 0; i < all.size(); ++i) {
           if (!stuck[i] && !whole(i, arr.inside(i))) continue;
@@ -922,6 +1136,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
             }
             if (!near) continue;
           }
+          if (stuck[i] && attempt > 0 && clear_along_normal(i)) continue;
           Rng rng(seed, Stream::MonteCarlo, kCutStream + 1 + static_cast<std::uint64_t>(sweep_cut), i);
           Pose p = arr.pose(i);
           const Vec3 axis = rng.unit_vector();

@@ -14,6 +14,10 @@
 //     The step shrinks while many pairs are caught; pairs that stay caught make the
 //     cell grow back a step. No wall and no fixed grain: every grain moves, so the
 //     packing keeps no memory of the start. The result has no pair closer than min_gap.
+//     Where this stalls below the target (it creeps near jamming), isobaric Monte
+//     Carlo follows (volume moves at a reduced pressure raised step by step, as in
+//     Haji-Akbari et al.'s compressions): the cell may also grow, which lets caged
+//     grains rearrange, and every state keeps the gap.
 //  3. Sweeps at the final fraction (relax_sweeps) to decorrelate.
 //  4. The box is cut out of the periodic packing where its fraction is the target
 //     (bisection between two offsets on either side); then grains that end within
