@@ -262,6 +262,20 @@ def test_jammed_contacts_keep_a_skeleton():
     assert overlapping_pairs(meshes) == []
 
 
+def test_jammed_contacts_stop_at_max_sweeps():
+    """packing.max_sweeps bounds the jamming too: the grains are taken out where the
+    sweeps ran out (no error: the target was passed)."""
+    s = monte_carlo({"seed": 2, "grains": {"shape": "octahedron", "count": 80, "size_um": 40.0,
+                                           "volume_fraction": 0.30},
+                     "element": {"size_um": 90.0}, "packing": {"contacts": "jammed", "max_sweeps": 3000}})
+    grains, packing, element = build(s)
+    st = packing.stats
+    # Then only the sweeps that free the last pairs closer than the gap.
+    assert 3000 <= st.compaction_sweeps < 3000 + 2000 and st.pressure_sweeps == 0
+    assert 0.30 < st.jammed_fraction < 0.6
+    assert element.grain_fraction == pytest.approx(0.30, abs=1e-9)
+
+
 def test_jammed_contacts_need_the_monte_carlo_method_and_no_periodic_cell():
     with pytest.raises(spec.SpecError) as err:
         spec.validate({"packing": {"method": "paper", "contacts": "jammed"}})

@@ -83,7 +83,6 @@ void bind_packing(py::module_& m) {
       .def_readonly("shrinks_tried", &PackingStats::shrinks_tried)
       .def_readonly("shrinks_accepted", &PackingStats::shrinks_accepted)
       .def_readonly("pressure_sweeps", &PackingStats::pressure_sweeps)
-      .def_readonly("volume_moves_tried", &PackingStats::volume_moves_tried)
       .def_readonly("volume_moves_accepted", &PackingStats::volume_moves_accepted)
       .def_readonly("final_pressure", &PackingStats::final_pressure)
       .def_property_readonly("box_offset_um", [](const PackingStats& s) { return std::array<double, 3>{s.box_offset.x, s.box_offset.y, s.box_offset.z}; })

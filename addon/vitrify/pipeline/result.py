@@ -189,7 +189,7 @@ def solid_report(bond) -> dict:
 
 # With the Monte Carlo method also these (docs/packing.md).
 _MONTE_CARLO_REPORT = ("cell_size_um", "start_fraction", "shrinks_tried", "shrinks_accepted", "pressure_sweeps",
-                       "volume_moves_tried", "volume_moves_accepted", "final_pressure", "box_offset_um",
+                       "volume_moves_accepted", "final_pressure", "box_offset_um",
                        "images", "cut_moves_tried", "cut_moves_accepted", "mean_contacts", "jammed_fraction",
                        "removed_grains")
 

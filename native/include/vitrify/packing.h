@@ -91,11 +91,11 @@ struct PackingStats {
   Vec3 box_offset{};
   int images = 0;
   long long cut_moves_tried = 0, cut_moves_accepted = 0;
-  // Monte Carlo: the isobaric sweeps after the shrinking compression stalled (0 if it
-  // did not), their volume moves tried and kept, and the reduced pressure
-  // beta P <v> at the end of them.
+  // Monte Carlo: the isobaric sweeps (after the shrinking compression stalled, and
+  // always with contacts by removal; 0 without them), each with one volume move, the
+  // volume moves kept, and the reduced pressure beta P <v> at the end of them.
   int pressure_sweeps = 0;
-  long long volume_moves_tried = 0, volume_moves_accepted = 0;
+  long long volume_moves_accepted = 0;
   double final_pressure = 0.0;
   // Monte Carlo: the mean number of grains within min_gap + contact_range of a grain
   // after the sweeps at the final fraction (before the box cut).

@@ -37,6 +37,9 @@ constexpr int kJamWindow = 1000;
 // sweeps up to kMaxPressure.
 constexpr double kStartPressure = 50.0, kPressureRate = 1.1, kMaxPressure = 1e5;
 constexpr int kPressureSweeps = 1000;
+// At the largest pressure the grains have jammed when the densest fraction gained less
+// than kJamGain over this many pressure steps (2000 sweeps).
+constexpr std::size_t kPressureJamSteps = 2;
 // Sweeps at the target cell for the last pairs closer than min_gap to move apart.
 constexpr int kSettleSweeps = 2000;
 // Sweeps between two shrinks (a shrink re-tests every pair, about two sweeps' work).
@@ -145,6 +148,11 @@ class PeriodicCell {
       for (Vec3& p : world_[i]) p += d;
     }
     set_cell(cell);
+    return recount();
+  }
+  std::size_t violations() const { return violations_; }
+  // Every grain's count of neighbours closer than min_gap, the grains where they are.
+  std::size_t recount() {
     violations_ = 0;
     for (std::size_t i = 0; i < grains_.size(); ++i) {
       too_close_[i] = static_cast<int>(close_to(i, poses_[i], world_[i], center_[i]).size());
@@ -153,7 +161,6 @@ class PeriodicCell {
     violations_ /= 2;
     return violations_;
   }
-  std::size_t violations() const { return violations_; }
 
   // The smallest scale of the cell that keeps every pair now closer than min_gap at
   // least `keep` apart: a centre distance D shrinks by (1 - s) D, and the surfaces by
@@ -217,6 +224,9 @@ class PeriodicCell {
   }
   // The cell scaled by s, centres with it, without any test (a volume move, tested
   // by all_separated; the counts of close neighbours are not kept).
+  // The cell set to `cell` without moving a grain (to undo the rounding of repeated
+  // scalings; `cell` must be within rounding of the present one).
+  void set_cell_size(const Vec3& cell) { set_cell(cell); }
   void scale_unchecked(double s) {
     const Vec3 cell = cell_ * s;
     for (std::size_t i = 0; i < grains_.size(); ++i) {
@@ -424,8 +434,6 @@ std::vector<std::pair<std::size_t, Pose>> instances(const std::vector<Grain>& gr
   return out;
 }
 
-// The box's grain fraction for an offset; NaN where the clipper cannot cap a grain
-// (a non-convex grain's vertex on a face plane leaves a degenerate cut loop).
 // The grains (images counted apart) whose extent along an axis ends within `gap` of a
 // face plane of the box when the packing is moved by -offset: those the box cut must
 // move clear (Arrangement::clear_of_faces; grazing cuts not counted).
@@ -448,6 +456,8 @@ int ends_near_faces(const std::vector<Grain>& grains, const PeriodicCell& pc, co
   return count;
 }
 
+// The box's grain fraction for an offset; NaN where the clipper cannot cap a grain
+// (a non-convex grain's vertex on a face plane leaves a degenerate cut loop).
 double fraction_at(const std::vector<Grain>& grains, const PeriodicCell& pc, const Aabb& box, const Vec3& offset) {
   double v = 0.0;
   try {
@@ -777,16 +787,20 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // Isobaric (NPT) Monte Carlo of hard particles, as in the compressions of Haji-Akbari
   // et al. 2009 (volume moves of Eppenga & Frenkel, Mol. Phys. 52, 1303, 1984): after
   // each sweep a random change of ln V, kept with probability
-  // min(1, exp(-P* dV / <v> + N ln(V'/V))) if no pair comes closer than min_gap,
+  // min(1, exp(-P* dV / <v> + N ln(V'/V))) if no pair comes closer than min_gap
+  // (a walk in ln V has N + 1 there, Frenkel & Smit 2002, 5.4; a 1/N part of the
+  // pressure, which does not matter to a compression),
   // where P* = beta P <v> is the reduced pressure. Unlike the shrinking compression
   // (an infinite pressure) the cell may also grow, so caged grains get room to
   // rearrange; the pressure rises step by step, a slow compression, until the
   // fraction reaches the target. Every state is valid (no pair closer than min_gap).
   // to_jam (contacts by removal): the sweeps end where the grains jam at the largest
   // pressure, with no error.
+  double shown = 0.0;  // the progress reported so far (never reported lower)
   auto compress_under_pressure = [&](bool to_jam) {
     const double v_mean = total / static_cast<double>(n);
     double pstar = kStartPressure;
+    const double shown_at_start = shown;
     double dlnv = 1e-3;
     PeriodicCell::Snapshot snap;
     std::vector<double> best_at;  // best_valid at each pressure step at the largest pressure
@@ -797,24 +811,28 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         // min_gap (growing moves centres apart, which nearly always holds).
         pc.save(snap);
         pc.scale_unchecked(cell_target.x / c.x);
+        pc.set_cell_size(cell_target);  // exactly (each axis rounded alike on the way)
         if (pc.all_separated()) {
-          pc.scale(1.0);
+          pc.recount();  // no pair closer than min_gap: every count 0
           return;
         }
         pc.restore(snap);
       }
-      if (st.compaction_sweeps >= params.max_sweeps)
+      if (st.compaction_sweeps >= params.max_sweeps) {
+        if (to_jam) return;  // the sweeps allowed are spent: jammed here, as the shrinking would be
         throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
                                     "compression reached " + fmt(best_valid, 4) + " after " +
                                     std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
                                 best_valid);
+      }
       ++st.compaction_sweeps;
       mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
-      Rng rng(seed, Stream::MonteCarlo, sweep, n);  // the sweep's grain streams are 0..n-1
+      // The volume move's stream: sub-index n of the next sweep's index (its grains use
+      // 0..n-1), so no other draw shares it.
+      Rng rng(seed, Stream::MonteCarlo, sweep, n);
       const double lnv = rng.uniform(-1.0, 1.0) * dlnv, u = rng.uniform();
       const double v = c.x * c.y * c.z, dv = v * std::expm1(lnv);
       const double arg = -pstar * dv / v_mean + static_cast<double>(n) * lnv;
-      ++st.volume_moves_tried;
       ++st.pressure_sweeps;
       st.final_pressure = pstar;
       bool kept = false;
@@ -832,7 +850,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
           pstar = std::min(pstar * kPressureRate, kMaxPressure);
         } else {
           best_at.push_back(best_valid);
-          const std::size_t w = kJamWindow / kPressureSweeps + 1;
+          const std::size_t w = kPressureJamSteps;
           if (best_at.size() > w && best_at.back() - best_at[best_at.size() - 1 - w] < kJamGain) {
             if (to_jam) return;
             throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte "
@@ -842,7 +860,13 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
           }
         }
       }
-      report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+      // Progress: the fraction's way to the target or the pressure's way up, whichever
+      // is further, never back; forced every 100 sweeps so that a caller can cancel
+      // while neither moves (at the largest pressure, or jamming for the contacts).
+      const double ramp = std::log(pstar / kStartPressure) / std::log(kMaxPressure / kStartPressure);
+      shown = std::max({shown, 0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0),
+                        shown_at_start + (0.7 - shown_at_start) * ramp});
+      report.report(shown, k % 100 == 0);
     }
   };
   const std::size_t many_caught = std::max<std::size_t>(1, n / 50);
@@ -902,7 +926,8 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       stalled = true;
       break;
     }
-    report.report(0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+    shown = std::max(shown, 0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+    report.report(shown);
   }
   if (stalled) {
     // The shrinking compression creeps here; isobaric sweeps go on from where it
@@ -916,6 +941,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       ++st.compaction_sweeps;
       mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
       if (k % kStuckSweeps == 0) pc.scale(1.001);
+      if (k % 100 == 0) report.report(shown, true);
     }
     compress_under_pressure(false);
   }
