@@ -140,14 +140,7 @@ class PeriodicCell {
   // The cell scaled by s, centres with it (shapes not), without checks; then every
   // grain's count of neighbours closer than min_gap. Returns the number of such pairs.
   std::size_t scale(double s) {
-    const Vec3 cell = cell_ * s;
-    for (std::size_t i = 0; i < grains_.size(); ++i) {
-      const Vec3 d = origin_ + (center_[i] - origin_) * s - center_[i];
-      poses_[i].translation += d;
-      center_[i] += d;
-      for (Vec3& p : world_[i]) p += d;
-    }
-    set_cell(cell);
+    scale_unchecked(s);
     return recount();
   }
   std::size_t violations() const { return violations_; }
@@ -222,11 +215,11 @@ class PeriodicCell {
     }
     return true;
   }
-  // The cell scaled by s, centres with it, without any test (a volume move, tested
-  // by all_separated; the counts of close neighbours are not kept).
   // The cell set to `cell` without moving a grain (to undo the rounding of repeated
   // scalings; `cell` must be within rounding of the present one).
   void set_cell_size(const Vec3& cell) { set_cell(cell); }
+  // The cell scaled by s, centres with it, without any test (a volume move, tested
+  // by all_separated; the counts of close neighbours are not kept).
   void scale_unchecked(double s) {
     const Vec3 cell = cell_ * s;
     for (std::size_t i = 0; i < grains_.size(); ++i) {
@@ -774,6 +767,10 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     dr = std::clamp(dr * f, 1e-4, 0.5);
   };
   const double f_start = fraction_now();
+  // The compression's part of the stage's progress: its way from the start to the target.
+  auto compression_progress = [&] {
+    return 0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0);
+  };
   // The compression, one sweep and one shrink per pass. The cell shrinks by a relative
   // volume step, clamped at the target cell and so that no two centres come closer by
   // more than min_gap / 2, nor a pair already closer than min_gap by more than its
@@ -864,7 +861,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       // is further, never back; forced every 100 sweeps so that a caller can cancel
       // while neither moves (at the largest pressure, or jamming for the contacts).
       const double ramp = std::log(pstar / kStartPressure) / std::log(kMaxPressure / kStartPressure);
-      shown = std::max({shown, 0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0),
+      shown = std::max({shown, compression_progress(),
                         shown_at_start + (0.7 - shown_at_start) * ramp});
       report.report(shown, k % 100 == 0);
     }
@@ -926,7 +923,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       stalled = true;
       break;
     }
-    shown = std::max(shown, 0.7 * std::clamp((fraction_now() - f_start) / (target - f_start), 0.0, 1.0));
+    shown = std::max(shown, compression_progress());
     report.report(shown);
   }
   if (stalled) {
