@@ -8,7 +8,7 @@
 
 namespace vitrify {
 namespace {
-constexpr std::int32_t kLeafSize = 4;
+constexpr std::int32_t kLeafSize = 8;
 }  // namespace
 
 SphereTree::SphereTree(const TriMesh& m) {
@@ -74,37 +74,106 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
   const auto& na = a.tree->nodes();
   const auto& nb = b.tree->nodes();
   if (na.empty() || nb.empty()) return true;
-  // Depth-first over node pairs; a pair whose spheres are gap apart is pruned.
-  std::vector<std::pair<std::int32_t, std::int32_t>> stack;
-  stack.reserve(64);
-  stack.emplace_back(0, 0);
+  // Depth-first over node pairs, each with its two sphere centres already posed; a pair
+  // whose spheres are gap apart is pruned. The nearer child pair is opened first, so
+  // that a pair of grains that is too close is found so after a few leaves.
+  struct Item {
+    std::int32_t ia, ib;
+    Vec3 ca, cb;  // world centres of the two spheres
+  };
+  thread_local std::vector<Item> stack;
+  stack.clear();
+  stack.push_back({0, 0, a.pose.apply(na[0].center), b.pose.apply(nb[0].center)});
+  struct Box {
+    Vec3 lo, hi;
+  };
+  auto box_of = [](const Vec3* w, const Triangle& t) {
+    const Vec3 &p = w[t[0]], &q = w[t[1]], &r = w[t[2]];
+    return Box{cwise_min(p, cwise_min(q, r)), cwise_max(p, cwise_max(q, r))};
+  };
+  // Squared distance from a box to a point (0 inside): a lower bound of the distance
+  // from anything in the box to the point.
+  auto box_point2 = [](const Box& x, const Vec3& c) {
+    double d2 = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double g = std::max(x.lo[k] - c[k], c[k] - x.hi[k]);
+      if (g > 0.0) d2 += g * g;
+    }
+    return d2;
+  };
+  Box boxes_a[kLeafSize], boxes_b[kLeafSize];
+  const Triangle* tris_a[kLeafSize];
+  const Triangle* tris_b[kLeafSize];
   while (!stack.empty()) {
-    const auto [ia, ib] = stack.back();
+    const Item it = stack.back();
     stack.pop_back();
-    const SphereTree::Node& x = na[static_cast<std::size_t>(ia)];
-    const SphereTree::Node& y = nb[static_cast<std::size_t>(ib)];
-    const double reach = x.radius + y.radius + gap;
-    if (norm2(a.pose.apply(x.center) - b.pose.apply(y.center)) >= reach * reach) continue;
+    const SphereTree::Node& x = na[static_cast<std::size_t>(it.ia)];
+    const SphereTree::Node& y = nb[static_cast<std::size_t>(it.ib)];
     const bool leaf_x = x.left < 0, leaf_y = y.left < 0;
     if (leaf_x && leaf_y) {
+      // Only the triangles whose boxes come within reach of the other leaf's sphere,
+      // then pairs whose boxes are closer than the gap (both lower bounds of the
+      // triangle distance) go to the exact test.
+      int ka = 0, kb = 0;
+      const double reach_y = y.radius + gap, reach_x = x.radius + gap;
       for (std::int32_t p = x.first; p < x.first + x.count; ++p) {
-        const Triangle& s = (*a.triangles)[static_cast<std::size_t>(a.tree->order()[static_cast<std::size_t>(p)])];
-        for (std::int32_t q = y.first; q < y.first + y.count; ++q) {
-          const Triangle& t = (*b.triangles)[static_cast<std::size_t>(b.tree->order()[static_cast<std::size_t>(q)])];
+        const Triangle& t = (*a.triangles)[static_cast<std::size_t>(a.tree->order()[static_cast<std::size_t>(p)])];
+        const Box bx = box_of(a.world, t);
+        if (box_point2(bx, it.cb) >= reach_y * reach_y) continue;
+        boxes_a[ka] = bx;
+        tris_a[ka++] = &t;
+      }
+      if (ka == 0) continue;
+      for (std::int32_t q = y.first; q < y.first + y.count; ++q) {
+        const Triangle& t = (*b.triangles)[static_cast<std::size_t>(b.tree->order()[static_cast<std::size_t>(q)])];
+        const Box by = box_of(b.world, t);
+        if (box_point2(by, it.ca) >= reach_x * reach_x) continue;
+        boxes_b[kb] = by;
+        tris_b[kb++] = &t;
+      }
+      for (int p = 0; p < ka; ++p)
+        for (int q = 0; q < kb; ++q) {
+          double box2 = 0.0;
+          for (std::size_t k = 0; k < 3; ++k) {
+            const double g = std::max(boxes_b[q].lo[k] - boxes_a[p].hi[k], boxes_a[p].lo[k] - boxes_b[q].hi[k]);
+            if (g > 0.0) box2 += g * g;
+          }
+          if (box2 >= gap * gap) continue;
+          const Triangle& s = *tris_a[p];
+          const Triangle& t = *tris_b[q];
           if (triangles_closer_than(a.world[s[0]], a.world[s[1]], a.world[s[2]], b.world[t[0]], b.world[t[1]],
                                     b.world[t[2]], gap))
             return false;
         }
-      }
       continue;
     }
-    // Open the larger sphere (the other one if it is a leaf).
+    // Open the larger sphere (the other one if it is a leaf); children within reach
+    // are pushed farther first.
+    Item c1, c2;
+    double d1, d2, r1, r2;
     if (!leaf_x && (leaf_y || x.radius >= y.radius)) {
-      stack.emplace_back(x.left, ib);
-      stack.emplace_back(x.right, ib);
+      const SphereTree::Node &l = na[static_cast<std::size_t>(x.left)], &r = na[static_cast<std::size_t>(x.right)];
+      c1 = {x.left, it.ib, a.pose.apply(l.center), it.cb};
+      c2 = {x.right, it.ib, a.pose.apply(r.center), it.cb};
+      d1 = norm2(c1.ca - it.cb), d2 = norm2(c2.ca - it.cb);
+      r1 = l.radius + y.radius + gap, r2 = r.radius + y.radius + gap;
     } else {
-      stack.emplace_back(ia, y.left);
-      stack.emplace_back(ia, y.right);
+      const SphereTree::Node &l = nb[static_cast<std::size_t>(y.left)], &r = nb[static_cast<std::size_t>(y.right)];
+      c1 = {it.ia, y.left, it.ca, b.pose.apply(l.center)};
+      c2 = {it.ia, y.right, it.ca, b.pose.apply(r.center)};
+      d1 = norm2(c1.cb - it.ca), d2 = norm2(c2.cb - it.ca);
+      r1 = x.radius + l.radius + gap, r2 = x.radius + r.radius + gap;
+    }
+    const bool in1 = d1 < r1 * r1, in2 = d2 < r2 * r2;
+    if (in1 && in2) {
+      // Nearer by the spheres' separation (centre distance less both radii).
+      const bool first_is_1 = std::sqrt(d1) - r1 <= std::sqrt(d2) - r2;
+      stack.push_back(first_is_1 ? c2 : c1);
+      stack.push_back(first_is_1 ? c1 : c2);
+    } else if (in1) {
+      stack.push_back(c1);
+    } else if (in2) {
+      stack.push_back(c2);
     }
   }
   return true;

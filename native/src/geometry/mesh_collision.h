@@ -2,7 +2,9 @@
 // a bounding-sphere tree per mesh, built once in the mesh's local frame and carried
 // along by the pose, so a trial placement during packing costs no rebuild. The leaf
 // test is the exact triangle-triangle distance of distance.h; the tree only decides
-// which pairs need it.
+// which pairs need it. Node pairs are opened nearer first (a pair too close is found
+// after a few leaves) and a leaf's triangles are pruned against the other leaf's sphere
+// before any triangle pair is tested.
 //
 // Why spheres rather than boxes: a sphere's bound is invariant under rotation, so a
 // node of a posed grain is bounded by transforming one point, while an axis-aligned

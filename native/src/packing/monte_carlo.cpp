@@ -14,6 +14,7 @@
 #include "vitrify/geometry/distance.h"
 #include "util.h"
 #include "vitrify/geometry/clip.h"
+#include "vitrify/geometry/hull.h"
 #include "vitrify/random.h"
 
 namespace vitrify {
@@ -32,6 +33,12 @@ constexpr double kMaxShrink = 0.05;
 // sweeps), so the window is long.
 constexpr double kJamGain = 1e-4;
 constexpr int kJamWindow = 1000;
+// The shrinking compression hands over to the isobaric sweeps below when it gains
+// less than this over kJamWindow sweeps: its creep is slower than the isobaric
+// compression there (mixed grains to 0.60: 36 500 sweeps with 1e-4, 23 900 with 1e-3)
+// and the densest fractions stay within 0.007 of those with 1e-4; with 5e-3 the
+// quench is faster and icosahedra jam at 0.606.
+constexpr double kStallGain = 1e-3;
 // The isobaric sweeps after the shrinking compression stalls: the reduced pressure
 // beta P <v> starts at kStartPressure and grows by kPressureRate every kPressureSweeps
 // sweeps up to kMaxPressure.
@@ -74,8 +81,10 @@ class PeriodicCell {
     placed_.assign(n, false);
     too_close_.assign(n, 0);
     for (const Grain& g : grains) r_max_ = std::max(r_max_, g.bounding_sphere.radius);
-    if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; }))
+    if (std::any_of(grains.begin(), grains.end(), [](const Grain& g) { return !g.convex; })) {
       for (const Grain& g : grains) trees_.emplace_back(g.mesh);
+      for (const Grain& g : grains) hulls_.emplace_back(g.mesh.vertices);
+    }
     set_cell(cell);
   }
 
@@ -313,22 +322,36 @@ class PeriodicCell {
   bool image_separated(std::size_t i, const Pose& pi, const std::vector<Vec3>& wi, std::size_t j, const Pose& pj,
                        const std::vector<Vec3>& wj, const Vec3& shift, double gap) const {
     thread_local std::vector<Vec3> image;
-    image.resize(wj.size());
-    for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
-    const bool hulls = separated_by(wi.data(), wi.size(), image.data(), image.size(), gap);
-    if (hulls || (grains_[i].convex && grains_[j].convex)) return hulls;
+    if (grains_[i].convex && grains_[j].convex) {
+      image.resize(wj.size());
+      for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
+      return separated_by(wi.data(), wi.size(), image.data(), image.size(), gap);
+    }
+    // The hulls first, on the hull vertices only (a CT grain's 500 vertices have about
+    // a third on its hull; the hulls of the same points, so the same answer).
+    thread_local std::vector<Vec3> hull_i, hull_j;
+    hulls_[i].gather(wi, Vec3{}, hull_i);
+    hulls_[j].gather(wj, shift, hull_j);
+    if (separated_by(hull_i.data(), hull_i.size(), hull_j.data(), hull_j.size(), gap)) return true;
+    const bool shifted = shift.x != 0.0 || shift.y != 0.0 || shift.z != 0.0;
+    if (shifted) {
+      image.resize(wj.size());
+      for (std::size_t k = 0; k < wj.size(); ++k) image[k] = wj[k] + shift;
+    }
     Pose pj_image = pj;
     pj_image.translation += shift;
     const PosedMesh a{&trees_[i], &grains_[i].mesh.triangles, wi.data(), pi};
-    const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, image.data(), pj_image};
+    const PosedMesh b{&trees_[j], &grains_[j].mesh.triangles, shifted ? image.data() : wj.data(), pj_image};
     if (!surfaces_separated_by(a, b, gap)) return false;
     // Surfaces apart but hulls not: one grain may lie wholly inside the other (a jump
     // of any length, unlike the paper method's short steps, can put it there). A vertex
-    // of each, in the other's frame, must be outside it (winding number).
+    // of each, in the other's frame, must be outside it: outside its hull (a plane test)
+    // or else by the winding number.
     auto inside = [&](const Vec3& p, std::size_t g, const Pose& pose) {
-      return winding_number(grains_[g].mesh, pose.rotation.transposed() * (p - pose.translation)) > 0.5;
+      const Vec3 local = pose.rotation.transposed() * (p - pose.translation);
+      return hulls_[g].contains(local) && winding_number(grains_[g].mesh, local) > 0.5;
     };
-    return !inside(wi.front(), j, pj_image) && !inside(image.front(), i, pi);
+    return !inside(wi.front(), j, pj_image) && !inside(wj.front() + shift, i, pi);
   }
 
   // Bins of at least `reach` per axis; with fewer than three along an axis every
@@ -394,6 +417,42 @@ class PeriodicCell {
   bool brute_ = true;
   std::vector<std::vector<std::int32_t>> bins_;
   std::vector<SphereTree> trees_;
+  // A non-convex grain's convex hull, in its local frame: the indices of the mesh
+  // vertices on it and its face planes.
+  struct Hull {
+    std::vector<std::size_t> index;
+    std::vector<Vec3> normal;
+    std::vector<double> offset;
+    Hull() = default;
+    explicit Hull(const std::vector<Vec3>& vertices) {
+      const TriMesh h = convex_hull(vertices);
+      // convex_hull keeps the hull's vertices in the order of the input points, as
+      // copies of them: one walk finds their indices.
+      for (std::size_t k = 0, v = 0; k < h.vertices.size() && v < vertices.size(); ++v)
+        if (vertices[v] == h.vertices[k]) index.push_back(v), ++k;
+      if (index.size() != h.vertices.size()) throw std::logic_error("grain hull vertices not found in the grain");
+      double scale = 0.0;
+      for (const Vec3& p : h.vertices) scale = std::max(scale, norm(p));
+      for (const Triangle& t : h.triangles) {
+        const Vec3& a = h.vertices[static_cast<std::size_t>(t[0])];
+        const Vec3 n = normalized(cross(h.vertices[static_cast<std::size_t>(t[1])] - a,
+                                        h.vertices[static_cast<std::size_t>(t[2])] - a));
+        normal.push_back(n);
+        offset.push_back(dot(n, a) + 1e-9 * scale);  // a point within rounding of a face counts as inside
+      }
+    }
+    void gather(const std::vector<Vec3>& world, const Vec3& shift, std::vector<Vec3>& out) const {
+      out.resize(index.size());
+      for (std::size_t k = 0; k < index.size(); ++k) out[k] = world[index[k]] + shift;
+    }
+    // False only where p (local frame) is certainly outside the hull.
+    bool contains(const Vec3& p) const {
+      for (std::size_t k = 0; k < normal.size(); ++k)
+        if (dot(normal[k], p) > offset[k]) return false;
+      return true;
+    }
+  };
+  std::vector<Hull> hulls_;
   std::vector<Pose> poses_;
   std::vector<std::vector<Vec3>> world_;
   std::vector<Vec3> center_;
@@ -919,7 +978,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         history.back() - history[history.size() - 1 - kJamWindow] < 0.1 * kJamGain && !at_target() && jam_mode)
       jammed = true;  // jammed for the contacts: a tenth of the gain that ends a plain compression
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
-        history.back() - history[history.size() - 1 - kJamWindow] < kJamGain && !at_target() && !jam_mode) {
+        history.back() - history[history.size() - 1 - kJamWindow] < kStallGain && !at_target() && !jam_mode) {
       stalled = true;
       break;
     }
