@@ -167,3 +167,22 @@ def test_ct_grains_pack_by_monte_carlo_without_overlaps(ct_case, sub_stack):
     in_box = {g.id for g in element.grains}
     meshes = posed_meshes(grains, packing, in_box)
     assert overlapping_pairs(meshes) == []
+
+
+@needs_data
+@pytest.mark.parametrize("fraction", [0.30, 0.50])
+def test_ct_grains_grid_by_monte_carlo(ct_case, sub_stack, fraction):
+    """30 CT grains of 91 um in a 250 um box by the Monte Carlo packing: the fraction
+    met in the cut element (every cut capped as the element caps it) and no two grains
+    overlapping by the independent check. The dense end (0.55, 0.60) takes minutes for
+    these grains: scripts/bench_packing.py --grains ct, in docs/packing.md."""
+    import importlib
+
+    run = importlib.import_module("vitrify.pipeline.run")
+    s = ct_spec(sub_stack, **{"packing.method": "monte_carlo", "grains.count": 30, "element.size_um": 250.0,
+                              "grains.volume_fraction": fraction})
+    grains, packing, element, _ = run.build_element(s)
+    assert element.grain_fraction == pytest.approx(fraction, abs=1e-5)
+    assert packing.stats.face_clearance_violations == 0
+    meshes = posed_meshes(grains, packing, {g.id for g in element.grains})
+    assert overlapping_pairs(meshes) == []

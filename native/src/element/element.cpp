@@ -13,8 +13,6 @@
 namespace vitrify {
 
 namespace {
-constexpr double kNonConvexSnap = 2e-3;
-
 // Points of opposite faces of a periodic element within this share of the box's
 // largest edge are one point. Cut points of a grain and of its image differ by
 // rounding (about 1e-14 of the box); the clipper makes no feature smaller than 1e-6 of
@@ -84,13 +82,7 @@ Element cut_element(const std::vector<Grain>& grains, const std::vector<Pose>& p
   const std::size_t first_image = grains.size() - image_of.size();
   std::vector<ElementGrain> clipped(grains.size());
   parallel_for(grains.size(), threads, [&](std::size_t i) {
-    // Non-convex (CT) grains touch a box face with many vertices at sub-micrometre
-    // distances; TetGen 1.5 cannot recover the facets of such hair-thin features at the
-    // box edges (false "two segments intersect", then a crash). Vertices within
-    // kNonConvexSnap of the grain size from a face are moved onto it: the surface
-    // moves by at most 0.2 % of the grain size. Convex grains are cut exactly.
-    const double snap = grains[i].convex ? 0.0 : kNonConvexSnap * grains[i].size;
-    ClipResult r = clip_mesh_to_box(grains[i].mesh.transformed(poses[i]), box, snap, !grains[i].convex);
+    ClipResult r = clip_grain_to_box(grains[i].mesh.transformed(poses[i]), box, grains[i].convex, grains[i].size);
     ElementGrain& g = clipped[i];
     g.id = grains[i].id;
     g.source_id = i < first_image ? g.id : grains.at(static_cast<std::size_t>(image_of[i - first_image])).id;

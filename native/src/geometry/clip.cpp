@@ -526,6 +526,11 @@ ClipResult clip_to_box(const TriMesh& mesh, const Aabb& box, double snap, bool r
 }
 }  // namespace
 
+ClipResult clip_grain_to_box(const TriMesh& posed, const Aabb& box, bool convex, double size) {
+  constexpr double kNonConvexSnap = 2e-3;  // of the grain size: the surface moves by at most 0.2 %
+  return clip_mesh_to_box(posed, box, convex ? 0.0 : kNonConvexSnap * size, !convex);
+}
+
 double volume_inside_box(const TriMesh& mesh, const Aabb& box) {
   const Aabb b = mesh.bounds();
   if (b.lo.x >= box.lo.x && b.lo.y >= box.lo.y && b.lo.z >= box.lo.z && b.hi.x <= box.hi.x &&

@@ -213,14 +213,26 @@ class PeriodicCell {
   }
   // No pair of placed grains closer than min_gap; stops at the first (a volume move
   // is mostly rejected by one pair).
+  // The pair that stopped the last test goes first: a rejected volume move is then
+  // mostly one pair test instead of half a sweep's (the answer is the same).
   bool all_separated() const {
+    auto apart = [&](std::size_t i, std::size_t j) {
+      return pair_separated(i, poses_[i], world_[i], center_[i], j, center_[j], poses_[j], world_[j], cell_, gap_);
+    };
+    const auto [fi, fj] = last_unseparated_;
+    if (fi != fj && placed_[fi] && placed_[fj] && !apart(fi, fj)) return false;
     for (std::size_t i = 0; i < grains_.size(); ++i) {
       if (!placed_[i]) continue;
+      std::size_t failed = i;
       const bool ok = neighbours(center_[i], [&](std::size_t j) {
-        return j <= i || pair_separated(i, poses_[i], world_[i], center_[i], j, center_[j], poses_[j], world_[j],
-                                        cell_, gap_);
+        if (j <= i || apart(i, j)) return true;
+        failed = j;
+        return false;
       });
-      if (!ok) return false;
+      if (!ok) {
+        last_unseparated_ = {i, failed};
+        return false;
+      }
     }
     return true;
   }
@@ -453,6 +465,7 @@ class PeriodicCell {
     }
   };
   std::vector<Hull> hulls_;
+  mutable std::pair<std::size_t, std::size_t> last_unseparated_{0, 0};  // see all_separated
   std::vector<Pose> poses_;
   std::vector<std::vector<Vec3>> world_;
   std::vector<Vec3> center_;
@@ -1316,6 +1329,23 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
         throw UnreachableTarget("the Monte Carlo packing could not move " + std::to_string(st.face_clearance_violations) +
                                     " grains clear of the box faces (min_gap from every face plane, no grazing cut) "
                                     "after the box cut; another seed, or a lower grain fraction, may",
+                                fraction);
+      // Every cut as the element will make it (the fraction above used fan caps, which
+      // always close): a non-convex grain's cut loop the element cannot cap makes this
+      // offset fail, and the next attempt takes another.
+      int uncapped = 0;
+      for (std::size_t i = 0; i < all.size(); ++i) {
+        if (!(arr.inside(i) > 0.0 && arr.inside(i) < all[i].volume)) continue;
+        try {
+          clip_grain_to_box(all[i].mesh.transformed(result.poses[i]), box, all[i].convex, all[i].size);
+        } catch (const std::runtime_error&) {
+          ++uncapped;
+        }
+      }
+      if (uncapped > 0)
+        throw UnreachableTarget("the Monte Carlo packing left " + std::to_string(uncapped) + " grains whose cut at the "
+                                    "box faces cannot be capped (a degenerate cut of a non-convex grain); another "
+                                    "seed may",
                                 fraction);
       report.report(1.0);
       return result;

@@ -46,6 +46,14 @@ ClipResult clip_mesh(const TriMesh& mesh, const Plane& plane, double snap = 0.0,
 // ear-clipped caps the later planes would cut into slivers).
 ClipResult clip_mesh_to_box(const TriMesh& mesh, const Aabb& box, double snap = 0.0, bool recap_caps = false);
 
+// A posed grain cut at the box as the element cuts it: a convex grain exactly; a
+// non-convex (CT) grain, which touches a face with many vertices at sub-micrometre
+// distances, with vertices within 0.2 % of `size` of a face moved onto it (TetGen 1.5
+// cannot recover the facets of hair-thin features at the box edges: false "two
+// segments intersect", then a crash) and its caps re-triangulated. Throws
+// std::runtime_error where a cut loop cannot be capped.
+ClipResult clip_grain_to_box(const TriMesh& posed, const Aabb& box, bool convex, double size);
+
 // Volume of mesh-inside-box, with a fast path for meshes wholly inside; used in the packer's
 // inner loop. Same value as signed_volume(clip_mesh_to_box(...).mesh).
 double volume_inside_box(const TriMesh& mesh, const Aabb& box);
