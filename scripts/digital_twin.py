@@ -4,7 +4,7 @@ the stack's composition and grain sizes, generate matching elements with convex 
 with CT grains, cut them, and compare the cuts with the real slices.
 
     /usr/bin/python3 scripts/digital_twin.py [--volume SLICES] [--voxel-um 15] [--out DIR]
-        [--library DIR] [--grains convex|ct|both] [--in-box 90] [--sections 20] [--min-area-px 9]
+        [--library DIR] [--grains convex|ct|both] [--in-box 90] [--sections 80] [--min-area-px 9]
         [--real-2d REAL.json] [--reuse]
 
 Every step is a `vitrify` command, printed before it runs, so the chain can be re-run
@@ -117,7 +117,9 @@ def main() -> int:
     ap.add_argument("--in-box", type=int, default=90, help="grains in the twin's element")
     ap.add_argument("--contacts", choices=("none", "jammed"), default="none",
                     help="packing.contacts of the twin's specs (docs/twin.md)")
-    ap.add_argument("--sections", type=int, default=20, help="random planes per element")
+    # 20 planes cut about 250 grain sections of the twin: the share of touching sections
+    # then moved by up to 11 points between plane sets (docs/twin.md, "More planes").
+    ap.add_argument("--sections", type=int, default=80, help="random planes per element")
     ap.add_argument("--min-area-px", type=float, default=9.0, help="detection limit, pixels of area")
     ap.add_argument("--real-2d", default="", help="reuse this 'vitrify analyze-image' output")
     ap.add_argument("--reuse", action="store_true",
