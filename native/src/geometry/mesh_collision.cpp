@@ -76,7 +76,7 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
   if (na.empty() || nb.empty()) return true;
   // Depth-first over node pairs, each with its two sphere centres already posed; a pair
   // whose spheres are gap apart is pruned. The nearer child pair is opened first, so
-  // that a pair of grains that is too close is found so after a few leaves.
+  // that a pair of grains that is too close is found after a few leaves.
   struct Item {
     std::int32_t ia, ib;
     Vec3 ca, cb;  // world centres of the two spheres

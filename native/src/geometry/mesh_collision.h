@@ -53,8 +53,9 @@ struct PosedMesh {
 
 // True iff every triangle of `a` is at least `gap` (> 0) from every triangle of `b`:
 // the surfaces keep the gap. For closed meshes neither of which lies inside the
-// other, that is the solids keeping the gap; the packer rules out nesting by moving
-// grains in steps shorter than the gap from a separated start.
+// other, that is the solids keeping the gap; the paper method's packer rules out
+// nesting by moving grains in steps shorter than the gap from a separated start, the
+// Monte Carlo packer tests a vertex of each grain against the other.
 bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap);
 
 }  // namespace vitrify

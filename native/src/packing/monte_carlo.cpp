@@ -27,8 +27,9 @@ constexpr double kStartFraction = 0.10;
 constexpr double kTargetAcceptance = 0.35;
 // Largest relative volume change of one shrink step.
 constexpr double kMaxShrink = 0.05;
-// Compression has jammed when the fraction gained less than this over kJamWindow
-// sweeps. Near jamming it creeps (the paper's tetrahedra, 1 um gap: 0.516 when 200
+// Jammed: the fraction gained less than this over kJamWindow sweeps (the isobaric
+// sweeps: over kPressureJamSteps pressure steps; the shrinking for contacts by removal:
+// a tenth of it). Near jamming the shrinking creeps (the paper's tetrahedra, 1 um gap: 0.516 when 200
 // sweeps are allowed to gain 1e-4, 0.548 with 1000, 0.572 with 3000 at three times the
 // sweeps), so the window is long.
 constexpr double kJamGain = 1e-4;
@@ -340,7 +341,8 @@ class PeriodicCell {
       return separated_by(wi.data(), wi.size(), image.data(), image.size(), gap);
     }
     // The hulls first, on the hull vertices only (a CT grain's 500 vertices have about
-    // a third on its hull; the hulls of the same points, so the same answer).
+    // a third on its hull; the same hulls, so the same answer but for rounding at a tie
+    // with the gap).
     thread_local std::vector<Vec3> hull_i, hull_j;
     hulls_[i].gather(wi, Vec3{}, hull_i);
     hulls_[j].gather(wj, shift, hull_j);
@@ -473,6 +475,28 @@ class PeriodicCell {
   std::vector<int> too_close_;  // per grain: neighbours closer than min_gap (after a shrink)
   std::size_t violations_ = 0;  // pairs closer than min_gap
 };
+
+// Grains crossing the box whose cut the element cannot cap (clip_grain_to_box throws:
+// a degenerate cut loop of a non-convex grain). The packing's in-box volumes use fan
+// caps, which always close, so they do not see these.
+int uncapped_cuts(const std::vector<Grain>& grains, const std::vector<Pose>& poses, const Aabb& box) {
+  int uncapped = 0;
+  for (std::size_t i = 0; i < grains.size(); ++i) {
+    const TriMesh posed = grains[i].mesh.transformed(poses[i]);
+    const Aabb b = posed.bounds();
+    const bool crosses = b.lo.x < box.hi.x && b.lo.y < box.hi.y && b.lo.z < box.hi.z && b.hi.x > box.lo.x &&
+                         b.hi.y > box.lo.y && b.hi.z > box.lo.z &&
+                         !(b.lo.x >= box.lo.x && b.lo.y >= box.lo.y && b.lo.z >= box.lo.z && b.hi.x <= box.hi.x &&
+                           b.hi.y <= box.hi.y && b.hi.z <= box.hi.z);
+    if (!crosses) continue;
+    try {
+      clip_grain_to_box(posed, box, grains[i].convex, grains[i].size);
+    } catch (const std::runtime_error&) {
+      ++uncapped;
+    }
+  }
+  return uncapped;
+}
 
 // Every image of every grain that reaches into the box when the periodic packing is
 // moved by -offset: (grain, pose).
@@ -707,6 +731,11 @@ void finish_periodic(const std::vector<Grain>& grains, const PackingParams& para
   result.image_of = imaged.image_of;
   st.images = static_cast<int>(result.image_of.size());
   const std::vector<Grain> all = with_images(grains, result);
+  if (const int uncapped = uncapped_cuts(all, result.poses, box); uncapped > 0)
+    throw UnreachableTarget("the Monte Carlo packing left " + std::to_string(uncapped) + " grains whose cut at the "
+                                "periodic cell's faces cannot be capped (a degenerate cut of a non-convex grain); "
+                                "another seed may",
+                            params.volume_fraction);
   st.fraction = box_fraction(all, result.poses, box);
   const Vec3 centre = box.center(), quarter = box.size() * 0.25;
   const Aabb core{centre - quarter, centre + quarter};
@@ -989,7 +1018,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     history.push_back(fraction_now());
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
         history.back() - history[history.size() - 1 - kJamWindow] < 0.1 * kJamGain && !at_target() && jam_mode)
-      jammed = true;  // jammed for the contacts: a tenth of the gain that ends a plain compression
+      jammed = true;  // jammed for the contacts: a tenth of kJamGain (a plain compression hands over at kStallGain)
     if (history.size() > static_cast<std::size_t>(kJamWindow) &&
         history.back() - history[history.size() - 1 - kJamWindow] < kStallGain && !at_target() && !jam_mode) {
       stalled = true;
@@ -1330,18 +1359,9 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
                                     " grains clear of the box faces (min_gap from every face plane, no grazing cut) "
                                     "after the box cut; another seed, or a lower grain fraction, may",
                                 fraction);
-      // Every cut as the element will make it (the fraction above used fan caps, which
-      // always close): a non-convex grain's cut loop the element cannot cap makes this
-      // offset fail, and the next attempt takes another.
-      int uncapped = 0;
-      for (std::size_t i = 0; i < all.size(); ++i) {
-        if (!(arr.inside(i) > 0.0 && arr.inside(i) < all[i].volume)) continue;
-        try {
-          clip_grain_to_box(all[i].mesh.transformed(result.poses[i]), box, all[i].convex, all[i].size);
-        } catch (const std::runtime_error&) {
-          ++uncapped;
-        }
-      }
+      // Every cut as the element will make it: an offset that leaves one the element
+      // cannot cap fails, and the next attempt takes another.
+      const int uncapped = uncapped_cuts(all, result.poses, box);
       if (uncapped > 0)
         throw UnreachableTarget("the Monte Carlo packing left " + std::to_string(uncapped) + " grains whose cut at the "
                                     "box faces cannot be capped (a degenerate cut of a non-convex grain); another "

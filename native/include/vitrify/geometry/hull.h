@@ -10,7 +10,8 @@
 namespace vitrify {
 
 // Triangulated convex hull of `points`, outward oriented, with only the hull's
-// vertices kept (renumbered). Throws std::invalid_argument if the points are fewer
+// vertices kept (renumbered), as exact copies of the input points in the input's
+// order (callers find their input indices by one walk). Throws std::invalid_argument if the points are fewer
 // than four or (nearly) coplanar.
 TriMesh convex_hull(const std::vector<Vec3>& points);
 
