@@ -101,6 +101,20 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
     }
     return d2;
   };
+  // The leaf's triangles whose boxes come within `reach` of the other leaf's sphere
+  // centre, with their boxes; their count.
+  auto near_triangles = [&](const PosedMesh& m, const SphereTree::Node& leaf, const Vec3& other_centre,
+                            double reach, Box* boxes, const Triangle** tris) {
+    int k = 0;
+    for (std::int32_t p = leaf.first; p < leaf.first + leaf.count; ++p) {
+      const Triangle& t = (*m.triangles)[static_cast<std::size_t>(m.tree->order()[static_cast<std::size_t>(p)])];
+      const Box bx = box_of(m.world, t);
+      if (box_point2(bx, other_centre) >= reach * reach) continue;
+      boxes[k] = bx;
+      tris[k++] = &t;
+    }
+    return k;
+  };
   Box boxes_a[kLeafSize], boxes_b[kLeafSize];
   const Triangle* tris_a[kLeafSize];
   const Triangle* tris_b[kLeafSize];
@@ -114,23 +128,9 @@ bool surfaces_separated_by(const PosedMesh& a, const PosedMesh& b, double gap) {
       // Only the triangles whose boxes come within reach of the other leaf's sphere,
       // then pairs whose boxes are closer than the gap (both lower bounds of the
       // triangle distance) go to the exact test.
-      int ka = 0, kb = 0;
-      const double reach_y = y.radius + gap, reach_x = x.radius + gap;
-      for (std::int32_t p = x.first; p < x.first + x.count; ++p) {
-        const Triangle& t = (*a.triangles)[static_cast<std::size_t>(a.tree->order()[static_cast<std::size_t>(p)])];
-        const Box bx = box_of(a.world, t);
-        if (box_point2(bx, it.cb) >= reach_y * reach_y) continue;
-        boxes_a[ka] = bx;
-        tris_a[ka++] = &t;
-      }
+      const int ka = near_triangles(a, x, it.cb, y.radius + gap, boxes_a, tris_a);
       if (ka == 0) continue;
-      for (std::int32_t q = y.first; q < y.first + y.count; ++q) {
-        const Triangle& t = (*b.triangles)[static_cast<std::size_t>(b.tree->order()[static_cast<std::size_t>(q)])];
-        const Box by = box_of(b.world, t);
-        if (box_point2(by, it.ca) >= reach_x * reach_x) continue;
-        boxes_b[kb] = by;
-        tris_b[kb++] = &t;
-      }
+      const int kb = near_triangles(b, y, it.ca, x.radius + gap, boxes_b, tris_b);
       for (int p = 0; p < ka; ++p)
         for (int q = 0; q < kb; ++q) {
           double box2 = 0.0;

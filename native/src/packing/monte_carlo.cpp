@@ -894,6 +894,13 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
   // fraction reaches the target. Every state is valid (no pair closer than min_gap).
   // to_jam (contacts by removal): the sweeps end where the grains jam at the largest
   // pressure, with no error.
+  // packing.max_sweeps spent below the target: the refusal names the densest fraction.
+  auto sweeps_spent = [&] {
+    return UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
+                                 "compression reached " + fmt(best_valid, 4) + " after " +
+                                 std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
+                             best_valid);
+  };
   double shown = 0.0;  // the progress reported so far (never reported lower)
   auto compress_under_pressure = [&](bool to_jam) {
     const double v_mean = total / static_cast<double>(n);
@@ -918,10 +925,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
       }
       if (st.compaction_sweeps >= params.max_sweeps) {
         if (to_jam) return;  // the sweeps allowed are spent: jammed here, as the shrinking would be
-        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                    "compression reached " + fmt(best_valid, 4) + " after " +
-                                    std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
-                                best_valid);
+        throw sweeps_spent();
       }
       ++st.compaction_sweeps;
       mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
@@ -981,10 +985,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
                               best_valid);
     if (jam_mode && st.compaction_sweeps >= params.max_sweeps) jammed = true;
     if (st.compaction_sweeps >= params.max_sweeps && !jam_mode)
-      throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                  "compression reached " + fmt(best_valid, 4) + " after " +
-                                  std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
-                              best_valid);
+      throw sweeps_spent();
     ++st.compaction_sweeps;
     mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
     if (pc.violations() == 0) {
@@ -1032,10 +1033,7 @@ Packing pack_monte_carlo(const std::vector<Grain>& grains, const PackingParams& 
     // stalled. First no pair closer than min_gap: the cell grows back in small steps.
     for (int k = 1; pc.violations() > 0; ++k) {
       if (st.compaction_sweeps >= params.max_sweeps)
-        throw UnreachableTarget("grain volume fraction " + fmt(target, 3) + " could not be reached: the Monte Carlo "
-                                    "compression reached " + fmt(best_valid, 4) + " after " +
-                                    std::to_string(st.compaction_sweeps) + " sweeps (packing.max_sweeps)",
-                                best_valid);
+        throw sweeps_spent();
       ++st.compaction_sweeps;
       mc_sweep(st.compaction_moves_tried, st.compaction_moves_accepted, false);
       if (k % kStuckSweeps == 0) pc.scale(1.001);
