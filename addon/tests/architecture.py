@@ -29,14 +29,16 @@ BLENDER_MODULES = {"bpy", "bpy_extras", "bpy_types", "mathutils", "bmesh", "gpu"
 # analyses -> the command line and Blender, which sit side by side at the end.
 LAYERS = {
     "errors": set(),
+    "faults": set(),
     "native": set(),
-    "spec": {"errors"},
-    "io": {"errors", "native"},
-    "ct": {"errors", "native", "io"},
-    "pipeline": {"errors", "native", "spec", "io", "ct"},
-    "analysis": {"errors", "native", "spec", "io", "ct", "pipeline"},
-    "cli": {"errors", "native", "spec", "io", "ct", "pipeline", "analysis"},
-    "blender": {"errors", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "files": {"errors"},
+    "spec": {"errors", "files"},
+    "io": {"errors", "faults", "files", "native"},
+    "ct": {"errors", "files", "native", "io"},
+    "pipeline": {"errors", "faults", "files", "native", "spec", "io", "ct"},
+    "analysis": {"errors", "files", "native", "spec", "io", "ct", "pipeline"},
+    "cli": {"errors", "faults", "files", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "blender": {"errors", "faults", "files", "native", "spec", "io", "ct", "pipeline", "analysis"},
     "__main__": {"cli"},
 }
 

@@ -46,7 +46,7 @@ def test_each_kind_of_violation_is_found(tmp_path):
         "pipeline/run.py": "import bpy\nfrom ..io.ply import _helper\nfrom .._native import x\n",
     })
     found = architecture.problems(root, "pkg")
-    assert any("io/ply.py" in p and "io imports pipeline; it may import only errors, native" in p for p in found), found
+    assert any("io/ply.py" in p and "io imports pipeline; it may import only errors, faults, files, native" in p for p in found), found
     assert any(p.startswith("import cycle:") and "pkg.io.ply" in p and "pkg.io.vtu" in p for p in found), found
     assert any("pipeline/run.py:1: imports bpy outside blender/" in p for p in found), found
     assert any("pipeline/run.py:2: imports the private name _helper" in p for p in found), found

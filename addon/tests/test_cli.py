@@ -178,7 +178,7 @@ def test_meshio_reads_every_output_and_volumes_add_up(paper_run):
 
 
 @pytest.mark.parametrize("spec_text, message", [
-    (None, "spec file not found"),
+    (None, "no such file"),
     ("[bond]\nvolume_fraction = 0.6\n", "bond.volume_fraction: must be below the pore fraction"),
     ("[bond]\ntolerance = 0.0\n", "bond.tolerance: must be > 0"),
     ("[bond.growth]\nalpha1_deg = [30, 200]\n", "bond.growth.alpha1_deg[1]: must be > 0 and <= 180"),

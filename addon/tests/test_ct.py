@@ -128,7 +128,7 @@ def test_sixteen_bit_slices_and_bad_slices(tmp_path):
     v = volume.read_volume(str(d), 1.0)
     assert np.array_equal(np.asarray(v.data).astype(np.int64), data.astype(np.int64))  # not cut to 8 bits
     (d / "z3.tif").write_bytes(b"not an image")
-    with pytest.raises(volume.VolumeError, match="z3.tif: cannot read the slice"):
+    with pytest.raises(volume.VolumeError, match="z3.tif: not an image PIL can read|z3.tif: cannot read it"):
         volume.read_volume(str(d), 1.0)
 
 

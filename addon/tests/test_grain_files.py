@@ -187,7 +187,7 @@ def test_huge_indices_and_unreadable_files_are_clear_errors(tmp_path):
         load_grain_mesh(str(p))
     d = tmp_path / "dir.stl"
     d.mkdir()
-    with pytest.raises(GrainFileError, match="no such file"):
+    with pytest.raises(GrainFileError, match="is a folder, not a file"):
         load_grain_mesh(str(d))
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from conftest import SMALL_SPEC, run_cli
 from vitrify.pipeline import scene_data
+from vitrify.errors import InputError
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +46,10 @@ def test_directory_and_memory_agree(small_dir, small_result):
 
 
 def test_incomplete_directory_is_a_clear_error(tmp_path, small_dir):
-    with pytest.raises(FileNotFoundError, match="no such directory"):
+    with pytest.raises(InputError, match="no such directory"):
         scene_data.from_directory(str(tmp_path / "nothing"))
     (tmp_path / "grains.ply").write_text("ply\n")
-    with pytest.raises(FileNotFoundError, match="missing report.json"):
+    with pytest.raises(InputError, match="missing report.json"):
         scene_data.from_directory(str(tmp_path))
 
 

@@ -1,11 +1,17 @@
 // vitrify-tetgen: runs TetGen on one PLC file and writes the mesh file, in its own
-// process (see src/mesh/worker_process.h for why). Usage: vitrify-tetgen IN.plc OUT.mesh
+// process (see src/mesh/worker_process.h for why).
+// Usage: vitrify-tetgen IN.plc OUT.mesh [PARENT_PID [CPU_SECONDS]]
+// With PARENT_PID the worker dies with that process (it is the caller's: a caller
+// killed by SIGKILL cannot kill it); CPU_SECONDS bounds its processor time.
 // Exit status: tetgen_io::kExit*; a one-line reason on stderr.
 #include <cstdlib>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <tetgen.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <new>
 
 #include <cstdio>
@@ -86,9 +92,25 @@ const char* tetgen_error(int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: vitrify-tetgen IN.plc OUT.mesh\n");
+  if (argc < 3 || argc > 5) {
+    std::fprintf(stderr, "usage: vitrify-tetgen IN.plc OUT.mesh [PARENT_PID [CPU_SECONDS]]\n");
     return kExitUsage;
+  }
+  if (argc >= 4) {
+    // SIGKILL when the spawning thread's process goes (the caller waits for this
+    // process on that thread, so it outlives it otherwise); a parent already gone
+    // before the request took effect shows as another parent id (init's).
+    const long parent = std::strtol(argv[3], nullptr, 10);
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || getppid() != static_cast<pid_t>(parent)) {
+      std::fprintf(stderr, "the process that started the TetGen worker is gone\n");
+      return kExitOrphan;
+    }
+  }
+  if (argc >= 5) {
+    // SIGXCPU at the soft limit (the caller names it), SIGKILL one second later.
+    const auto seconds = static_cast<rlim_t>(std::max(1.0, std::strtod(argv[4], nullptr)));
+    const rlimit rl{seconds, seconds + 1};
+    setrlimit(RLIMIT_CPU, &rl);
   }
   // A memory ceiling of three quarters of the machine: a mesh that would need more
   // (TetGen refining without bound around a tiny input feature) ends with "out of

@@ -31,20 +31,47 @@ class CompareError(InputError):
 
 
 def _load(path: str, kind: str) -> list[dict]:
+    from ..files import read_small_text
+
     try:
-        with open(path, encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except FileNotFoundError:
-        raise CompareError(f"{path}: no such file") from None
-    except json.JSONDecodeError as exc:
+        doc = json.loads(read_small_text(path, "statistics file"))
+    except RecursionError:
+        raise CompareError(f"{path}: not JSON (nested too deeply)") from None
+    except ValueError as exc:
         raise CompareError(f"{path}: not JSON ({exc})") from None
-    if kind == "model":
-        if "sections" not in doc:
-            raise CompareError(f"{path}: not a 'vitrify section' sections.json")
-        return [dict(s["statistics"], area_fractions=s["area_fractions"], pixel_um=s["pixel_um"]) for s in doc["sections"]]
-    if "images" not in doc:
-        raise CompareError(f"{path}: not a 'vitrify analyze-image' statistics file")
-    return doc["images"]
+    what = "a 'vitrify section' sections.json" if kind == "model" else "a 'vitrify analyze-image' statistics file"
+    try:
+        if kind == "model":
+            _check_sections_match(path, doc)
+            rows = [dict(s["statistics"], area_fractions=s["area_fractions"], pixel_um=s["pixel_um"])
+                    for s in doc["sections"]]
+        else:
+            rows = list(doc["images"])
+        from .sections import over_sections
+
+        over_sections(rows)  # every number the report needs is there and a number
+        for key, _ in DISTRIBUTIONS:
+            _pooled(rows, key)
+    except CompareError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        raise CompareError(f"{path}: not {what} ({type(exc).__name__}: {exc})") from None
+    if not rows:
+        raise CompareError(f"{path}: no sections or images in it")
+    return rows
+
+
+def _check_sections_match(path: str, doc: dict) -> None:
+    """sections.json beside a generated element must be of that element: a newer
+    element with older sections would be compared silently otherwise."""
+    vtu = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(path))), "element.vtu")
+    if os.path.basename(os.path.dirname(os.path.abspath(path))) != "sections" or not os.path.isfile(vtu):
+        return
+    from ..files import sha256_file
+
+    if doc.get("element_sha256") != sha256_file(vtu):
+        raise CompareError(f"{path}: was not made from the element beside it ({vtu}): run 'vitrify section' "
+                           "on that folder again")
 
 
 def ks_distance(a, b) -> float:
@@ -77,11 +104,21 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
 
     model, real = _load(model_stats, "model"), _load(real_stats, "real")
     out_dir = os.path.dirname(os.path.abspath(report))
-    os.makedirs(out_dir, exist_ok=True)
     stem = os.path.splitext(os.path.basename(report))[0]
+    numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
+    outputs = [report, numbers_path] + [os.path.join(out_dir, f"{stem}_{key}.png") for key, _ in DISTRIBUTIONS]
+    inputs = {os.path.realpath(model_stats), os.path.realpath(real_stats)}
+    for out in outputs:
+        if os.path.realpath(out) in inputs:
+            raise CompareError(f"-o {report}: would overwrite the input {out}: give another report name")
+    if os.path.isdir(report):
+        raise CompareError(f"-o {report}: is a folder: give the report's file name (REPORT.html)")
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as exc:
+        raise CompareError(f"-o {report}: cannot create its folder ({exc.strerror})") from None
     # An old report goes first: its plots are about to be overwritten, and a report
     # on disk must describe the plots beside it (the new one is written last).
-    numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
     for old in (report, numbers_path):
         if os.path.exists(old):
             os.remove(old)

@@ -37,15 +37,10 @@ class Analysis:
 
 
 def read_grey(path: str) -> np.ndarray:
-    from PIL import Image, UnidentifiedImageError
+    """An image's grey values at the image's own depth (``io.images.read_grey``)."""
+    from ..io.images import read_grey as read
 
-    try:
-        with Image.open(path) as im:
-            return np.asarray(im.convert("L"))
-    except FileNotFoundError:
-        raise ImageError(f"{path}: no such file") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise ImageError(f"{path}: not an image PIL can read ({exc})") from None
+    return read(path, "image", ImageError)
 
 
 def inner_square(mask: np.ndarray) -> tuple[int, int, int, int]:
@@ -104,7 +99,14 @@ def phase_thresholds(values: np.ndarray, thresholds=None) -> tuple[float, float]
         return t1, t2
     if len(np.unique(values)) < 3:
         raise ImageError("thresholds: fewer than three grey values in the specimen; give --thresholds")
-    t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))
+    values = np.asarray(values)
+    if values.dtype.kind in "ui" and int(values.max()) - int(values.min()) < 4096:
+        t1, t2 = (float(t) for t in threshold_multiotsu(values, classes=3))  # one bin per grey value
+    else:
+        # 16-bit or float grey values: Otsu over 4096 bins (its search is quadratic in
+        # the bins; one per value of a 16-bit image takes minutes).
+        counts, edges = np.histogram(values, bins=4096)
+        t1, t2 = (float(t) for t in threshold_multiotsu(hist=(counts, 0.5 * (edges[1:] + edges[:-1])), classes=3))
     return t1, t2
 
 

@@ -341,11 +341,13 @@ SECTIONS_DEFINITION = (
 
 
 def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: list[tuple[int, float]],
-                   pixel_um: float, min_area_um2: float = 0.0) -> dict:
+                   pixel_um: float, min_area_um2: float = 0.0, element_sha256: str | None = None) -> dict:
     """Cut the element by each plane (axis, position) and write, per plane,
     section_NN.png (grey labels) and section_NN_ids.png (16-bit grain id + 1), and
     last sections.json (the statistics per plane and over all planes), as one staged
-    set in folder ``out``; returns the sections.json document."""
+    set in folder ``out``; returns the sections.json document. ``element_sha256``
+    (of the element.vtu cut) goes into it, so that a reader can tell sections of
+    another element from these."""
     from PIL import Image
 
     from ..errors import InputError
@@ -368,6 +370,8 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
                                         if k != "area_fractions"}})
         summary = over_sections([dict(r["statistics"], area_fractions=r["area_fractions"]) for r in rows])
         doc = {"sections": rows, **summary, "definition": SECTIONS_DEFINITION}
+        if element_sha256:
+            doc["element_sha256"] = element_sha256
         staged.write_json("sections.json", doc, indent=2)
         staged.commit()
     return doc

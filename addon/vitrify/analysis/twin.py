@@ -225,20 +225,31 @@ def twin_spec(est: dict, source: str, native, in_box: int = 90, seed: int = 1,
 TWIN_FILES = ("estimate.json", "sizes.png", "real_3d_labels.json", "convex.toml", "ct.toml")
 
 
-def write_twin(out_dir: str, est: dict, labels_doc: dict, specs: dict[str, dict]) -> None:
-    """Write a twin's files into ``out_dir`` as one staged set, estimate.json last; the
-    files of an older twin that this one does not rewrite (the spec of a grain source
-    not asked for now) go too, so every file beside estimate.json is of this run."""
-    from ..io.staging import StagedSet
+def twin_folder(path: str, inputs=()):
+    """The output folder of a twin (``io.run_folder.RunFolder``), to open before the
+    work, so that a folder that cannot take it is refused before it."""
+    from ..io.run_folder import RunFolder
+
+    return RunFolder(path, "estimate.json", names=TWIN_FILES, inputs=inputs)
+
+
+def write_twin(folder, est: dict, labels_doc: dict, specs: dict[str, dict]) -> None:
+    """Write a twin's files into its output folder (a path, or an open ``twin_folder``)
+    as one set switched in whole; the files of an older twin that this one does not
+    rewrite (the spec of a grain source not asked for now) go too, so every file
+    beside estimate.json is of this run."""
     from ..spec import to_toml
 
-    with StagedSet(out_dir, "estimate.json", replaces=TWIN_FILES) as staged:
-        size_plot(est, staged.path("sizes.png"))
-        staged.write_json("real_3d_labels.json", labels_doc)
-        for source, sp in specs.items():
-            staged.write_text(f"{source}.toml", to_toml(sp))
-        staged.write_json("estimate.json", est)
-        staged.commit()
+    if isinstance(folder, str):
+        with twin_folder(folder) as f:
+            return write_twin(f, est, labels_doc, specs)
+    staged = folder.stage()
+    size_plot(est, staged.path("sizes.png"))
+    staged.write_json("real_3d_labels.json", labels_doc)
+    for source, sp in specs.items():
+        staged.write_text(f"{source}.toml", to_toml(sp))
+    staged.write_json("estimate.json", est)
+    folder.commit("twin")
 
 
 def size_plot(est: dict, path: str) -> None:

@@ -67,7 +67,7 @@ def element_data(coll):
         path = bpy.path.abspath(coll.get("vitrify_output_dir", ""))
         if not path:
             raise FileNotFoundError(f"{coll.name}: no output directory recorded; generate the element again")
-        data = from_directory(path)  # raises FileNotFoundError naming what is missing
+        data = from_directory(path)  # raises InputError naming what is missing or damaged
         remember(coll, data)
     return data
 

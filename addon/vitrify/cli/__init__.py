@@ -46,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     from ..native import NativeModuleError
 
     args = parser().parse_args(argv)
+    _terminate_cleanly()
+    _warnings_as_lines(args)
     if args.command is None:
         parser().print_help(sys.stderr)
         return EXIT_INVALID
@@ -55,10 +57,57 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(args, f"invalid input: {exc}", EXIT_INVALID)
     except NativeModuleError as exc:
         return _fail(args, str(exc), EXIT_FAILURE)
+    except Terminated as exc:
+        return _fail(args, f"stopped by signal {exc.signum}", 128 + exc.signum)
     except KeyboardInterrupt:
         return _fail(args, "interrupted", EXIT_INTERRUPTED)
     except Exception as exc:  # an internal failure: report it, exit 1
         return _fail(args, f"error: {type(exc).__name__}: {exc}", EXIT_FAILURE)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP: stops the run like Ctrl-C (the native stage cancels at its
+    next progress report, the TetGen worker is killed, staging folders are removed)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _warnings_as_lines(args) -> None:
+    """A Python warning (from a library: numpy, PIL, matplotlib) is one line in the
+    command's own format, once per message, not the interpreter's two-line form with
+    a source line (``--debug`` keeps that)."""
+    import warnings
+
+    if getattr(args, "debug", False):
+        return
+    shown: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = str(message).splitlines()[0] if str(message) else category.__name__
+        if text not in shown:
+            shown.add(text)
+            print(f"vitrify: warning: {text}", file=sys.stderr)
+
+    warnings.showwarning = show
+
+
+def _terminate_cleanly() -> None:
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return  # signal handlers can only be set on the main thread
+
+    from ..faults import release
+
+    def handler(signum, frame):
+        release()
+        raise Terminated(signum)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, handler)
 
 
 def _fail(args, message: str, code: int) -> int:

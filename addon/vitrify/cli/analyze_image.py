@@ -42,6 +42,11 @@ def run(args) -> int:
             files.append(p)
     if not files:
         raise InputError(f"no images in {' '.join(args.images)}")
+    out = os.path.realpath(args.output)
+    if out in {os.path.realpath(f) for f in files}:
+        raise InputError(f"--output {args.output}: is one of the images: give another file name (OUT.json)")
+    if os.path.isdir(args.output):
+        raise InputError(f"--output {args.output}: is a folder: give a file name (OUT.json)")
     t0 = time.perf_counter()
     rows = []
     for k, f in enumerate(files):

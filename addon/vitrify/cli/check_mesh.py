@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import glob
 import os
 import sys
 
@@ -22,13 +21,13 @@ def add_arguments(c) -> None:
 
 
 def run(args) -> int:
+    from ..files import files_under
     from ..io.grain_files import SUFFIXES, GrainFileError, load_grain_mesh
 
     files = []
     for p in args.paths:
         if os.path.isdir(p):
-            files += sorted(f for f in glob.glob(os.path.join(p, "**", "*"), recursive=True)
-                            if f.lower().endswith(SUFFIXES))
+            files += files_under(p, SUFFIXES)
         else:
             files.append(p)
     if not files:

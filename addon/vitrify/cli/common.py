@@ -5,7 +5,6 @@ an output folder."""
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
 from ..errors import InputError
@@ -91,13 +90,9 @@ def load_spec(path: str | None, seed: int | None, preset: str | None = None) -> 
     return specmod.validate(data)
 
 
-def check_output_dir(path: str) -> None:
-    """Fail before the run, not after it, when DIR cannot take the outputs."""
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise InputError(f"--output {path}: exists and is not a directory")
-    try:
-        os.makedirs(path, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--output {path}: cannot create it ({exc.strerror})") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise InputError(f"--output {path}: not writable")
+def spec_inputs(path: str | None, spec: dict) -> list[str]:
+    """The files and folders a run reads (the spec file, grain meshes, the CT volume
+    and its library): an output folder must not be one of them or hold one."""
+    g = spec["grains"]
+    meshes = g["meshes"] if isinstance(g["meshes"], list) else [g["meshes"]]
+    return [p for p in [path, *meshes, g["ct"]["volume"], g["ct"]["library"]] if p]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import InputError
-from .common import EXIT_OK, Progress, check_output_dir, load_spec, preset_names
+from .common import EXIT_OK, Progress, load_spec, preset_names, spec_inputs
 
 NAME = "generate"
 HELP = "generate a structure element"
@@ -15,7 +15,8 @@ DESCRIPTION = ("Generate a structure element from SPEC (TOML; the paper's first 
                "DIR/packing.png (g(r) and structure factors of the grain centroids), "
                "DIR/grains.json (every grain and its pose) and "
                "DIR/report.json. "
-               "DIR/report.json is written last: its presence marks a complete run.")
+               "DIR/report.json. The set replaces an earlier run's in DIR whole (with the sections "
+               "and renders made from it; other files stay), and only when the run has finished.")
 
 
 def add_arguments(g) -> None:
@@ -24,22 +25,34 @@ def add_arguments(g) -> None:
     g.add_argument("--preset", metavar="NAME",
                    help="start from a preset instead of a spec file: " + ", ".join(preset_names()))
     g.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (created if needed)")
+    g.add_argument("--force", action="store_true",
+                   help="write into a non-empty folder that is not a Vitrify output (its files of the same "
+                        "names are replaced, the others kept)")
     g.add_argument("--seed", type=int, metavar="N", help="override the spec's seed")
     g.add_argument("--threads", type=int, default=0, metavar="N",
                    help="worker threads (0 = all cores); results do not depend on it")
+    g.add_argument("--max-memory-gb", type=float, metavar="GB",
+                   help="refuse a spec whose estimated memory exceeds GB (default: 3/4 of this machine's)")
     g.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
 def run(args) -> int:
-    from ..io.outputs import write_outputs
+    from ..io.outputs import run_folder, write_outputs
     from ..pipeline.run import run as run_pipeline
 
     spec = load_spec(args.spec, args.seed, args.preset)
     if args.threads < 0:
         raise InputError("--threads must be >= 0")
-    check_output_dir(args.output)
-    result = run_pipeline(spec, progress=Progress(sys.stderr, args.quiet), threads=args.threads)
-    paths = write_outputs(result, args.output)
+    if args.max_memory_gb is not None and not args.max_memory_gb > 0:
+        raise InputError(f"--max-memory-gb: must be > 0, got {args.max_memory_gb}")
+    limit = None if args.max_memory_gb is None else args.max_memory_gb * 1e9
+    from ..pipeline import sizing
+
+    sizing.check(spec, limit)  # before the output folder is touched
+    with run_folder(args.output, args.force, inputs=spec_inputs(args.spec, spec)) as folder:
+        result = run_pipeline(spec, progress=Progress(sys.stderr, args.quiet), threads=args.threads,
+                              max_memory_bytes=limit)
+        paths = write_outputs(result, folder)
     if not args.quiet:
         r = result.report()
         images = r["packing"].get("images", 0)

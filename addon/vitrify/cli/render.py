@@ -36,21 +36,18 @@ def add_arguments(r) -> None:
 
 
 def run(args) -> int:
-    from ..pipeline.scene_data import FILES
+    from ..pipeline import scene_data
 
     w, h = args.resolution
     if not (16 <= w <= 16384 and 16 <= h <= 16384):
         raise InputError(f"--resolution: width and height must be in [16, 16384], got {w} {h}")
     if not 1 <= args.samples <= 65536:
         raise InputError(f"--samples: must be in [1, 65536], got {args.samples}")
-    if not os.path.isdir(args.dir):
-        raise InputError(f"{args.dir}: no such directory (run 'vitrify generate -o {args.dir}' first)")
-    missing = [f for f in FILES if not os.path.exists(os.path.join(args.dir, f))]
-    if missing:
-        raise InputError(f"{args.dir}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
+    # The element's files read here first, as Blender will read them: a damaged one
+    # is refused with its name, not by a traceback from inside Blender.
+    data = scene_data.from_directory(args.dir)
     if args.position is not None:
-        with open(os.path.join(args.dir, "report.json"), encoding="utf-8") as fh:
-            size = json.load(fh)["spec"]["element"]["size_um"]
+        size = data.spec["element"]["size_um"]
         size = size if isinstance(size, list) else [size] * 3
         extent = size["xyz".index(args.axis)]
         if not 0 < args.position < extent:

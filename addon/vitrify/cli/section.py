@@ -31,25 +31,31 @@ def add_arguments(x) -> None:
 def run(args) -> int:
     from ..analysis import sections as sc
     from ..io.regions import tet_regions
+    from ..files import sha256_file
+    from ..io.outputs import REPORT
+    from ..io.run_folder import RunFolder
     from ..io.vtu import read_vtu
 
     check_min_area(args)
     vtu = os.path.join(args.dir, "element.vtu")
     if not os.path.isfile(os.path.join(args.dir, "report.json")) or not os.path.isfile(vtu):
         raise InputError(f"{args.dir}: not a complete 'vitrify generate' output (report.json and element.vtu needed)")
-    points, tets, cells = read_vtu(vtu)
-    region = tet_regions(cells["grain_id"], cells["bridge_id"])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    if args.random is not None:
-        if args.at is not None:
-            raise InputError("--random and --at: give one of them")
-        planes = sc.random_planes(args.random, lo, hi, args.seed)
-    else:
-        a = "xyz".index(args.axis)
-        planes = [(a, 0.5 * (lo[a] + hi[a]) if args.at is None else args.at)]
-    out = os.path.join(args.dir, "sections")
-    doc = sc.write_sections(out, points, tets, region, cells["grain_id"], cells["bridge_id"], planes,
-                            args.pixel_um, args.min_area_um2)
+    # The folder's lock for the whole cut: a generate into it waits its turn (is
+    # refused), so the sections written are of the element read.
+    with RunFolder(args.dir, REPORT, option="DIR").lock_only():
+        points, tets, cells = read_vtu(vtu)
+        region = tet_regions(cells["grain_id"], cells["bridge_id"])
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        if args.random is not None:
+            if args.at is not None:
+                raise InputError("--random and --at: give one of them")
+            planes = sc.random_planes(args.random, lo, hi, args.seed)
+        else:
+            a = "xyz".index(args.axis)
+            planes = [(a, 0.5 * (lo[a] + hi[a]) if args.at is None else args.at)]
+        out = os.path.join(args.dir, "sections")
+        doc = sc.write_sections(out, points, tets, region, cells["grain_id"], cells["bridge_id"], planes,
+                                args.pixel_um, args.min_area_um2, element_sha256=sha256_file(vtu))
     m = doc["area_fractions"]
     print(f"{len(doc['sections'])} section(s): grain {m['grain']['mean']:.4f}, bond {m['bond']['mean']:.4f}, "
           f"pore {m['pore']['mean']:.4f} (area fractions); wrote {out}", file=sys.stderr)

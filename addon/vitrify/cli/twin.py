@@ -54,29 +54,30 @@ def run(args) -> int:
     def say(what):
         print(f"[{time.perf_counter() - t0:7.1f} s] {what}", file=sys.stderr)
 
-    vol = volume.read_volume(args.volume, args.voxel_um)
-    say(f"read {args.volume}: {vol.data.shape[0]} slices of {vol.data.shape[1]} x {vol.data.shape[2]}")
-    est = twin.estimate(vol.data, args.voxel_um, args.thresholds, args.mask, args.h, args.min_voxels,
-                        keep_labels=True)
-    f, g = est["volume_fractions"], est["grains"]
-    say(f"fractions grain {f['grain']:.4f}, bond {f['bond']:.4f}, pore {f['pore']:.4f}; {g['count']} grains, "
-        f"mean equivalent diameter {g['mean_equivalent_diameter_um']:.1f} um")
-    rows = twin.volume_sections(vol.data, est, min_area_um2=args.min_area_um2)
-    labels_doc = {"images": rows, **over_sections(rows),
-                  "definition": "the volume's slices in the measuring prism, grain ids from the 3D segmentation "
-                                "(vitrify twin, docs/twin.md)"}
-    say(f"measured {len(rows)} slices with the 3D grain labels")
-    public = {k: v for k, v in est.items() if not k.startswith("_")}
-    native = load()
-    specs = {}
-    for source in (("convex", "ct") if args.grains == "both" else (args.grains,)):
-        specs[source] = twin.twin_spec(public, source, native, args.in_box, args.seed,
-                                       ct_volume=os.path.abspath(args.volume),
-                                       ct_library=os.path.abspath(args.library) if args.library else "",
-                                       contacts=args.contacts)
-        sp = specs[source]
-        say(f"{source} twin: {sp['element']['size_um']} um box, {sp['grains']['count']} grains of nominal "
-            f"{sp['grains']['size_um']} um")
-    twin.write_twin(args.output, public, labels_doc, specs)
+    with twin.twin_folder(args.output, inputs=[args.volume]) as folder:
+        vol = volume.read_volume(args.volume, args.voxel_um)
+        say(f"read {args.volume}: {vol.data.shape[0]} slices of {vol.data.shape[1]} x {vol.data.shape[2]}")
+        est = twin.estimate(vol.data, args.voxel_um, args.thresholds, args.mask, args.h, args.min_voxels,
+                            keep_labels=True)
+        f, g = est["volume_fractions"], est["grains"]
+        say(f"fractions grain {f['grain']:.4f}, bond {f['bond']:.4f}, pore {f['pore']:.4f}; {g['count']} grains, "
+            f"mean equivalent diameter {g['mean_equivalent_diameter_um']:.1f} um")
+        rows = twin.volume_sections(vol.data, est, min_area_um2=args.min_area_um2)
+        labels_doc = {"images": rows, **over_sections(rows),
+                      "definition": "the volume's slices in the measuring prism, grain ids from the 3D segmentation "
+                                    "(vitrify twin, docs/twin.md)"}
+        say(f"measured {len(rows)} slices with the 3D grain labels")
+        public = {k: v for k, v in est.items() if not k.startswith("_")}
+        native = load()
+        specs = {}
+        for source in (("convex", "ct") if args.grains == "both" else (args.grains,)):
+            specs[source] = twin.twin_spec(public, source, native, args.in_box, args.seed,
+                                           ct_volume=os.path.abspath(args.volume),
+                                           ct_library=os.path.abspath(args.library) if args.library else "",
+                                           contacts=args.contacts)
+            sp = specs[source]
+            say(f"{source} twin: {sp['element']['size_um']} um box, {sp['grains']['count']} grains of nominal "
+                f"{sp['grains']['size_um']} um")
+        twin.write_twin(folder, public, labels_doc, specs)
     say(f"wrote {args.output}")
     return EXIT_OK

@@ -10,6 +10,7 @@ slice folder is read slice by slice into one preallocated array.
 from __future__ import annotations
 
 import glob
+import math
 import os
 import re
 from dataclasses import dataclass
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..files import check_regular
 
 
 class VolumeError(InputError):
@@ -46,17 +48,23 @@ def read_volume(path: str, voxel_size_um: float) -> Volume:
     elif not os.path.exists(path):
         raise VolumeError(f"{path}: no such file or folder")
     else:
+        check_regular(path, "CT volume", error=VolumeError)
         ext = os.path.splitext(path)[1].lower()
-        if ext == ".npy":
-            data = np.load(path, mmap_mode="r")
-        elif ext in (".tif", ".tiff"):
-            import tifffile
-
-            data = tifffile.memmap(path) if _tiff_mappable(path) else tifffile.imread(path)
-        elif ext in (".nrrd", ".nhdr"):
-            data = _read_nrrd(path)
-        else:
+        if ext not in (".npy", ".tif", ".tiff", ".nrrd", ".nhdr"):
             raise VolumeError(f"{path}: unknown volume type {ext!r} (a slice folder, .tif, .nrrd/.nhdr or .npy)")
+        try:
+            if ext == ".npy":
+                data = np.load(path, mmap_mode="r")  # allow_pickle stays False: data, not code
+            elif ext in (".tif", ".tiff"):
+                import tifffile
+
+                data = tifffile.memmap(path) if _tiff_mappable(path) else tifffile.imread(path)
+            else:
+                data = _read_nrrd(path)
+        except VolumeError:
+            raise
+        except (ValueError, OSError, EOFError, KeyError, IndexError, TypeError, OverflowError, MemoryError) as exc:
+            raise VolumeError(f"{path}: cannot read the volume ({type(exc).__name__}: {exc})") from None
     if data.ndim != 3:
         raise VolumeError(f"{path}: a volume needs three dimensions, got shape {data.shape}")
     if min(data.shape) < 2:
@@ -75,20 +83,14 @@ def _tiff_mappable(path: str) -> bool:
 
 
 def _read_slices(folder: str) -> np.ndarray:
-    from PIL import Image
+    from ..io.images import read_grey
 
     files = sorted((f for f in glob.glob(os.path.join(folder, "*")) if f.lower().endswith(_SLICE_SUFFIXES)),
                    key=lambda f: natural_key(os.path.basename(f)))
     if not files:
         raise VolumeError(f"{folder}: no slice images ({', '.join(_SLICE_SUFFIXES)})")
     def grey(f):
-        try:
-            with Image.open(f) as im:
-                # Grey images keep their depth (8, 16 bit of either byte order, 32 bit,
-                # float); only colour is converted to 8-bit grey.
-                return np.asarray(im if im.mode in ("L", "F") or im.mode.startswith("I") else im.convert("L"))
-        except (OSError, ValueError) as exc:  # not an image, or a damaged one
-            raise VolumeError(f"{f}: cannot read the slice ({exc})") from None
+        return read_grey(f, "slice", VolumeError)
 
     first = grey(files[0])
     out = np.empty((len(files),) + first.shape, dtype=first.dtype)
@@ -107,6 +109,7 @@ _NRRD_TYPES = {"uchar": "u1", "unsigned char": "u1", "uint8": "u1", "char": "i1"
 
 
 def _read_nrrd(path: str) -> np.ndarray:
+    check_regular(path, "CT volume", error=VolumeError)
     with open(path, "rb") as fh:
         raw = fh.read(65536)
     if not raw.startswith(b"NRRD"):
@@ -124,9 +127,16 @@ def _read_nrrd(path: str) -> np.ndarray:
         sizes = [int(s) for s in fields["sizes"].split()]
     except KeyError as exc:
         raise VolumeError(f"{path}: NRRD header without a supported {exc} field") from None
+    except ValueError:
+        raise VolumeError(f"{path}: NRRD 'sizes' must be whole numbers, got {fields['sizes']!r}") from None
+    if any(n < 1 for n in sizes):
+        raise VolumeError(f"{path}: NRRD 'sizes' must be positive, got {fields['sizes']!r}")
     if "line skip" in fields or "lineskip" in fields:
         raise VolumeError(f"{path}: NRRD 'line skip' is not supported")
-    skip = int(fields.get("byte skip", fields.get("byteskip", "0")))
+    try:
+        skip = int(fields.get("byte skip", fields.get("byteskip", "0")))
+    except ValueError:
+        raise VolumeError(f"{path}: NRRD 'byte skip' must be a whole number") from None
     if skip < 0:
         raise VolumeError(f"{path}: NRRD 'byte skip: -1' is not supported")
     if fields.get("encoding", "raw") != "raw":
@@ -143,7 +153,7 @@ def _read_nrrd(path: str) -> np.ndarray:
             raise VolumeError(f"{path}: NRRD header without its end (an empty line) in the first 64 KiB")
         data_path, offset = path, head_end + sep + skip
     shape = tuple(reversed(sizes))  # NRRD lists the fastest axis first: x y z
-    need = offset + int(np.prod(shape)) * dtype.itemsize
-    if not os.path.exists(data_path) or os.path.getsize(data_path) < need:
+    need = offset + math.prod(shape) * dtype.itemsize  # Python integers: no overflow
+    if not os.path.isfile(data_path) or os.path.getsize(data_path) < need:
         raise VolumeError(f"{data_path}: raw data shorter than the header's {shape} x {dtype}")
     return np.memmap(data_path, dtype=dtype, mode="r", offset=offset, shape=shape)

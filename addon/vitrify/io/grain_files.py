@@ -37,6 +37,11 @@ class GrainMesh:
     repairs: list[str] = field(default_factory=list)  # what the repair did, in words
 
 
+# A grain's mesh is a few thousand triangles; 128 MiB (2.7 million binary STL
+# triangles) bounds what a wrong file makes the readers decode (they hold it whole).
+MAX_MESH_BYTES = 128 * 1024 * 1024
+
+
 def _fail(path, *reasons):
     raise GrainFileError(path, list(reasons))
 
@@ -199,8 +204,13 @@ def load_grain_mesh(path: str, max_hole_edges: int = 8) -> GrainMesh:
     """Read, repair and check one grain file; GrainFileError if it is not a grain."""
     from ..native import load
 
-    if not os.path.isfile(path):
-        _fail(path, "no such file")
+    from ..errors import InputError
+    from ..files import check_regular
+
+    try:
+        check_regular(path, "grain mesh", MAX_MESH_BYTES)
+    except InputError as exc:
+        _fail(path, str(exc).split(": ", 1)[-1])
     ext = os.path.splitext(path)[1].lower()
     if ext not in READERS:
         _fail(path, f"unknown file type {ext!r} (one of {', '.join(SUFFIXES)})")

@@ -1,13 +1,14 @@
 """Writes a run's files (grains.ply, grains.json, element.vtu, bridges.ply, bond.ply,
-bond.png, packing.png, report.json) as one staged set (``staging.StagedSet``): ``report.json`` is removed
-first and moved in last, so a directory with a ``report.json`` always holds a
-complete, consistent set of outputs, and a failed run leaves the previous outputs
-untouched.
+bond.png, packing.png, report.json) as one set into the run's output folder
+(``run_folder.RunFolder``): staged beside it and switched in whole, so the folder
+always holds one complete run, the new or the earlier one, and a failed or killed
+run leaves the earlier one untouched.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
 
 from .. import __version__
@@ -15,10 +16,21 @@ from .element_arrays import element_arrays
 from .figures import FIGURE, PACKING_FIGURE, bond_figure_png, packing_figure_png
 from .ply import ply_bytes
 from .regions import tet_regions
-from .staging import StagedSet
+from .run_folder import RunFolder
 from .vtu import vtu_bytes
 
 REPORT = "report.json"
+# A generated element's set, and what other commands add from it to its folder
+# (``vitrify section``, ``vitrify render``): those no longer match a new element and
+# go when it replaces the set.
+SET_FILES = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply", FIGURE, PACKING_FIGURE, REPORT)
+DERIVED = ("sections", "cutaway.png", "section.png", "element.blend")
+
+
+def run_folder(path: str, force: bool = False, inputs=()) -> RunFolder:
+    """The output folder of a ``generate`` run (to open before the run, so that a
+    folder that cannot take it is refused before the work)."""
+    return RunFolder(path, REPORT, names=SET_FILES, derived=DERIVED, force=force, inputs=inputs)
 
 
 def element_grains_ply(element) -> bytes:
@@ -109,18 +121,22 @@ def _matplotlib() -> bool:
     return True
 
 
-def write_outputs(result, out_dir: str) -> dict[str, str]:
-    """Write a pipeline Result's files into ``out_dir``, ``report.json`` last
-    (``staging.StagedSet``); returns their paths."""
+def write_outputs(result, out: "str | RunFolder") -> dict[str, str]:
+    """Write a pipeline Result's files into the output folder ``out`` (a path, or a
+    ``RunFolder`` opened before the run), switched in whole; returns their paths."""
+    if not isinstance(out, RunFolder):
+        with run_folder(out) as folder:
+            return write_outputs(result, folder)
     t0 = time.perf_counter()
-    with StagedSet(out_dir, REPORT, replaces=(FIGURE, PACKING_FIGURE)) as staged:
-        staged.write_bytes("grains.ply", element_grains_ply(result.element))
-        staged.write_bytes("grains.json", (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"))
-        staged.write_bytes("element.vtu", element_vtu(result))
-        staged.write_bytes("bridges.ply", bridges_ply(result))
-        staged.write_bytes("bond.ply", bond_ply(result))
-        if _matplotlib():
-            staged.write_bytes(FIGURE, bond_figure_png(result))
-            staged.write_bytes(PACKING_FIGURE, packing_figure_png(result.randomness(), result.spec["packing"]["method"]))
-        staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
-        return staged.commit()
+    staged = out.stage()
+    staged.write_bytes("grains.ply", element_grains_ply(result.element))
+    staged.write_bytes("grains.json", (json.dumps(grains_json(result), indent=1) + "\n").encode("utf-8"))
+    staged.write_bytes("element.vtu", element_vtu(result))
+    staged.write_bytes("bridges.ply", bridges_ply(result))
+    staged.write_bytes("bond.ply", bond_ply(result))
+    if _matplotlib():
+        staged.write_bytes(FIGURE, bond_figure_png(result))
+        staged.write_bytes(PACKING_FIGURE, packing_figure_png(result.randomness(), result.spec["packing"]["method"]))
+    staged.write_json(REPORT, result.report({"write": time.perf_counter() - t0}), indent=2)
+    out.commit("generate")
+    return {name: os.path.join(out.path, name) for name in staged.names}

@@ -29,19 +29,11 @@ from typing import Iterable, Iterator
 STAGING_PREFIX = ".vitrify-partial-"
 
 
-class StagedSet:
-    """Files staged in ``out_dir`` (created if needed) and committed with ``marker``
-    last. Use as a context manager: the staging folder is removed on exit, committed
-    or not.
+class FileSet:
+    """Files written into one folder by plain name (what a staged set is made of)."""
 
-    ``replaces`` names files of an older set that go at the commit even when this set
-    does not rewrite them (so no stale file stays beside the new marker)."""
-
-    def __init__(self, out_dir: str, marker: str, replaces: Iterable[str] = ()):
-        self.out_dir, self.marker = out_dir, marker
-        self.replaces = list(replaces)
-        os.makedirs(out_dir, exist_ok=True)
-        self.staging = tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out_dir)
+    def __init__(self, folder: str):
+        self.staging = folder
         self.names: list[str] = []
 
     def path(self, name: str) -> str:
@@ -62,6 +54,21 @@ class StagedSet:
 
     def write_json(self, name: str, doc, indent: int = 1) -> None:
         self.write_text(name, json.dumps(doc, indent=indent) + "\n")
+
+
+class StagedSet(FileSet):
+    """Files staged in ``out_dir`` (created if needed) and committed with ``marker``
+    last. Use as a context manager: the staging folder is removed on exit, committed
+    or not.
+
+    ``replaces`` names files of an older set that go at the commit even when this set
+    does not rewrite them (so no stale file stays beside the new marker)."""
+
+    def __init__(self, out_dir: str, marker: str, replaces: Iterable[str] = ()):
+        self.out_dir, self.marker = out_dir, marker
+        self.replaces = list(replaces)
+        os.makedirs(out_dir, exist_ok=True)
+        super().__init__(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out_dir))
 
     def commit(self) -> dict[str, str]:
         """Move the staged files into place, the marker last; returns name -> path."""

@@ -9,6 +9,8 @@ import io
 
 import numpy as np
 
+from ..errors import InputError
+
 _VTK_TETRA = 10
 
 
@@ -78,17 +80,31 @@ _"""
     return header.encode("ascii") + payload.getvalue() + b"\n  </AppendedData>\n</VTKFile>\n"
 
 
-def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+def read_vtu(path: str, required: tuple[str, ...] = ("grain_id", "bridge_id")
+             ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Read back a file written by ``vtu_bytes`` (tetrahedra, raw appended data):
     points (N, 3), tets (M, 4) and the cell data. Other VTU flavours are refused with
-    a message that names the file (use meshio for those)."""
-    import re
+    a message that names the file (use meshio for those), as is one without the cell
+    data ``required``."""
+    from ..files import check_regular
 
+    check_regular(path, "element mesh")
     with open(path, "rb") as fh:
         data = fh.read()
+    try:
+        return _parse_vtu(path, data, required)
+    except InputError:
+        raise
+    except (ValueError, IndexError, KeyError, OverflowError, MemoryError) as exc:
+        raise InputError(f"{path}: not a readable element.vtu ({type(exc).__name__}: {exc})") from None
+
+
+def _parse_vtu(path: str, data: bytes, required: tuple[str, ...]):
+    import re
+
     start = data.find(b'<AppendedData encoding="raw">')
     if start < 0 or b'header_type="UInt64"' not in data[:start] or b"compressor=" in data[:start]:
-        raise ValueError(f"{path}: not a Vitrify element.vtu (raw appended data with UInt64 headers expected)")
+        raise InputError(f"{path}: not a Vitrify element.vtu (raw appended data with UInt64 headers expected)")
     xml = data[:start].decode("ascii", errors="replace")
     payload = data.index(b"_", start) + 1
     arrays = {}
@@ -97,25 +113,28 @@ def read_vtu(path: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         vtype, name, _, off = m.group(1), m.group(2) or "Points", m.group(3), int(m.group(4))
         dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}.get(vtype)
         if dtype is None:
-            raise ValueError(f"{path}: unsupported data type {vtype} of {name}")
+            raise InputError(f"{path}: unsupported data type {vtype} of {name}")
         at = payload + off
         try:
             size = int(np.frombuffer(data, "<u8", 1, at)[0])
             arrays[name] = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
         except ValueError:
-            raise ValueError(f"{path}: array {name} runs past the end of the file (truncated?)") from None
+            raise InputError(f"{path}: array {name} runs past the end of the file (truncated?)") from None
     try:
         points = arrays.pop("Points").reshape(-1, 3)
         tets = arrays.pop("connectivity").reshape(-1, 4)
         types = arrays.pop("types")
         arrays.pop("offsets")
     except KeyError as exc:
-        raise ValueError(f"{path}: missing array {exc}") from None
+        raise InputError(f"{path}: missing array {exc}") from None
     if not np.all(types == _VTK_TETRA):
-        raise ValueError(f"{path}: only tetrahedra are supported")
+        raise InputError(f"{path}: only tetrahedra are supported")
     if len(tets) and (tets.min() < 0 or tets.max() >= len(points)):
-        raise ValueError(f"{path}: a tetrahedron refers to a point beyond the {len(points)} points")
+        raise InputError(f"{path}: a tetrahedron refers to a point beyond the {len(points)} points")
     for name, values in arrays.items():
         if len(values) != len(tets):
-            raise ValueError(f"{path}: cell data {name} has {len(values)} values for {len(tets)} cells")
+            raise InputError(f"{path}: cell data {name} has {len(values)} values for {len(tets)} cells")
+    missing = [name for name in required if name not in arrays]
+    if missing:
+        raise InputError(f"{path}: no cell data {', '.join(missing)} (not an element.vtu of 'vitrify generate')")
     return points, tets, arrays

@@ -16,6 +16,7 @@ import threading
 import time
 from typing import Callable
 
+from ..faults import pause_point
 from ..native import load as _load_native
 from ..spec import SpecError
 from .result import Result
@@ -33,7 +34,12 @@ def _callback(progress: ProgressFn | None):
         # not stop the run.
         def cb(stage, fraction):
             return progress(stage, fraction) is not False
-    return cb
+
+    def with_pauses(stage, fraction):
+        if fraction > 0:  # under way (the mesh stage: its worker process running)
+            pause_point(stage)
+        return cb(stage, fraction)
+    return with_pauses
 
 
 def build_element(spec: dict, progress: ProgressFn | None = None, threads: int = 0, timings: dict | None = None):
@@ -76,6 +82,7 @@ def build_element(spec: dict, progress: ProgressFn | None = None, threads: int =
 
     if not cb("cut", 0.0):
         raise native.Cancelled("cancelled by the caller")
+    pause_point("cut")  # the box cut reports no progress of its own
     t = time.perf_counter()
     element = native.cut_element(grains, packing, params.box, threads, params.periodic)
     timings["cut"] = time.perf_counter() - t
@@ -116,8 +123,14 @@ def solid_bond(spec: dict, grains, packing, element, progress: ProgressFn | None
                                                                   spec["seed"], threads, cb))
 
 
-def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0) -> Result:
-    """Run all stages for a validated spec (see ``spec.validate``)."""
+def run(spec: dict, progress: ProgressFn | None = None, threads: int = 0,
+        max_memory_bytes: float | None = None) -> Result:
+    """Run all stages for a validated spec (see ``spec.validate``). A spec whose
+    estimated memory (``sizing``) exceeds ``max_memory_bytes`` (default: three
+    quarters of this machine's) is refused before any work."""
+    from . import sizing
+
+    sizing.check(spec, max_memory_bytes)
     native = _load_native()
     cb = _callback(progress)
     seed = spec["seed"]

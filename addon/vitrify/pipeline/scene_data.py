@@ -113,30 +113,49 @@ FILES = ("report.json", "grains.json", "grains.ply", "bridges.ply", "bond.ply", 
 
 def from_directory(path: str) -> SceneData:
     """Read a complete ``vitrify generate`` output directory. A directory without
-    ``report.json`` is not a complete run (io/outputs.py writes it last)."""
+    ``report.json`` is not a complete run (io/outputs.py writes it last). A file that
+    is missing, damaged or not what generate writes is an InputError naming it."""
+    from ..errors import InputError
     from ..io.ply import read_ply
     from ..io.vtu import read_vtu
 
     if not os.path.isdir(path):
-        raise FileNotFoundError(f"{path}: no such directory (run 'vitrify generate -o {path}' first)")
+        raise InputError(f"{path}: no such directory (run 'vitrify generate -o {path}' first)")
     missing = [f for f in FILES if not os.path.exists(os.path.join(path, f))]
     if missing:
-        raise FileNotFoundError(f"{path}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
-    with open(os.path.join(path, "report.json"), encoding="utf-8") as fh:
-        report = json.load(fh)
-    gv, gt, ga = read_ply(os.path.join(path, "grains.ply"))
-    bv, bt, ba = read_ply(os.path.join(path, "bridges.ply"))
-    points, tets, cells = read_vtu(os.path.join(path, "element.vtu"))
-    with open(os.path.join(path, "grains.json"), encoding="utf-8") as fh:
-        volumes = {g["id"]: g["volume_in_box_um3"] for g in json.load(fh)["grains"] if g["in_box"]}
+        raise InputError(f"{path}: not a complete 'vitrify generate' output (missing {', '.join(missing)})")
+
+    def read(name, reader):
+        full = os.path.join(path, name)
+        try:
+            return reader(full)
+        except InputError:
+            raise
+        except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+            raise InputError(f"{full}: not the file 'vitrify generate' writes ({type(exc).__name__}: {exc})") from None
+
+    def json_file(full):
+        with open(full, encoding="utf-8") as fh:
+            return json.load(fh)
+
+    def surface(full, attribute):
+        v, t, a = read_ply(full)
+        return TriSurface(v, t.astype(np.int64), a[attribute].astype(np.int32))
+
+    report = read("report.json", json_file)
+    grains = read("grains.ply", lambda f: surface(f, "grain_id"))
+    bridges = read("bridges.ply", lambda f: surface(f, "bridge_id"))
+    points, tets, cells = read("element.vtu", read_vtu)
+    volumes = read("grains.json", lambda f: {g["id"]: g["volume_in_box_um3"] for g in json_file(f)["grains"]
+                                             if g["in_box"]})
+    spec = read("report.json", lambda f: report["spec"])
+    bond_surface = read("bond.ply", lambda f: solid_surface_file(path))
     lo = tuple(float(x) for x in points.min(axis=0))
     hi = tuple(float(x) for x in points.max(axis=0))
     return SceneData(
-        box=(lo, hi),
-        grains=TriSurface(gv, gt.astype(np.int64), ga["grain_id"].astype(np.int32)),
-        bridges=TriSurface(bv, bt.astype(np.int64), ba["bridge_id"].astype(np.int32)),
+        box=(lo, hi), grains=grains, bridges=bridges,
         tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
-        spec=report["spec"], report=report, grain_volume=volumes, bond_surface=solid_surface_file(path))
+        spec=spec, report=report, grain_volume=volumes, bond_surface=bond_surface)
 
 
 def solid_surface_file(path: str) -> TriSurface | None:

@@ -68,7 +68,8 @@ SCHEMA: dict[str, Any] = {
         "shape": Field("str", "tetrahedron", "Platonic solid the grains are randomized from; "
                        "'mixed' draws one of the four per grain.",
                        choices=("tetrahedron", "octahedron", "hexahedron", "icosahedron", "mixed")),
-        "count": Field("int", 125, "Grains created before the box cut.", minimum=1, maximum=100000),
+        "count": Field("int", 125, "Grains created before the box cut (at most 20 000: 10 000 take 48 min to pack here).",
+                       minimum=1, maximum=20000),
         "size_um": _f(46.0, "Nominal grain size as in FEPA / ISO 6106 (B46 = 46): the upper sieve "
                       "aperture of the grit class; grains' sieve sizes average 0.92 of it.", "um",
                       0.0, 1e4, True),
@@ -367,22 +368,21 @@ def parse(text: str, source: str = "<string>") -> dict:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError("", f"{source}: not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise SpecError("", f"{source}: not valid TOML: nested too deeply") from None
     return validate(data)
 
 
 def load(path: str) -> dict:
     """Read and validate a spec file; errors name the file."""
+    from ..errors import InputError
+    from ..files import read_small_text
+
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise SpecError("", f"spec file not found: {path}") from None
-    except OSError as exc:
-        raise SpecError("", f"cannot read spec file {path}: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SpecError("", f"{path}: not UTF-8 text") from None
+        # A spec is a few kB; a megabyte bounds what a wrong path makes us read.
+        text = read_small_text(path, "spec file", 1024 * 1024)
+    except InputError as exc:
+        raise SpecError("", str(exc)) from None
     try:
         spec = parse(text, path)
     except SpecError as exc:

@@ -21,6 +21,7 @@ constexpr int kExitUsage = 64;
 constexpr int kExitIo = 65;
 constexpr int kExitIntersecting = 66;  // the PLC has intersecting facets
 constexpr int kExitTetgen = 67;        // TetGen threw (message on stderr)
+constexpr int kExitOrphan = 68;        // the caller was gone before the worker started
 
 class File {
  public:

@@ -3,9 +3,12 @@
 // mesh read back.
 #include "mesh/worker_process.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,27 +41,72 @@ std::string read_text(const std::string& path) {
   return s;
 }
 
-// A private temporary directory, removed with its files on destruction.
+// The exchange files the worker process reads and writes.
+constexpr const char* kTempFiles[] = {"/in.plc", "/out.mesh", "/stderr.txt"};
+constexpr const char* kTempPrefix = "vitrify-tetgen-";
+
+void remove_temp_dir(const std::string& path) {
+  for (const char* f : kTempFiles) std::remove((path + f).c_str());
+  rmdir(path.c_str());
+}
+
+// A private temporary directory, removed with its files on destruction. While it
+// exists its creator holds an advisory lock on it (flock, released by the kernel when
+// the process dies, also by SIGKILL), so a later run can tell a folder left by a
+// killed run from one in use and remove it: every exit path leaves no folder, the
+// killed one's at the next mesh.
 class TempDir {
  public:
   TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/vitrify-tetgen-XXXXXX";
+    const char* env = std::getenv("TMPDIR");
+    const std::string base = env && *env ? env : "/tmp";
+    remove_stale(base);
+    std::string tmpl = base + "/" + kTempPrefix + std::to_string(getpid()) + "-XXXXXX";
     std::vector<char> buf(tmpl.begin(), tmpl.end());
     buf.push_back('\0');
-    if (!mkdtemp(buf.data())) throw MeshingError("cannot create a temporary directory in " + tmpl);
+    if (!mkdtemp(buf.data())) throw MeshingError("cannot create a temporary directory in " + base + ": " + std::strerror(errno));
     path_ = buf.data();
+    fd_ = open(path_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0 || flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (fd_ >= 0) close(fd_);
+      rmdir(path_.c_str());
+      throw MeshingError("cannot lock the temporary directory " + path_);
+    }
   }
   ~TempDir() {
-    for (const char* f : {"/in.plc", "/out.mesh", "/stderr.txt"}) std::remove((path_ + f).c_str());
-    rmdir(path_.c_str());
+    remove_temp_dir(path_);
+    close(fd_);
   }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   std::string file(const char* name) const { return path_ + "/" + name; }
 
  private:
+  // Folders of this user named vitrify-tetgen-PID-*, whose creator PID is gone and
+  // whose lock nobody holds (the lock also covers a PID reused, or one of another PID
+  // namespace sharing the folder): left by a killed run.
+  static void remove_stale(const std::string& base) {
+    DIR* d = opendir(base.c_str());
+    if (!d) return;
+    while (const dirent* e = readdir(d)) {
+      const std::string name = e->d_name;
+      if (name.rfind(kTempPrefix, 0) != 0) continue;
+      char* end = nullptr;
+      const long pid = std::strtol(name.c_str() + std::strlen(kTempPrefix), &end, 10);
+      if (pid <= 0 || *end != '-' || (kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH)) continue;
+      const std::string path = base + "/" + name;
+      struct stat st {};
+      if (lstat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != geteuid()) continue;
+      const int fd = open(path.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+      if (fd < 0) continue;
+      if (flock(fd, LOCK_EX | LOCK_NB) == 0) remove_temp_dir(path);
+      close(fd);
+    }
+    closedir(d);
+  }
+
   std::string path_;
+  int fd_ = -1;
 };
 
 }  // namespace
@@ -79,8 +127,12 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const Progres
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  // The worker dies with this process and has the same time limit as processor time
+  // of its own (tools/tetgen_worker.cpp), so that nothing is left running when this
+  // process is killed (SIGKILL leaves it no chance to kill the worker).
+  std::string parent = std::to_string(getpid()), cpu = std::to_string(std::max(1.0, std::ceil(options.timeout_s)));
   std::vector<char*> argv{const_cast<char*>(options.worker.c_str()), const_cast<char*>(in.c_str()),
-                          const_cast<char*>(out.c_str()), nullptr};
+                          const_cast<char*>(out.c_str()), parent.data(), cpu.data(), nullptr};
   pid_t pid = 0;
   const int rc = posix_spawn(&pid, options.worker.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -123,6 +175,8 @@ TetMesh tetrahedralize(const Plc& plc, const MeshOptions& options, const Progres
   }
   report.report(1.0);
   const std::string message = read_text(err);
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU)
+    throw MeshingError("TetGen did not finish within its processor time limit of " + cpu + " s");
   if (WIFSIGNALED(status))
     throw MeshingError("TetGen crashed (signal " + std::to_string(WTERMSIG(status)) + ")" +
                        (message.empty() ? "" : ": " + message));
