@@ -61,7 +61,7 @@ def test_unknown_key_lists_allowed_keys():
 def test_bad_toml_and_missing_file(tmp_path):
     with pytest.raises(SpecError, match="not valid TOML"):
         specmod.parse("seed = = 1")
-    with pytest.raises(SpecError, match="spec file not found: .*nope.toml"):
+    with pytest.raises(SpecError, match="spec file .*nope.toml: no such file"):
         specmod.load(str(tmp_path / "nope.toml"))
     bad = tmp_path / "bad.toml"
     bad.write_text("[grains]\ncount = -1\n")

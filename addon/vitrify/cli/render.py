@@ -65,8 +65,14 @@ def run(args) -> int:
         cmd += ["--position", repr(args.position)]
     if not args.quiet:
         print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
+    # The folder's lock while Blender renders into it: a generate meanwhile is refused,
+    # so the figures are of the element read.
+    from ..io.outputs import REPORT
+    from ..io.run_folder import RunFolder
+
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)
+        with RunFolder(args.dir, REPORT, option="DIR").lock_only():
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)
     except subprocess.TimeoutExpired:
         raise RuntimeError("Blender did not finish rendering within 4 hours (killed)") from None
     result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]

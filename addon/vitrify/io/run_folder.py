@@ -130,7 +130,8 @@ class RunFolder:
     def __init__(self, path: str, marker: str, names: Iterable[str] = (), derived: Iterable[str] = (),
                  force: bool = False, option: str = "--output", inputs: Iterable[str] = ()):
         self.given = path
-        self.path = os.path.abspath(path)
+        # A symlink to a folder: the folder it names is the one replaced (the link stays).
+        self.path = os.path.realpath(os.path.abspath(path))
         self.marker, self.option, self.force = marker, option, force
         self.names = set(names) | {marker, OWNER_FILE}
         self.derived = set(derived)
@@ -149,7 +150,8 @@ class RunFolder:
         return name.startswith(STAGING_PREFIX) or name.startswith(".vitrify-")
 
     def _siblings_prefix(self) -> str:
-        return "." + os.path.basename(self.path) + STAGING_PREFIX
+        # Shortened so that the staging name stays within a file name's 255 bytes.
+        return "." + os.path.basename(self.path)[:100] + STAGING_PREFIX
 
     def open(self) -> "RunFolder":
         real = os.path.realpath(self.path)
