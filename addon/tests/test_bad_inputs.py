@@ -160,7 +160,7 @@ def test_twin_output_checked_before_the_work(tmp_path):
 
 @pytest.mark.parametrize("header,needle", [
     ("sizes: -5 10 10", "must be positive"),
-    ("sizes: 1099511627776 1099511627776 1000000", "shorter than the header"),
+    ("sizes: 1099511627776 1099511627776 1000000", "voxels would need"),
     ("sizes: a b c", "whole numbers"),
     ("sizes: 4 4", "dimension 2"),
     ("sizes: 4 4 4\nbyte skip: x", "byte skip"),
@@ -259,3 +259,199 @@ def test_tampered_element_files(tmp_path, element):
     proc = vitrify("render", str(run), "--engine", "workbench")
     assert_refused(proc, "grains.ply")
     assert "Blender" not in proc.stderr  # refused before Blender starts
+
+
+# -- a second round: what a hostile review found -------------------------------------
+
+def test_a_folder_with_a_versioned_report_is_still_the_users(tmp_path):
+    u = tmp_path / "u"
+    (u / "sections").mkdir(parents=True)
+    (u / "report.json").write_text('{"version": "2.1"}\n')
+    (u / "cutaway.png").write_text("their picture\n")
+    (u / "sections" / "mine.csv").write_text("1,2\n")
+    (u / "notes.txt").write_text("notes\n")
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL_SPEC)
+    assert_refused(vitrify("generate", str(spec), "-o", str(u), "-q"), "not a Vitrify output")
+    assert (u / "report.json").read_text() == '{"version": "2.1"}\n'
+    proc = vitrify("generate", str(spec), "-o", str(u), "-q", "--force")
+    assert proc.returncode == 0, proc.stderr
+    # --force replaces the set's own names only: renders and sections of theirs stay
+    assert (u / "cutaway.png").read_text() == "their picture\n"
+    assert (u / "sections" / "mine.csv").read_text() == "1,2\n"
+    assert (u / "notes.txt").read_text() == "notes\n"
+
+
+def test_special_files_where_outputs_go(tmp_path, element):
+    import stat
+
+    from PIL import Image
+
+    img = tmp_path / "a.png"
+    Image.fromarray(np.full((64, 64), 100, np.uint8)).save(img)
+    assert_refused(vitrify("analyze-image", str(img), "--pixel-um", "1", "-o", "/dev/null"), "/dev/null")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    os.symlink("/dev/zero", tmp_path / "zero.json")
+    assert_refused(vitrify("analyze-image", str(img), "--pixel-um", "1", "-o", str(tmp_path / "zero.json")),
+                   "character device")
+    assert_refused(vitrify("analyze-image", str(img), "--pixel-um", "1", "-o", str(tmp_path / "no" / "o.json")),
+                   "no such folder")
+    # A FIFO where a folder's marker would be: refused at once, not read forever.
+    fifo_dir = tmp_path / "fifo"
+    fifo_dir.mkdir()
+    os.mkfifo(fifo_dir / "report.json")
+    (fifo_dir / "user.txt").write_text("x")
+    assert_refused(vitrify("generate", "-o", str(fifo_dir)), "not a Vitrify output")
+    run = tmp_path / "run"
+    shutil.copytree(element, run)
+    os.remove(run / "report.json")
+    os.mkfifo(run / "report.json")
+    assert_refused(vitrify("render", str(run)), "report.json", "FIFO")
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--h", "nan"], "--h"), (["--h", "0"], "--h"), (["--h", "-1"], "--h"),
+    (["--pixel-um", "inf"], "--pixel-um"), (["--pixel-um", "1e-300"], "--pixel-um"),
+    (["--pixel-um", "1e300"], "--pixel-um"), (["--thresholds", "nan", "5"], "--thresholds"),
+], ids=["h-nan", "h-0", "h-negative", "pixel-inf", "pixel-tiny", "pixel-huge", "threshold-nan"])
+def test_analysis_options_out_of_range(tmp_path, args, needle):
+    from PIL import Image
+
+    img = tmp_path / "a.png"
+    Image.fromarray(np.tile(np.arange(64, dtype=np.uint8) * 4, (64, 1))).save(img)
+    base = {"--pixel-um": "1"}
+    given = dict(zip(args[::2], args[1::2])) if args[0] != "--thresholds" else {}
+    cmd = ["analyze-image", str(img), "-o", str(tmp_path / "o.json")]
+    for k, v in {**base, **given}.items():
+        cmd += [k, v]
+    if args[0] == "--thresholds":
+        cmd += args
+    assert_refused(vitrify(*cmd), needle)
+
+
+def test_command_options_out_of_range(tmp_path, element):
+    assert_refused(vitrify("generate", "-o", str(tmp_path / "o"), "--threads", str(10 ** 20)), "--threads")
+    assert_refused(vitrify("section", str(element), "--random", "2", "--seed", "-1"), "--seed")
+    assert_refused(vitrify("section", str(element), "--random", "100000000"), "--random")
+    assert_refused(vitrify("twin", str(tmp_path), "--voxel-um", "1e-300", "-o", str(tmp_path / "t")), "--voxel-um")
+    assert_refused(vitrify("twin", str(tmp_path), "--voxel-um", "1", "--in-box", str(10 ** 9),
+                           "-o", str(tmp_path / "t")), "--in-box")
+    assert not (tmp_path / "o").exists() and not (tmp_path / "t").exists()
+
+
+@pytest.mark.parametrize("text,key", [
+    ("seed = " + "9" * 400 + "\n", "seed"),
+    ("[grains]\nsize_um = " + "9" * 400 + "\n", "grains.size_um"),
+    ('[grains]\nsource = "meshes"\nmeshes = "a\\u0000b"\n', "grains.meshes"),
+    ('[grains.ct]\nsplit_h_voxels = 0.0\n', "grains.ct.split_h_voxels"),
+], ids=["long-int", "long-int-float", "nul-path", "h-zero"])
+def test_spec_values_that_broke_the_checks(tmp_path, text, key):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    proc = vitrify("spec", str(path))
+    assert_refused(proc, key)
+    assert len(proc.stderr) < 400  # a 400-digit number is not repeated back
+
+
+def test_float_and_wide_tiffs(tmp_path):
+    import tifffile
+
+    from vitrify.analysis.images import ImageError
+    from vitrify.io.images import read_grey
+
+    a = np.arange(64 * 64, dtype=np.uint32).reshape(64, 64) * 1_000_000  # above 2^31
+    tifffile.imwrite(tmp_path / "u32.tif", a)
+    assert (read_grey(str(tmp_path / "u32.tif")) == a).all()  # not wrapped to negative int32
+    f = np.ones((32, 32), np.float64)
+    tifffile.imwrite(tmp_path / "f64.tif", f)
+    assert read_grey(str(tmp_path / "f64.tif")).dtype == np.float64
+    f[3, 4] = np.nan
+    tifffile.imwrite(tmp_path / "nan.tif", f.astype(np.float32))
+    with pytest.raises(ImageError, match="NaN or infinite"):
+        read_grey(str(tmp_path / "nan.tif"), "image", ImageError)
+    with tifffile.TiffWriter(tmp_path / "pages.tif") as tw:
+        for _ in range(3):
+            tw.write(np.zeros((16, 16), np.uint8), photometric="minisblack")
+    assert_refused(vitrify("analyze-image", str(tmp_path / "pages.tif"), "--pixel-um", "1",
+                           "-o", str(tmp_path / "o.json")), "3 pages")
+    np.save(tmp_path / "strings.npy", np.full((4, 4, 4), "abc"))
+    assert_refused(vitrify("twin", str(tmp_path / "strings.npy"), "--voxel-um", "1", "-o", str(tmp_path / "t")),
+                   "not grey values")
+
+
+def test_meshes_that_were_slow_to_refuse(tmp_path):
+    obj = tmp_path / "ring.obj"
+    n = 20000
+    obj.write_text("".join(f"v {np.cos(k):.6f} {np.sin(k):.6f} 0\n" for k in range(n)) +
+                   "f " + " ".join(str(k + 1) for k in range(n)) + "\n")
+    proc = vitrify("check-mesh", str(obj))
+    assert proc.returncode == 2 and "a face of 20000 vertices" in proc.stdout, proc.stdout
+    ply = tmp_path / "empty_rows.ply"
+    ply.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                    b"property float z\nelement face 3000000\nproperty list uchar int vertex_indices\nend_header\n"
+                    + bytes(3000000))
+    proc = vitrify("check-mesh", str(ply))
+    assert proc.returncode == 2 and "a face of 0 vertices" in proc.stdout, proc.stdout
+
+
+def test_element_files_that_are_not_elements(tmp_path, element):
+    from vitrify.io.vtu import read_vtu, vtu_bytes
+
+    run = tmp_path / "run"
+    shutil.copytree(element, run)
+    points, tets, cells = read_vtu(str(element / "element.vtu"))
+    for t in (tets[:0], np.column_stack([tets[:, 0], tets[:, 0], tets[:, 2], tets[:, 3]])):
+        (run / "element.vtu").write_bytes(vtu_bytes(points, t, {k: v[:len(t)] for k, v in cells.items()}))
+        assert_refused(vitrify("section", str(run)), "element.vtu", "not an element")
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda r: r.__setitem__("pixel_um", "abc"), "pixel_um"),
+    (lambda r: r.__setitem__("min_section_area_um2", {"x": 1}), "min_section_area_um2"),
+    (lambda r: r["gap_um"].__setitem__("values", [float("nan")]), "gap_um.values"),
+    (lambda r: r["gap_um"].__setitem__("values", [1e308, -1e308, 5]), "gap_um.values"),
+], ids=["pixel-string", "area-table", "values-nan", "values-huge"])
+def test_compare_statistics_with_bad_numbers_keep_the_old_report(tmp_path, element, edit, needle):
+    from PIL import Image
+
+    rng = np.random.default_rng(1)
+    a = np.full((128, 128), 30, np.uint8)
+    for _ in range(12):
+        r, c = rng.integers(10, 118, 2)
+        a[r - 6:r + 6, c - 6:c + 6] = 220
+    a[::7, :] = np.maximum(a[::7, :], 120)
+    Image.fromarray(a).save(tmp_path / "a.png")
+    good = tmp_path / "good.json"
+    proc = vitrify("analyze-image", str(tmp_path / "a.png"), "--pixel-um", "1", "--mask", "none", "-o", str(good))
+    assert proc.returncode == 0, proc.stderr
+    run = tmp_path / "run"
+    shutil.copytree(element, run)
+    assert vitrify("section", str(run)).returncode == 0
+    report = tmp_path / "r.html"
+    proc = vitrify("compare", str(run), str(good), "-o", str(report))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(good.read_text())
+    doc.setdefault("images")[0].setdefault("gap_um", {"values": [1.0]})
+    edit(doc["images"][0])
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    assert_refused(vitrify("compare", str(run), str(bad), "-o", str(report)), str(bad), needle)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before  # the old report kept
+
+
+def test_a_second_cut_by_fewer_planes_leaves_no_old_images(tmp_path, element):
+    run = tmp_path / "run"
+    shutil.copytree(element, run)
+    assert vitrify("section", str(run), "--random", "3").returncode == 0
+    assert vitrify("section", str(run)).returncode == 0
+    assert sorted(os.listdir(run / "sections")) == ["section_00.png", "section_00_ids.png", "sections.json"]
+
+
+def test_long_output_names(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL_SPEC)
+    out = tmp_path / ("L" * 250)
+    proc = vitrify("generate", str(spec), "-o", str(out), "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "report.json").is_file()

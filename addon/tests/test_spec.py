@@ -119,3 +119,12 @@ def test_readme_example_is_valid_and_the_default():
     defaults = dict(leaves(specmod.default_spec()))
     for key, value in leaves(given):
         assert defaults[key] == value, key
+
+
+def test_paths_with_control_characters_round_trip():
+    """A path may hold a newline or another control character; what to_toml writes
+    must read back as the same path (it did not: only \\ and " were escaped)."""
+    s = specmod.default_spec()
+    s["grains"]["ct"]["volume"] = 'a\nb\t\x01c"\\d'
+    s = specmod.validate(s)
+    assert specmod.parse(specmod.to_toml(s)) == s

@@ -13,6 +13,7 @@ import pytest
 
 from vitrify.io import staging
 from vitrify.io.staging import STAGING_PREFIX, StagedSet, atomic_path, replace_folder, write_atomic
+from vitrify.errors import InputError
 
 ADDON = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FILES = ("a.dat", "b.dat", "c.dat")
@@ -154,7 +155,7 @@ def test_atomic_path_replaces_on_success_and_keeps_the_old_file_on_failure(tmp_p
     with pytest.raises(RuntimeError, match="nothing was written"):
         with atomic_path(str(dest)):
             pass
-    with pytest.raises(FileNotFoundError, match="nosuchdir/out.json"):
+    with pytest.raises(InputError, match="nosuchdir/out.json: no such folder"):
         write_atomic(str(tmp_path / "nosuchdir" / "out.json"), "x")  # the user's path, not a temporary one
     write_atomic(str(dest), "new")
     assert dest.read_bytes() == b"new"
@@ -190,3 +191,24 @@ def test_replace_folder_is_the_old_or_the_new_whole(tmp_path, monkeypatch):
     replace_folder(str(staged), str(folder))
     assert (folder / "x").read_text() == "new"
     assert os.listdir(tmp_path) == ["lib"]
+
+
+def test_atomic_writes_never_replace_a_device_fifo_or_folder(tmp_path):
+    """A rename over /dev/null would turn it into a regular file (it did, as root):
+    a destination that is not a regular file is refused, and a symlink to a file
+    has its file replaced, the link kept."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    for dest in ("/dev/null", str(fifo), str(tmp_path)):
+        with pytest.raises(InputError, match="give the name of a file"):
+            write_atomic(dest, "x")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    target = tmp_path / "target.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    os.symlink(target.name, link)
+    write_atomic(str(link), "new")
+    assert os.path.islink(link) and target.read_text() == "new"
+    with pytest.raises(InputError, match="longer than 255 bytes"):
+        write_atomic(str(tmp_path / ("x" * 300)), "x")
+    write_atomic(str(tmp_path / ("y" * 250)), "long name, short temporary name")

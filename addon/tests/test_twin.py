@@ -170,7 +170,7 @@ def test_twin_command_writes_estimate_specs_and_real_sections(tmp_path):
     out = tmp_path / "twin"
     out.mkdir()
     (out / "ct.toml").write_text("# from an earlier run with --grains both\n")
-    (out / "estimate.json").write_text('{"version": "0.1.0"}\n')  # that run's marker
+    (out / "estimate.json").write_text('{"volume_fractions": {}, "grains": {}, "voxel_size_um": 2}\n')  # its marker
     proc = run_cli("twin", str(slices), "--voxel-um", "2", "--mask", "none", "--grains", "convex",
                    "--in-box", "40", "-o", str(out))
     assert proc.returncode == 0, proc.stderr

@@ -15,7 +15,7 @@ from .errors import InputError
 MAX_TEXT_BYTES = 64 * 1024 * 1024
 
 
-def _describe(mode: int) -> str:
+def describe_mode(mode: int) -> str:
     for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
                        (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
                        (stat.S_ISSOCK, "a socket")):
@@ -35,7 +35,7 @@ def check_regular(path: str, what: str, max_bytes: int | None = None,
     except OSError as exc:
         raise error(f"{what} {path}: cannot read it ({exc.strerror})") from None
     if not stat.S_ISREG(st.st_mode):
-        raise error(f"{what} {path}: is {_describe(st.st_mode)}, not a file")
+        raise error(f"{what} {path}: is {describe_mode(st.st_mode)}, not a file")
     if max_bytes is not None and st.st_size > max_bytes:
         raise error(f"{what} {path}: {st.st_size} bytes, more than the {max_bytes} allowed for it")
     return st.st_size

@@ -47,18 +47,45 @@ def _load(path: str, kind: str) -> list[dict]:
                     for s in doc["sections"]]
         else:
             rows = list(doc["images"])
+        if not rows:
+            raise CompareError(f"{path}: no sections or images in it")
+        for k, r in enumerate(rows):
+            _check_row(r, k)
         from .sections import over_sections
 
         over_sections(rows)  # every number the report needs is there and a number
-        for key, _ in DISTRIBUTIONS:
-            _pooled(rows, key)
-    except CompareError:
-        raise
-    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+    except CompareError as exc:
+        if str(exc).startswith(path):
+            raise
+        raise CompareError(f"{path}: not {what} ({exc})") from None
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError, OverflowError) as exc:
         raise CompareError(f"{path}: not {what} ({type(exc).__name__}: {exc})") from None
-    if not rows:
-        raise CompareError(f"{path}: no sections or images in it")
     return rows
+
+
+def _finite(x, where: str) -> float:
+    """A number (not a boolean) of at most 1e15 in magnitude: what the statistics hold
+    (um, um^2, counts), and what the histograms can bin."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not abs(float(x)) <= 1e15:
+        raise CompareError(f"{where}: expected a finite number, got {x!r}"[:200])
+    return float(x)
+
+
+def _check_row(r, k: int) -> None:
+    if not isinstance(r, dict):
+        raise CompareError(f"entry {k}: expected a table, got {type(r).__name__}")
+    for key in ("pixel_um", "min_section_area_um2"):
+        if key in r:
+            _finite(r[key], f"entry {k} {key}")
+    for key, _ in DISTRIBUTIONS:
+        d = r.get(key)
+        if not d:
+            continue
+        values = d["values"]
+        if not isinstance(values, list):
+            raise CompareError(f"entry {k} {key}.values: expected a list of numbers")
+        for v in values:
+            _finite(v, f"entry {k} {key}.values")
 
 
 def _check_sections_match(path: str, doc: dict) -> None:
@@ -72,6 +99,16 @@ def _check_sections_match(path: str, doc: dict) -> None:
     if doc.get("element_sha256") != sha256_file(vtu):
         raise CompareError(f"{path}: was not made from the element beside it ({vtu}): run 'vitrify section' "
                            "on that folder again")
+
+
+def _is_numbers_file(path: str) -> bool:
+    from ..files import read_small_text
+
+    try:
+        doc = json.loads(read_small_text(path, "numbers file"))
+    except (InputError, ValueError, RecursionError):
+        return False
+    return isinstance(doc, dict) and {"measured", "table", "distributions"} <= set(doc)
 
 
 def ks_distance(a, b) -> float:
@@ -108,15 +145,22 @@ def compare(model_stats: str, real_stats: str, report: str) -> dict:
     numbers_path = os.path.join(out_dir, f"{stem}_numbers.json")
     outputs = [report, numbers_path] + [os.path.join(out_dir, f"{stem}_{key}.png") for key, _ in DISTRIBUTIONS]
     inputs = {os.path.realpath(model_stats), os.path.realpath(real_stats)}
+    from ..io.staging import checked_destination
+
     for out in outputs:
         if os.path.realpath(out) in inputs:
             raise CompareError(f"-o {report}: would overwrite the input {out}: give another report name")
     if os.path.isdir(report):
         raise CompareError(f"-o {report}: is a folder: give the report's file name (REPORT.html)")
+    if os.path.isfile(numbers_path) and not _is_numbers_file(numbers_path):
+        raise CompareError(f"-o {report}: {numbers_path} exists and is not the numbers of a comparison: "
+                           "give another report name")
     try:
         os.makedirs(out_dir, exist_ok=True)
     except OSError as exc:
         raise CompareError(f"-o {report}: cannot create its folder ({exc.strerror})") from None
+    for out in outputs:
+        checked_destination(out)
     # An old report goes first: its plots are about to be overwritten, and a report
     # on disk must describe the plots beside it (the new one is written last).
     for old in (report, numbers_path):

@@ -11,6 +11,7 @@ matplotlib; no ``bpy``."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -340,6 +341,12 @@ SECTIONS_DEFINITION = (
     "approximation; for the distributions the pooled mean with the sections as clusters, docs/sections.md)")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: list[tuple[int, float]],
                    pixel_um: float, min_area_um2: float = 0.0, element_sha256: str | None = None) -> dict:
     """Cut the element by each plane (axis, position) and write, per plane,
@@ -351,11 +358,20 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
     from PIL import Image
 
     from ..errors import InputError
-    from ..io.staging import StagedSet
+    import shutil
+    import tempfile
+
+    from ..io.staging import STAGING_PREFIX, FileSet, replace_folder
 
     if int(np.max(grain_id, initial=-1)) >= 65535:
         raise InputError("grain ids above 65534 do not fit the 16-bit id images")
-    with StagedSet(out, "sections.json") as staged:
+    # The whole folder is staged beside it and put in place at once: a cut by fewer
+    # planes than the last leaves none of the last one's images.
+    parent = os.path.dirname(os.path.abspath(out))
+    os.makedirs(parent, exist_ok=True)
+    staging = tempfile.mkdtemp(prefix=STAGING_PREFIX + "sections-", dir=parent)
+    try:
+        staged = FileSet(staging)
         rows = []
         for k, (axis, pos) in enumerate(planes):
             im = section_image(points, tets, region, grain_id, axis, pos, pixel_um, bridge_id)
@@ -373,5 +389,8 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
         if element_sha256:
             doc["element_sha256"] = element_sha256
         staged.write_json("sections.json", doc, indent=2)
-        staged.commit()
+        os.chmod(staging, 0o755 & ~_umask())
+        replace_folder(staging, out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     return doc

@@ -230,7 +230,8 @@ def twin_folder(path: str, inputs=()):
     work, so that a folder that cannot take it is refused before it."""
     from ..io.run_folder import RunFolder
 
-    return RunFolder(path, "estimate.json", names=TWIN_FILES, inputs=inputs)
+    return RunFolder(path, "estimate.json", names=TWIN_FILES, inputs=inputs,
+                     marker_keys=("volume_fractions", "grains", "voxel_size_um"))
 
 
 def write_twin(folder, est: dict, labels_doc: dict, specs: dict[str, dict]) -> None:

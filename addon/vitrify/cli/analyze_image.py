@@ -8,7 +8,7 @@ import sys
 import time
 
 from ..errors import InputError
-from .common import EXIT_OK, check_min_area, phase_options
+from .common import EXIT_OK, check_min_area, check_number, check_phase_options, phase_options
 
 NAME = "analyze-image"
 HELP = "measure real structure cuts (micrographs, CT slices)"
@@ -31,9 +31,12 @@ def run(args) -> int:
 
     from ..analysis import images as ia
     from ..analysis.sections import over_sections
-    from ..io.staging import write_atomic
+    from ..io.staging import checked_destination, write_atomic
 
     check_min_area(args)
+    check_phase_options(args)
+    # A pixel from a nanometre to a metre: beyond that the areas over- or underflow.
+    check_number("--pixel-um", args.pixel_um, 1e-3, 1e6)
     files = []
     for p in args.images:
         if os.path.isdir(p):
@@ -47,6 +50,7 @@ def run(args) -> int:
         raise InputError(f"--output {args.output}: is one of the images: give another file name (OUT.json)")
     if os.path.isdir(args.output):
         raise InputError(f"--output {args.output}: is a folder: give a file name (OUT.json)")
+    checked_destination(args.output)  # before the work, not after it
     t0 = time.perf_counter()
     rows = []
     for k, f in enumerate(files):

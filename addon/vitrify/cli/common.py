@@ -45,6 +45,25 @@ class Parser(argparse.ArgumentParser):
         self.exit(EXIT_INVALID, f"vitrify: invalid input: {message} (see '{self.prog} --help')\n")
 
 
+def check_number(option: str, value: float, lo: float, hi: float, lo_open: bool = True) -> None:
+    """An InputError unless ``lo < value <= hi`` (``lo <= value`` with ``lo_open``
+    False); nan and infinities are never in range."""
+    ok = (value > lo if lo_open else value >= lo) and value <= hi
+    if not ok:
+        low = f"> {lo:g}" if lo_open else f">= {lo:g}"
+        raise InputError(f"{option}: must be {low} and <= {hi:g}, got {value}")
+
+
+def check_phase_options(args) -> None:
+    """--h of analyze-image and twin: a positive saddle depth (0 and nan break the
+    h-maxima transform)."""
+    check_number("--h", args.h, 0.0, 1e4)
+    if args.thresholds is not None:
+        for t in args.thresholds:
+            if t != t or abs(t) == float("inf"):
+                raise InputError(f"--thresholds: must be finite numbers, got {args.thresholds}")
+
+
 def min_area_option(p) -> None:
     p.add_argument("--min-area-um2", type=float, default=0.0, metavar="A",
                    help="leave grain sections smaller than A um^2 out of the statistics (not of the area "

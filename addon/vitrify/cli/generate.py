@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 from ..errors import InputError
@@ -41,8 +42,8 @@ def run(args) -> int:
     from ..pipeline.run import run as run_pipeline
 
     spec = load_spec(args.spec, args.seed, args.preset)
-    if args.threads < 0:
-        raise InputError("--threads must be >= 0")
+    if not 0 <= args.threads <= 256:
+        raise InputError(f"--threads: must be in [0, 256] (0 = all cores), got {args.threads}")
     if args.max_memory_gb is not None and not args.max_memory_gb > 0:
         raise InputError(f"--max-memory-gb: must be > 0, got {args.max_memory_gb}")
     limit = None if args.max_memory_gb is None else args.max_memory_gb * 1e9
@@ -52,7 +53,14 @@ def run(args) -> int:
     with run_folder(args.output, args.force, inputs=spec_inputs(args.spec, spec)) as folder:
         result = run_pipeline(spec, progress=Progress(sys.stderr, args.quiet), threads=args.threads,
                               max_memory_bytes=limit)
+        try:
+            in_it = os.path.realpath(os.getcwd()) == folder.path
+        except OSError:
+            in_it = False
         paths = write_outputs(result, folder)
+    if in_it:  # the folder was switched for a new one: a shell in it still sees the old
+        print(f"vitrify: note: {args.output} was replaced whole; in a shell standing in it, 'cd .' "
+              "to see the new files", file=sys.stderr)
     if not args.quiet:
         r = result.report()
         images = r["packing"].get("images", 0)

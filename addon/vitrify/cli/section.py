@@ -37,6 +37,10 @@ def run(args) -> int:
     from ..io.vtu import read_vtu
 
     check_min_area(args)
+    if args.random is not None and not 1 <= args.random <= 1000:
+        raise InputError(f"--random: must be in [1, 1000] planes, got {args.random}")
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     vtu = os.path.join(args.dir, "element.vtu")
     if not os.path.isfile(os.path.join(args.dir, "report.json")) or not os.path.isfile(vtu):
         raise InputError(f"{args.dir}: not a complete 'vitrify generate' output (report.json and element.vtu needed)")

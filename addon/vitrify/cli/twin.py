@@ -8,7 +8,7 @@ import sys
 import time
 
 from ..errors import InputError
-from .common import EXIT_OK, check_min_area, phase_options
+from .common import EXIT_OK, check_min_area, check_number, check_phase_options, phase_options
 
 NAME = "twin"
 HELP = "estimate a real CT volume's composition and grains: specs of its twin"
@@ -45,10 +45,12 @@ def run(args) -> int:
     from ..native import load
 
     check_min_area(args)
-    if not args.voxel_um > 0:
-        raise InputError(f"--voxel-um: must be > 0, got {args.voxel_um}")
-    if args.min_voxels < 1 or args.in_box < 1:
-        raise InputError("--min-voxels and --in-box: must be at least 1")
+    check_phase_options(args)
+    check_number("--voxel-um", args.voxel_um, 1e-3, 1e6)
+    if args.min_voxels < 1 or not 1 <= args.in_box <= 20000:
+        raise InputError("--min-voxels: must be at least 1; --in-box: must be in [1, 20000]")
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     t0 = time.perf_counter()
 
     def say(what):

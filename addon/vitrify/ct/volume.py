@@ -58,6 +58,8 @@ def read_volume(path: str, voxel_size_um: float) -> Volume:
             elif ext in (".tif", ".tiff"):
                 import tifffile
 
+                with tifffile.TiffFile(path) as tf:  # the shape first: a compressed file may be small
+                    _check_voxels(path, tf.series[0].shape)
                 data = tifffile.memmap(path) if _tiff_mappable(path) else tifffile.imread(path)
             else:
                 data = _read_nrrd(path)
@@ -67,9 +69,30 @@ def read_volume(path: str, voxel_size_um: float) -> Volume:
             raise VolumeError(f"{path}: cannot read the volume ({type(exc).__name__}: {exc})") from None
     if data.ndim != 3:
         raise VolumeError(f"{path}: a volume needs three dimensions, got shape {data.shape}")
+    _check_voxels(path, data.shape)
+    from ..io.images import grey_values
+
+    grey_values(data, "CT volume", path, VolumeError)
     if min(data.shape) < 2:
         raise VolumeError(f"{path}: volume of shape {data.shape} is too thin")
     return Volume(data, float(voxel_size_um), path)
+
+
+# Bytes per voxel the segmentation holds at once (labels, distances, masks): a volume
+# that would need more than three quarters of the machine is refused before the work.
+BYTES_PER_VOXEL = 16
+
+
+def _check_voxels(path: str, shape) -> None:
+    voxels = math.prod(int(n) for n in shape)
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return
+    if voxels * BYTES_PER_VOXEL > 0.75 * memory:
+        raise VolumeError(f"{path}: {' x '.join(map(str, shape))} voxels would need about "
+                          f"{voxels * BYTES_PER_VOXEL / 1e9:.3g} GB to segment, more than three quarters of this "
+                          f"machine's {memory / 1e9:.3g} GB: crop or downsample the volume")
 
 
 def _tiff_mappable(path: str) -> bool:
@@ -144,7 +167,10 @@ def _read_nrrd(path: str) -> np.ndarray:
     if len(sizes) != 3:
         raise VolumeError(f"{path}: NRRD of dimension {len(sizes)}, 3 expected")
     if dtype.itemsize > 1:
-        dtype = dtype.newbyteorder("<" if fields.get("endian", "little") == "little" else ">")
+        endian = fields.get("endian", "little")
+        if endian not in ("little", "big"):
+            raise VolumeError(f"{path}: NRRD 'endian' must be little or big, got {endian!r}")
+        dtype = dtype.newbyteorder("<" if endian == "little" else ">")
     if "data file" in fields or "datafile" in fields:
         data_path = os.path.join(os.path.dirname(path), fields.get("data file", fields.get("datafile")))
         offset = skip
@@ -153,6 +179,7 @@ def _read_nrrd(path: str) -> np.ndarray:
             raise VolumeError(f"{path}: NRRD header without its end (an empty line) in the first 64 KiB")
         data_path, offset = path, head_end + sep + skip
     shape = tuple(reversed(sizes))  # NRRD lists the fastest axis first: x y z
+    _check_voxels(path, shape)
     need = offset + math.prod(shape) * dtype.itemsize  # Python integers: no overflow
     if not os.path.isfile(data_path) or os.path.getsize(data_path) < need:
         raise VolumeError(f"{data_path}: raw data shorter than the header's {shape} x {dtype}")

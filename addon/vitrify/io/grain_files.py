@@ -40,6 +40,9 @@ class GrainMesh:
 # A grain's mesh is a few thousand triangles; 128 MiB (2.7 million binary STL
 # triangles) bounds what a wrong file makes the readers decode (they hold it whole).
 MAX_MESH_BYTES = 128 * 1024 * 1024
+# A polygon of a grain mesh is a triangle or a small polygon; a face of thousands of
+# vertices is a hole's rim, and its fan makes the checks quadratic.
+MAX_FACE_VERTICES = 256
 
 
 def _fail(path, *reasons):
@@ -91,6 +94,8 @@ def read_obj(path: str) -> tuple[np.ndarray, np.ndarray]:
                     idx = [int(p.split("/")[0]) for p in parts[1:]]
                 except ValueError:
                     _fail(path, f"line {lineno}: bad face {line.strip()!r}")
+                if not 3 <= len(idx) <= MAX_FACE_VERTICES:
+                    _fail(path, f"line {lineno}: a face of {len(idx)} vertices (3 to {MAX_FACE_VERTICES})")
                 n = len(verts)
                 idx = [i - 1 if i > 0 else n + i for i in idx]  # 1-based; negative counts back
                 for k in range(1, len(idx) - 1):  # polygons as fans
@@ -135,6 +140,8 @@ def read_ply(path: str) -> tuple[np.ndarray, np.ndarray]:
                 for prop, t in props:
                     if isinstance(t, tuple):
                         n = int(tokens[pos])
+                        if name == "face" and not 3 <= n <= MAX_FACE_VERTICES:
+                            _fail(path, f"a face of {n} vertices (3 to {MAX_FACE_VERTICES})")
                         row[prop] = [int(x) for x in tokens[pos + 1:pos + 1 + n]]
                         pos += 1 + n
                     else:
@@ -155,12 +162,18 @@ def read_ply(path: str) -> tuple[np.ndarray, np.ndarray]:
                 if name == "vertex":
                     verts = np.stack([arr["x"], arr["y"], arr["z"]], axis=1).astype(np.float64)
             else:
+                least = sum(np.dtype("<" + (t[0] if isinstance(t, tuple) else t)).itemsize for _, t in props)
+                if count * least > len(body) - pos:  # each row holds at least its counts
+                    _fail(path, f"{count} {name} rows need at least {count * least} bytes, the file has "
+                                f"{len(body) - pos} left (truncated?)")
                 for _ in range(count):
                     row = {}
                     for prop, t in props:
                         if isinstance(t, tuple):
                             ct, it = np.dtype("<" + t[0]), np.dtype("<" + t[1])
                             n = int(np.frombuffer(body, ct, 1, pos)[0])
+                            if name == "face" and not 3 <= n <= MAX_FACE_VERTICES:
+                                _fail(path, f"a face of {n} vertices (3 to {MAX_FACE_VERTICES})")
                             pos += ct.itemsize
                             row[prop] = np.frombuffer(body, it, n, pos).astype(np.int64).tolist()
                             pos += it.itemsize * n

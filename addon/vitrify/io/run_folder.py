@@ -106,17 +106,25 @@ def _flock(path: str) -> int | None:
     return fd
 
 
-def is_vitrify_output(path: str, marker: str) -> bool:
+def is_vitrify_output(path: str, marker: str, names: Iterable[str] = (), derived: Iterable[str] = (),
+                      marker_keys: Iterable[str] = ("version", "spec")) -> bool:
     """Whether ``path`` holds a set Vitrify wrote: its owner file, or (sets written
-    before there was one) a ``marker`` JSON with Vitrify's version in it."""
-    if os.path.isfile(os.path.join(path, OWNER_FILE)):
-        return True
-    try:
-        with open(os.path.join(path, marker), encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except (OSError, ValueError):
+    before there was one) a ``marker`` JSON with the keys Vitrify writes into it beside
+    nothing but the set's own files and those derived from it (a user's file there
+    makes it the user's folder)."""
+    from ..files import read_small_text
+
+    owner = os.path.join(path, OWNER_FILE)
+    if os.path.lexists(owner):
+        return os.path.isfile(owner) and not os.path.islink(owner)
+    allowed = set(names) | set(derived) | {marker}
+    if any(n not in allowed and not n.startswith((STAGING_PREFIX, ".vitrify-")) for n in os.listdir(path)):
         return False
-    return isinstance(doc, dict) and "version" in doc
+    try:
+        doc = json.loads(read_small_text(os.path.join(path, marker), marker, 16 * 1024 * 1024))
+    except (InputError, ValueError, RecursionError):
+        return False
+    return isinstance(doc, dict) and all(k in doc for k in marker_keys)
 
 
 class RunFolder:
@@ -128,16 +136,19 @@ class RunFolder:
     folder, for messages."""
 
     def __init__(self, path: str, marker: str, names: Iterable[str] = (), derived: Iterable[str] = (),
-                 force: bool = False, option: str = "--output", inputs: Iterable[str] = ()):
+                 force: bool = False, option: str = "--output", inputs: Iterable[str] = (),
+                 marker_keys: Iterable[str] = ("version", "spec")):
         self.given = path
         # A symlink to a folder: the folder it names is the one replaced (the link stays).
         self.path = os.path.realpath(os.path.abspath(path))
         self.marker, self.option, self.force = marker, option, force
+        self.marker_keys = tuple(marker_keys)
         self.names = set(names) | {marker, OWNER_FILE}
         self.derived = set(derived)
         self.inputs = [os.path.realpath(p) for p in inputs if p]
         self.fd: int | None = None
         self.created = self.committed = False
+        self.ours = True  # the folder holds a Vitrify set (or nothing): derived outputs may go
         self.staging: str | None = None
         self.staging_fd: int | None = None
 
@@ -197,7 +208,9 @@ class RunFolder:
         else:
             raise self._fail("changes while being opened (another run?)")
         entries = [n for n in os.listdir(self.path) if not self._ours(n) and n not in inputs_inside]
-        if entries and not self.force and not is_vitrify_output(self.path, self.marker):
+        self.ours = not entries or is_vitrify_output(self.path, self.marker, self.names, self.derived,
+                                                            self.marker_keys)
+        if entries and not self.force and not self.ours:
             self.close()
             shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
             raise self._fail(f"holds files that are not a Vitrify output ({shown}): give an empty or new "
@@ -250,7 +263,9 @@ class RunFolder:
         pause_point("commit")
         with open(os.path.join(self.staging, OWNER_FILE), "w", encoding="utf-8") as fh:
             fh.write(f"a Vitrify output folder ({kind}): replaced whole by the next run into it\n")
-        keep = self.names | self.derived
+        # Outputs derived from the old set go with it, in a folder of Vitrify's only: in
+        # one given with --force, files of those names are the user's.
+        keep = self.names | (self.derived if self.ours else set())
         for name in os.listdir(self.path):
             if name in keep or self._ours(name) or os.path.lexists(os.path.join(self.staging, name)):
                 continue

@@ -17,11 +17,11 @@ marker or the destination's name, so it is never mistaken for output.
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import secrets
 import shutil
+import stat
 import tempfile
 from contextlib import contextmanager
 from typing import Iterable, Iterator
@@ -101,23 +101,42 @@ class StagedSet(FileSet):
         self.close()
 
 
+def checked_destination(path: str) -> None:
+    """An InputError unless ``path`` can take a new file: its folder exists, and it is
+    absent or a regular file (never a device such as /dev/null, a FIFO or a folder,
+    which a rename would replace)."""
+    from ..errors import InputError
+    from ..files import describe_mode
+
+    real = os.path.realpath(path)
+    if not os.path.isdir(os.path.dirname(real)):  # say so with the user's path
+        raise InputError(f"{path}: no such folder for the file ({os.path.dirname(real)})")
+    if os.path.lexists(real):
+        mode = os.stat(real).st_mode
+        if not stat.S_ISREG(mode):
+            raise InputError(f"{path}: is {describe_mode(mode)}: give the name of a file to write")
+    if len(os.path.basename(real).encode()) > 255:
+        raise InputError(f"{path}: the file name is longer than 255 bytes")
+
+
 @contextmanager
 def atomic_path(path: str) -> Iterator[str]:
     """A temporary path beside ``path`` (hidden, same extension, for writers that go
     by it) to write to; renamed onto ``path`` when the block ends without an error,
     removed when it raises."""
-    folder, base = os.path.split(os.path.abspath(path))
-    if not os.path.isdir(folder):  # say so with the user's path, not the temporary one
-        raise FileNotFoundError(errno.ENOENT, "no such folder for the file", path)
+    checked_destination(path)
+    # Through a symlink to a file: the file it names is replaced (the link stays).
+    folder, base = os.path.split(os.path.realpath(path))
     stem, ext = os.path.splitext(base)
     # Not mkstemp: its file is private (0600); the writer creates this one, so the
-    # result has the permissions any new file gets.
-    tmp = os.path.join(folder, f".{stem}.{os.getpid()}-{secrets.token_hex(4)}.partial{ext}")
+    # result has the permissions any new file gets. The stem shortened: the name
+    # stays within 255 bytes.
+    tmp = os.path.join(folder, f".{stem[:100]}.{os.getpid()}-{secrets.token_hex(4)}.partial{ext}")
     try:
         yield tmp
         if not os.path.exists(tmp):
             raise RuntimeError(f"nothing was written to {tmp}")
-        os.replace(tmp, path)
+        os.replace(tmp, os.path.join(folder, base))
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

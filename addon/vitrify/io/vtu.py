@@ -6,6 +6,7 @@ write, and read by ParaView, VTK and meshio.
 from __future__ import annotations
 
 import io
+import os
 
 import numpy as np
 
@@ -88,7 +89,11 @@ def read_vtu(path: str, required: tuple[str, ...] = ("grain_id", "bridge_id")
     data ``required``."""
     from ..files import check_regular
 
-    check_regular(path, "element mesh")
+    try:  # an element's mesh is read whole: at most three quarters of the machine
+        limit = int(0.75 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        limit = None
+    check_regular(path, "element mesh", limit)
     with open(path, "rb") as fh:
         data = fh.read()
     try:
@@ -134,6 +139,13 @@ def _parse_vtu(path: str, data: bytes, required: tuple[str, ...]):
     for name, values in arrays.items():
         if len(values) != len(tets):
             raise InputError(f"{path}: cell data {name} has {len(values)} values for {len(tets)} cells")
+    if len(tets) == 0 or len(points) < 4:
+        raise InputError(f"{path}: {len(tets)} tetrahedra on {len(points)} points: not an element")
+    p = points[tets]
+    six_v = np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])
+    if not np.isfinite(points).all() or not (six_v != 0).all():
+        raise InputError(f"{path}: {int(np.sum(~(six_v != 0)))} tetrahedra without volume or points not "
+                         "finite: not an element")
     missing = [name for name in required if name not in arrays]
     if missing:
         raise InputError(f"{path}: no cell data {', '.join(missing)} (not an element.vtu of 'vitrify generate')")

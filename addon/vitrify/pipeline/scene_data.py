@@ -131,12 +131,13 @@ def from_directory(path: str) -> SceneData:
             return reader(full)
         except InputError:
             raise
-        except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError, RecursionError) as exc:
             raise InputError(f"{full}: not the file 'vitrify generate' writes ({type(exc).__name__}: {exc})") from None
 
     def json_file(full):
-        with open(full, encoding="utf-8") as fh:
-            return json.load(fh)
+        from ..files import read_small_text
+
+        return json.loads(read_small_text(full, "element file"))
 
     def surface(full, attribute):
         v, t, a = read_ply(full)
@@ -152,10 +153,19 @@ def from_directory(path: str) -> SceneData:
     bond_surface = read("bond.ply", lambda f: solid_surface_file(path))
     lo = tuple(float(x) for x in points.min(axis=0))
     hi = tuple(float(x) for x in points.max(axis=0))
-    return SceneData(
+    data = SceneData(
         box=(lo, hi), grains=grains, bridges=bridges,
         tets=TetData(points, tets, tet_neighbours(tets), cells["grain_id"], cells["bridge_id"]),
         spec=spec, report=report, grain_volume=volumes, bond_surface=bond_surface)
+
+    def consistent(full):
+        # What the scene indexes by: every bridge of bridges.ply has its volume.
+        volumes = data.bond_volume()
+        ids = np.asarray(data.bridges.ids)
+        if ids.size and (ids.min() < 0 or ids.max() >= len(volumes)):
+            raise ValueError(f"bridges.ply names bridge {int(ids.max())}, the report's bond has {len(volumes)}")
+        return data
+    return read("report.json", consistent)
 
 
 def solid_surface_file(path: str) -> TriSurface | None:

@@ -88,7 +88,7 @@ SCHEMA: dict[str, Any] = {
                                    "dropped): 'auto' (Otsu against the air around it) or 'none'.",
                                    choices=("auto", "none")),
             "split_h_voxels": _f(2.0, "Depth of the distance-transform saddle that separates two "
-                                 "touching grains (watershed), in voxels.", "voxels", 0.0, 100.0),
+                                 "touching grains (watershed), in voxels.", "voxels", 0.0, 100.0, True),
             "min_voxels": Field("int", 500, "Smaller grains are dropped (noise, fragments).", minimum=1,
                                 maximum=10**9),
             "faces": Field("int", 1000, "Triangles per grain after quadric decimation.", minimum=20,
@@ -226,13 +226,29 @@ def _type_name(v: Any) -> str:
             list: "a list", dict: "a table"}.get(type(v), type(v).__name__)
 
 
+def _shown(v: Any) -> str:
+    """A value for a message: an integer too long to read is named by its digits."""
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10 ** 30:
+        return f"an integer of {len(str(abs(v)))} digits"
+    return repr(v)
+
+
 def _number(key: str, f: Field, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise SpecError(key, f"expected a number, got {_type_name(v)} {v!r}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:
+        raise SpecError(key, f"must be {describe_range(f)} (got {_shown(v)})") from None
     if not _in_range(f, x):
         raise SpecError(key, f"must be {describe_range(f)} (got {v!r})")
     return x
+
+
+def _no_nul(key: str, path: str) -> str:
+    if "\0" in path:
+        raise SpecError(key, f"a path cannot hold a NUL character, got {path!r}")
+    return path
 
 
 def _check(key: str, f: Field, v: Any) -> Any:
@@ -243,8 +259,8 @@ def _check(key: str, f: Field, v: Any) -> Any:
     if f.kind == "int":
         if isinstance(v, bool) or not isinstance(v, int):
             raise SpecError(key, f"expected an integer, got {_type_name(v)} {v!r}")
-        if not _in_range(f, v):
-            raise SpecError(key, f"must be {describe_range(f)} (got {v!r})")
+        if abs(v) >= 10 ** 30 or not _in_range(f, v):  # (math.isfinite of a longer one overflows)
+            raise SpecError(key, f"must be {describe_range(f)} (got {_shown(v)})")
         return v
     if f.kind == "float":
         return _number(key, f, v)
@@ -268,13 +284,13 @@ def _check(key: str, f: Field, v: Any) -> Any:
     if f.kind == "path":
         if not isinstance(v, str):
             raise SpecError(key, f"expected a path (string), got {_type_name(v)} {v!r}")
-        return v
+        return _no_nul(key, v)
     if f.kind == "paths":
         if isinstance(v, str):
-            return v
+            return _no_nul(key, v)
         if not isinstance(v, list) or not all(isinstance(x, str) for x in v) or not v:
             raise SpecError(key, f"expected a path or a non-empty list of paths, got {v!r}")
-        return list(v)
+        return [_no_nul(key, x) for x in v]
     if f.kind == "auto_float":
         if v == "otsu":
             return v
@@ -419,7 +435,17 @@ def toml_value(v: Any) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        # A TOML basic string: backslash, quote and every control character escaped
+        # (a path may hold a newline), so that what is written reads back the same.
+        out = []
+        for ch in v:
+            if ch in '"\\':
+                out.append("\\" + ch)
+            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+                out.append({"\n": "\\n", "\t": "\\t", "\r": "\\r"}.get(ch, f"\\u{ord(ch):04X}"))
+            else:
+                out.append(ch)
+        return '"' + "".join(out) + '"'
     if isinstance(v, list):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
