@@ -455,3 +455,25 @@ def test_long_output_names(tmp_path):
     proc = vitrify("generate", str(spec), "-o", str(out), "-q")
     assert proc.returncode == 0, proc.stderr
     assert (out / "report.json").is_file()
+
+
+def test_grain_library_folders(tmp_path):
+    """A library folder of the user's files is refused before the extraction; a
+    broken or endless index.json is named, not a JSONDecodeError or RecursionError."""
+    theirs = tmp_path / "lib"
+    theirs.mkdir()
+    (theirs / "notes.txt").write_text("x")
+    vol = tmp_path / "v.npy"
+    np.save(vol, np.zeros((8, 8, 8), np.uint8))
+    spec = tmp_path / "ct.toml"
+    spec.write_text(f'[grains]\nsource = "ct"\n[grains.ct]\nvolume = "{vol}"\nvoxel_size_um = 1.0\n'
+                    f'library = "{theirs}"\n')
+    assert_refused(vitrify("generate", str(spec), "-o", str(tmp_path / "o")), "not a grain library")
+    assert (theirs / "notes.txt").read_text() == "x"
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    for text in ("{broken", '{"grains":' + "[" * 100000 + "]" * 100000 + "}"):
+        (meshes / "index.json").write_text(text)
+        spec.write_text(f'[grains]\nsource = "meshes"\nmeshes = "{meshes}"\n')
+        assert_refused(vitrify("generate", str(spec), "-o", str(tmp_path / "o")), "grains.meshes",
+                       "not a grain library index")

@@ -11,6 +11,7 @@ import pytest
 
 from vitrify import native
 from vitrify.ct import grain_library, segment, volume
+from vitrify.errors import InputError
 from vitrify.io.staging import STAGING_PREFIX
 
 VOXEL = 2.0  # um
@@ -162,6 +163,6 @@ def test_library_refuses_to_replace_other_files(tmp_path):
     d = tmp_path / "results"
     d.mkdir()
     (d / "notes.txt").write_text("keep me")
-    with pytest.raises(FileExistsError, match="not a grain library"):
+    with pytest.raises(InputError, match="not a grain library"):
         grain_library.write_library([], str(d), "x", 1.0)
     assert (d / "notes.txt").exists()

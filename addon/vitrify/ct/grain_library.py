@@ -151,6 +151,21 @@ def build_library(labels: np.ndarray, voxel_size_um: float, target_faces: int = 
     return out
 
 
+def check_library_folder(folder: str) -> None:
+    """An InputError unless ``folder`` is absent, empty or a grain library: only a
+    previous library is ever replaced, never other files (checked before an
+    extraction, not after it)."""
+    from ..errors import InputError
+
+    if not os.path.lexists(folder):
+        return
+    entries = os.listdir(folder) if os.path.isdir(folder) else None
+    library = entries is not None and all(f == "index.json" or (f.startswith("grain_") and f.endswith(".ply"))
+                                          for f in entries) and (not entries or "index.json" in entries)
+    if not library:
+        raise InputError(f"grains.ct.library {folder}: exists and is not a grain library; choose a new folder")
+
+
 def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_size_um: float,
                   extra: dict | None = None) -> str:
     """A folder of PLY files plus index.json; written to a staging folder and moved,
@@ -164,13 +179,7 @@ def write_library(grains: list[LibraryGrain], folder: str, source: str, voxel_si
     from ..native import load
 
     nat = load()
-    if os.path.exists(folder):
-        # Only a previous library (or an empty folder) is replaced, never other files.
-        entries = os.listdir(folder) if os.path.isdir(folder) else None
-        library = entries is not None and all(f == "index.json" or (f.startswith("grain_") and f.endswith(".ply"))
-                                              for f in entries) and (not entries or "index.json" in entries)
-        if not library:
-            raise FileExistsError(f"{folder}: exists and is not a grain library; choose a new folder")
+    check_library_folder(folder)
     parent = os.path.dirname(os.path.abspath(folder))
     os.makedirs(parent, exist_ok=True)
     staging = tempfile.mkdtemp(prefix=STAGING_PREFIX + "library-", dir=parent)

@@ -20,6 +20,7 @@ import json
 import os
 from typing import Callable
 
+from ..errors import InputError
 from ..io.grain_files import SUFFIXES, GrainFileError, load_grain_mesh
 from ..spec import SpecError
 
@@ -38,10 +39,11 @@ def library_files(meshes) -> list[str]:
         index = os.path.join(meshes, "index.json")
         if os.path.isfile(index):
             try:
-                with open(index, encoding="utf-8") as fh:
-                    entries = json.load(fh)["grains"]
+                entries = _index(index)["grains"]
                 files = [os.path.join(meshes, e["file"]) for e in entries]
-            except (OSError, ValueError, KeyError, TypeError) as exc:
+                if any("\0" in f for f in files):
+                    raise ValueError("a file name with a NUL character")
+            except (InputError, ValueError, KeyError, TypeError, RecursionError) as exc:
                 raise SpecError("grains.meshes", f"{index}: not a grain library index ({exc})") from None
         else:
             from ..ct.volume import natural_key
@@ -88,12 +90,25 @@ def library_folder(ct: dict) -> str:
     return os.path.join(cache, "vitrify", "grains", key)
 
 
+def _index(path: str) -> dict:
+    """A library's index.json, read as a bounded regular file."""
+    from ..files import read_small_text
+
+    doc = json.loads(read_small_text(path, "grain library index"))
+    if not isinstance(doc, dict):
+        raise ValueError("not a table")
+    return doc
+
+
 def _cached(folder: str, opts: dict) -> bool:
     index = os.path.join(folder, "index.json")
     if not os.path.isfile(index):
         return False
-    with open(index, encoding="utf-8") as fh:
-        return json.load(fh).get("extraction") == opts
+    try:
+        return _index(index).get("extraction") == opts
+    except (InputError, ValueError, RecursionError) as exc:
+        raise SpecError("grains.ct.library", f"{index}: not a grain library index ({exc}); remove it or "
+                        "choose another library folder") from None
 
 
 def ct_library(ct: dict, progress: ProgressFn | None = None, extract: bool = True) -> tuple[str, dict]:
@@ -105,11 +120,11 @@ def ct_library(ct: dict, progress: ProgressFn | None = None, extract: bool = Tru
     opts = extraction_options(ct)
     folder = library_folder(ct)
     if _cached(folder, opts):
-        with open(os.path.join(folder, "index.json"), encoding="utf-8") as fh:
-            idx = json.load(fh)
+        idx = _index(os.path.join(folder, "index.json"))
         return folder, {"reused": True, "library": folder, "grains": len(idx["grains"]),
                         "counts": idx.get("counts", {})}
 
+    grain_library.check_library_folder(folder)
     if not extract:
         raise SpecError("grains.ct", f"{opts['volume']}: its grain library is not extracted yet (run Generate "
                         "once, or scripts/extract_grains.py, which shows progress)")
