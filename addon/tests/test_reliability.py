@@ -204,3 +204,33 @@ def test_a_disk_that_fills_keeps_the_earlier_set(old_set, tmp_path):
     finally:
         if mounted:
             subprocess.run(["umount", str(disk)], check=True)
+
+
+def test_kill_during_render_leaves_no_blender(old_set, tmp_path):
+    import shutil
+
+    if not (os.environ.get("VITRIFY_BLENDER") or shutil.which("blender")):
+        pytest.skip("no Blender on this machine")
+    _, old, _ = old_set
+    run = tmp_path / "run"
+    copy_set(old, run)
+    # Cycles with many samples: a render of minutes, so that Blender ending by itself
+    # is not what the test sees.
+    proc = start(["render", str(run), "--engine", "cycles", "--samples", "4096", "--resolution", "640", "480",
+                  "-q"], tmp_path)
+    try:
+        for _ in range(1200):  # until Blender runs (a poll: it ends as soon as it does)
+            if processes_mentioning(str(run) + " --engine"):
+                break
+            assert proc.poll() is None, proc.stderr.read()
+            time.sleep(0.05)
+        assert processes_mentioning(str(run) + " --engine"), "Blender never started"
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()
+    for _ in range(400):
+        if not processes_mentioning(str(run) + " --engine"):
+            break
+        time.sleep(0.05)
+    assert processes_mentioning(str(run) + " --engine") == []

@@ -72,7 +72,8 @@ def run(args) -> int:
 
     try:
         with RunFolder(args.dir, REPORT, option="DIR").lock_only():
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600)
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600,
+                                  preexec_fn=_die_with_parent(os.getpid()))
     except subprocess.TimeoutExpired:
         raise RuntimeError("Blender did not finish rendering within 4 hours (killed)") from None
     result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]
@@ -85,3 +86,17 @@ def run(args) -> int:
         print(f"wrote {', '.join(os.path.join(args.dir, f) for f in ('cutaway.png', 'section.png', 'element.blend'))}",
               file=sys.stderr)
     return EXIT_OK
+
+
+def _die_with_parent(parent: int):
+    """For the Blender child: SIGKILL when this process goes (a ``kill -9`` of
+    ``vitrify render`` leaves no Blender rendering on), as the TetGen worker does."""
+    def setup():
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # gone before the request took effect
+            os._exit(1)
+    return setup
