@@ -341,12 +341,6 @@ SECTIONS_DEFINITION = (
     "approximation; for the distributions the pooled mean with the sections as clusters, docs/sections.md)")
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: list[tuple[int, float]],
                    pixel_um: float, min_area_um2: float = 0.0, element_sha256: str | None = None) -> dict:
     """Cut the element by each plane (axis, position) and write, per plane,
@@ -358,8 +352,8 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
     from PIL import Image
 
     from ..errors import InputError
+    import secrets
     import shutil
-    import tempfile
 
     from ..io.staging import STAGING_PREFIX, FileSet, replace_folder
 
@@ -369,7 +363,10 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
     # planes than the last leaves none of the last one's images.
     parent = os.path.dirname(os.path.abspath(out))
     os.makedirs(parent, exist_ok=True)
-    staging = tempfile.mkdtemp(prefix=STAGING_PREFIX + "sections-", dir=parent)
+    # os.mkdir, not mkdtemp: the folder gets the permissions any new folder gets (the
+    # umask's), not mkdtemp's private 0700.
+    staging = os.path.join(parent, STAGING_PREFIX + "sections-" + secrets.token_hex(6))
+    os.mkdir(staging)
     try:
         staged = FileSet(staging)
         rows = []
@@ -389,7 +386,6 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
         if element_sha256:
             doc["element_sha256"] = element_sha256
         staged.write_json("sections.json", doc, indent=2)
-        os.chmod(staging, 0o755 & ~_umask())
         replace_folder(staging, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
