@@ -234,3 +234,64 @@ def test_kill_during_render_leaves_no_blender(old_set, tmp_path):
             break
         time.sleep(0.05)
     assert processes_mentioning(str(run) + " --engine") == []
+
+
+def test_a_switch_by_two_renames_killed_between_them_is_recovered(old_set, tmp_path, monkeypatch):
+    """On a file system without RENAME_EXCHANGE the switch is two renames; killed
+    between them, the folder is absent and the earlier set waits in the -old sibling:
+    the next run puts it back before anything (it used to sweep both sets away)."""
+    from vitrify.io import outputs, run_folder
+
+    _, old, old_digest = old_set
+    out = tmp_path / "run"
+    copy_set(old, out)
+    folder = outputs.run_folder(str(out))
+    folder.open()
+    folder.stage()
+    aside = folder.staging + "-old"
+    os.replace(out, aside)  # the first rename, then the kill
+    os.close(folder.fd)  # the process is gone: its locks with it, nothing more of it runs
+    os.close(folder.staging_fd)
+    folder.fd = folder.staging_fd = folder.staging = None
+    again = outputs.run_folder(str(out)).open()
+    try:
+        assert digest(out) == old_digest
+        assert not os.path.exists(aside)
+    finally:
+        again.close()
+    monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)  # the two-rename path itself
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL_SPEC)
+    from vitrify import pipeline
+    from vitrify import spec as specmod
+
+    outputs.write_outputs(pipeline.run(specmod.load(str(spec))), str(out))
+    assert sorted(os.listdir(tmp_path)) == ["run", "s.toml"]  # the new set in place, no sibling left
+    assert digest(out, timings=False)["element.vtu"] == old_digest["element.vtu"]  # same spec and seed
+
+
+def test_section_never_replaces_a_users_sections_folder(old_set, tmp_path):
+    _, old, _ = old_set
+    run = tmp_path / "run"
+    copy_set(old, run)
+    (run / "sections").mkdir()
+    (run / "sections" / "lab_notes.txt").write_text("mine\n")
+    proc = run_cli("section", str(run))
+    assert proc.returncode == 2 and "not Vitrify's sections" in proc.stderr, proc.stderr
+    assert (run / "sections" / "lab_notes.txt").read_text() == "mine\n"
+
+
+def test_locks_are_released_when_the_checks_fail(tmp_path):
+    """A refused folder leaves no lock behind in a process that goes on (Blender,
+    a sweep's worker): the next open of a good folder of the same name works."""
+    from vitrify.errors import InputError
+    from vitrify.io import outputs
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "theirs.txt").write_text("x")
+    with pytest.raises(InputError, match="not a Vitrify output"):
+        outputs.run_folder(str(out)).open()
+    os.remove(out / "theirs.txt")
+    f = outputs.run_folder(str(out)).open()
+    f.close()

@@ -11,7 +11,9 @@ matplotlib; no ``bpy``."""
 
 from __future__ import annotations
 
+import json
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -341,6 +343,32 @@ SECTIONS_DEFINITION = (
     "approximation; for the distributions the pooled mean with the sections as clusters, docs/sections.md)")
 
 
+_SECTION_FILE = re.compile(r"section_\d+(_ids)?\.png|sections\.json")
+
+
+def _check_replaceable(out: str) -> None:
+    """``out`` is replaced whole: only a folder of Vitrify's sections (its
+    sections.json and images), never a folder of the user's of that name."""
+    from ..errors import InputError
+    from ..files import read_small_text
+
+    if not os.path.lexists(out):
+        return
+    ours = os.path.isdir(out) and not os.path.islink(out)
+    names = os.listdir(out) if ours else []
+    if ours and names:
+        ours = all(_SECTION_FILE.fullmatch(n) for n in names) and "sections.json" in names
+        if ours:
+            try:
+                doc = json.loads(read_small_text(os.path.join(out, "sections.json"), "sections.json"))
+                ours = isinstance(doc, dict) and "sections" in doc and "definition" in doc
+            except (InputError, ValueError, RecursionError):
+                ours = False
+    if not ours:
+        raise InputError(f"{out}: holds files that are not Vitrify's sections; move them, the sections are "
+                         "written into this folder whole")
+
+
 def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: list[tuple[int, float]],
                    pixel_um: float, min_area_um2: float = 0.0, element_sha256: str | None = None) -> dict:
     """Cut the element by each plane (axis, position) and write, per plane,
@@ -363,6 +391,7 @@ def write_sections(out: str, points, tets, region, grain_id, bridge_id, planes: 
     # planes than the last leaves none of the last one's images.
     parent = os.path.dirname(os.path.abspath(out))
     os.makedirs(parent, exist_ok=True)
+    _check_replaceable(out)
     # os.mkdir, not mkdtemp: the folder gets the permissions any new folder gets (the
     # umask's), not mkdtemp's private 0700.
     staging = os.path.join(parent, STAGING_PREFIX + "sections-" + secrets.token_hex(6))

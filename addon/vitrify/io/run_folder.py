@@ -28,6 +28,7 @@ from __future__ import annotations
 import ctypes
 import errno
 import fcntl
+import hashlib
 import json
 import os
 import shutil
@@ -76,15 +77,18 @@ def _exchange(a: str, b: str) -> bool:
     raise OSError(err, os.strerror(err), b)
 
 
-def _link_tree(src: str, dst: str) -> None:
+def _link_tree(src: str, dst: str, dev: int) -> None:
     """``dst`` a copy of ``src`` made of hard links (directories made anew), so that
     nothing moves out of ``src`` until the exchange: a kill before it loses nothing."""
     st = os.lstat(src)
     if stat.S_ISDIR(st.st_mode):
-        os.mkdir(dst, stat.S_IMODE(st.st_mode))
+        os.mkdir(dst, 0o700)  # writable while it is filled, then the folder's own mode
         for name in os.listdir(src):
-            _link_tree(os.path.join(src, name), os.path.join(dst, name))
+            _link_tree(os.path.join(src, name), os.path.join(dst, name), dev)
+        os.chmod(dst, stat.S_IMODE(st.st_mode))
         return
+    if st.st_dev != dev:
+        raise InputError(f"{src}: on another file system (a mount point): move it out of the output folder")
     if stat.S_ISLNK(st.st_mode):
         os.symlink(os.readlink(src), dst)
         return
@@ -92,6 +96,54 @@ def _link_tree(src: str, dst: str) -> None:
         os.link(src, dst, follow_symlinks=False)
     except OSError:  # another file system below, or a file the kernel will not link for us
         shutil.copy2(src, dst, follow_symlinks=False)
+
+
+def _remove_tree(path: str) -> None:
+    """shutil.rmtree, staying on the tree's own file system (never into a mount)."""
+    try:
+        dev = os.lstat(path).st_dev
+    except OSError:
+        return
+
+    def walk(p):
+        try:
+            entries = list(os.scandir(p))
+        except OSError:
+            return
+        for entry in entries:
+            try:
+                st = entry.stat(follow_symlinks=False)
+                if stat.S_ISDIR(st.st_mode):
+                    if st.st_dev == dev:
+                        walk(entry.path)
+                        os.rmdir(entry.path)
+                else:
+                    os.unlink(entry.path)
+            except OSError:  # what cannot go stays; the rest still goes
+                pass
+    walk(path)
+    try:
+        os.rmdir(path)
+    except OSError:
+        pass
+
+
+@contextmanager
+def _signals_held():
+    """SIGTERM and SIGHUP held back (on the main thread, where Python runs handlers)
+    for the block, delivered after it."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = {signal.SIGTERM, signal.SIGHUP}
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
 
 
 def _flock(path: str) -> int | None:
@@ -161,8 +213,12 @@ class RunFolder:
         return name.startswith(STAGING_PREFIX) or name.startswith(".vitrify-")
 
     def _siblings_prefix(self) -> str:
-        # Shortened so that the staging name stays within a file name's 255 bytes.
-        return "." + os.path.basename(self.path)[:100] + STAGING_PREFIX
+        # Within a file name's 255 bytes (the name cut by bytes, at a character's
+        # boundary), and one folder's own (a hash of the whole name: two folders
+        # whose names begin alike never share it).
+        name = os.path.basename(self.path)
+        head = name.encode()[:80].decode(errors="ignore")
+        return f".{head}-{hashlib.sha1(name.encode()).hexdigest()[:8]}{STAGING_PREFIX}"
 
     def open(self) -> "RunFolder":
         real = os.path.realpath(self.path)
@@ -184,6 +240,7 @@ class RunFolder:
         if os.path.lexists(self.path) and not os.path.isdir(self.path):
             raise self._fail("exists and is not a directory")
         parent = os.path.dirname(real)
+        self._recover_interrupted_switch()
         self.created = not os.path.lexists(self.path)
         try:
             os.makedirs(self.path, exist_ok=True)
@@ -207,16 +264,40 @@ class RunFolder:
             os.close(fd)
         else:
             raise self._fail("changes while being opened (another run?)")
+        try:
+            self._check_contents(inputs_inside)
+            self._remove_stale()
+        except BaseException:
+            self.close()  # the lock goes (and a folder made here), also on an error in the checks
+            raise
+        return self
+
+    def _check_contents(self, inputs_inside: set) -> None:
+        dev = os.stat(self.path).st_dev
         entries = [n for n in os.listdir(self.path) if not self._ours(n) and n not in inputs_inside]
-        self.ours = not entries or is_vitrify_output(self.path, self.marker, self.names, self.derived,
-                                                            self.marker_keys)
+        for n in entries:  # carried over by hard links at the commit: one file system only
+            if os.lstat(os.path.join(self.path, n)).st_dev != dev:
+                raise self._fail(f"{n} in it is on another file system (a mount point); move it out or give "
+                                 "another folder")
+        self.ours = not entries or is_vitrify_output(self.path, self.marker, self.names | inputs_inside,
+                                                     self.derived, self.marker_keys)
         if entries and not self.force and not self.ours:
-            self.close()
             shown = ", ".join(sorted(entries)[:3]) + (", ..." if len(entries) > 3 else "")
             raise self._fail(f"holds files that are not a Vitrify output ({shown}): give an empty or new "
                              "folder, or --force to write beside them (files of the same names are replaced)")
-        self._remove_stale()
-        return self
+
+    def _recover_interrupted_switch(self) -> None:
+        """Where the switch by two renames (file systems without the exchange) was
+        killed between them, the folder is absent (or empty, made since) and the
+        earlier set waits in the ``-old`` sibling: it is put back before anything."""
+        parent = os.path.dirname(self.path)
+        prefix = self._siblings_prefix()
+        olds = sorted(n for n in os.listdir(parent) if n.startswith(prefix) and n.endswith("-old"))
+        if not olds or (os.path.isdir(self.path) and os.listdir(self.path)):
+            return
+        if os.path.isdir(self.path):
+            os.rmdir(self.path)
+        os.replace(os.path.join(parent, olds[-1]), self.path)
 
     def _remove_stale(self) -> None:
         """Staging folders of killed runs into this folder, beside it and (an older
@@ -226,19 +307,29 @@ class RunFolder:
         for folder, prefix in places:
             for name in os.listdir(folder):
                 full = os.path.join(folder, name)
-                if not name.startswith(prefix) or not os.path.isdir(full) or os.path.islink(full):
+                if not name.startswith(prefix) or name.endswith("-old") or not os.path.isdir(full) \
+                        or os.path.islink(full):
                     continue
-                fd = _flock(full)
+                try:
+                    fd = _flock(full)
+                except OSError:  # another user's, or not ours to open: left alone
+                    continue
                 if fd is not None:
-                    shutil.rmtree(full, ignore_errors=True)
+                    _remove_tree(full)
                     os.close(fd)
 
     @contextmanager
     def lock_only(self) -> Iterator["RunFolder"]:
         """The folder's lock alone (for a command that adds to an existing set)."""
-        fd = _flock(self.path)
-        if fd is None:
-            raise self._fail("another vitrify run is writing to it: wait for it to finish")
+        for _ in range(3):  # locked, but an inode a commit has just swapped out: again
+            fd = _flock(self.path)
+            if fd is None:
+                raise self._fail("another vitrify run is writing to it: wait for it to finish")
+            if os.fstat(fd).st_ino == os.stat(self.path).st_ino:
+                break
+            os.close(fd)
+        else:
+            raise self._fail("changes while being opened (another run?)")
         try:
             yield self
         finally:
@@ -269,35 +360,38 @@ class RunFolder:
         for name in os.listdir(self.path):
             if name in keep or self._ours(name) or os.path.lexists(os.path.join(self.staging, name)):
                 continue
-            _link_tree(os.path.join(self.path, name), os.path.join(self.staging, name))
+            _link_tree(os.path.join(self.path, name), os.path.join(self.staging, name), os.stat(self.path).st_dev)
         pause_point("exchange")
         # The folder's own permissions come along (a new one has the user's umask).
         try:
             os.chmod(self.staging, stat.S_IMODE(os.stat(self.path).st_mode))
         except OSError:
             pass
-        if _exchange(self.staging, self.path):
-            pass  # self.staging now names the old set
-        else:
-            aside = self.staging + "-old"
-            os.replace(self.path, aside)
-            try:
-                os.replace(self.staging, self.path)
-            except BaseException:
-                os.replace(aside, self.path)
-                raise
-            os.rename(aside, self.staging)
-        self.committed = True
+        # SIGTERM and SIGHUP wait until the switch and its bookkeeping are done (they
+        # stop a run by an exception, which must not fall between the renames).
+        with _signals_held():
+            if _exchange(self.staging, self.path):
+                pass  # self.staging now names the old set
+            else:
+                aside = self.staging + "-old"
+                os.replace(self.path, aside)
+                try:
+                    os.replace(self.staging, self.path)
+                except BaseException:
+                    os.replace(aside, self.path)
+                    raise
+                os.rename(aside, self.staging)
+            self.committed = True
+            # The lock this process held is on the old folder's inode, now at the
+            # staging name; the staging's lock is on the new folder: they swap.
+            old_fd, self.fd, self.staging_fd = self.fd, self.staging_fd, None
+            if old_fd is not None:
+                os.close(old_fd)
         pause_point("committed")
-        # This process's lock was on the old folder's inode, now at the staging name:
-        # the lock moves to the new one for the rest of the run.
-        old_fd, self.fd = self.fd, _flock(self.path)
-        if old_fd is not None:
-            os.close(old_fd)
 
     def close(self) -> None:
         if self.staging is not None:
-            shutil.rmtree(self.staging, ignore_errors=True)
+            _remove_tree(self.staging)
             self.staging = None
         if self.created and not self.committed and self.fd is not None:
             try:  # a folder this run made for a set it did not finish

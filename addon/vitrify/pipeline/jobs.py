@@ -70,7 +70,6 @@ class Job:
             report = None
             if self.out_dir:
                 import json
-                import os
 
                 paths = write_outputs(result, self.out_dir)
                 with open(paths["report.json"], encoding="utf-8") as fh:
