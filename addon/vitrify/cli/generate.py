@@ -15,9 +15,9 @@ DESCRIPTION = ("Generate a structure element from SPEC (TOML; the paper's first 
                "DIR/bridges.ply, DIR/bond.ply, DIR/bond.png (bridges per grain and neck radii), "
                "DIR/packing.png (g(r) and structure factors of the grain centroids), "
                "DIR/grains.json (every grain and its pose) and "
-               "DIR/report.json. "
                "DIR/report.json. The set replaces an earlier run's in DIR whole (with the sections "
-               "and renders made from it; other files stay), and only when the run has finished.")
+               "and renders made from it; other files stay), and only when the run has finished; "
+               "a second run into DIR meanwhile is refused.")
 
 
 def add_arguments(g) -> None:
