@@ -376,3 +376,18 @@ def test_solid_bond_scene_shows_the_solids_surface(addon, tmp_path):
     vbox = (box[3] - box[0]) * (box[4] - box[1]) * (box[5] - box[2])
     assert sum(bond["vitrify_bond_volumes_um3"]) >= report["bond_volume_fraction"] * vbox * (1 - 1e-12)
     assert [b["volume_um3"] for b in report["bond"]["per_bridge"]] == list(bond["vitrify_bond_volumes_um3"])
+
+
+def test_operators_poll_what_they_need(addon, small_dir):
+    """Buttons that need an element (or a cut, or a run) are greyed out without one,
+    with the reason as their tooltip, instead of failing when pressed."""
+    ops = bpy.ops.vitrify
+    assert ops.generate.poll()
+    for op in (ops.cut, ops.section_image, ops.uncut, ops.render, ops.cancel):
+        assert not op.poll(), op
+    build_from(small_dir)
+    assert ops.cut.poll() and ops.section_image.poll() and ops.uncut.poll()
+    assert not ops.render.poll()  # not cut open yet
+    assert ops.cut() == {"FINISHED"}
+    assert ops.render.poll()
+    assert not ops.cancel.poll()  # no run

@@ -105,6 +105,15 @@ class VITRIFY_OT_generate(bpy.types.Operator):
 
     _timer = None
 
+
+    @classmethod
+    def poll(cls, context):
+        job = session.running_job()
+        if job is not None and not job.done:
+            cls.poll_message_set("A run is in progress (Cancel stops it)")
+            return False
+        return True
+
     def _start(self, context):
         from ..pipeline.jobs import Job
         from .props import spec_from_props
@@ -191,6 +200,15 @@ class VITRIFY_OT_cancel(bpy.types.Operator):
     bl_idname = "vitrify.cancel"
     bl_label = "Cancel"
 
+
+    @classmethod
+    def poll(cls, context):
+        job = session.running_job()
+        if job is None or job.done:
+            cls.poll_message_set("No run in progress")
+            return False
+        return True
+
     def execute(self, context):
         job = session.running_job()
         if job is None or job.done:
@@ -207,6 +225,15 @@ def _plane_position(data, s, margin: float = 0.0) -> float:
     return lo + min(max(s.section_position, margin), 1 - margin) * (hi - lo)
 
 
+def _has_element(cls, context) -> bool:
+    """poll() of the operators that act on an element: greyed out, with the reason,
+    while the scene has none."""
+    if active_element(context) is None:
+        cls.poll_message_set("No element in the scene: generate one first")
+        return False
+    return True
+
+
 def _element_or_report(op, context):
     """The active element, or None after telling the user there is none."""
     coll = active_element(context)
@@ -221,6 +248,11 @@ class VITRIFY_OT_cut(bpy.types.Operator):
     bl_idname = "vitrify.cut"
     bl_label = "Cut open"
     bl_options = {"REGISTER", "UNDO"}
+
+
+    @classmethod
+    def poll(cls, context):
+        return _has_element(cls, context)
 
     def execute(self, context):
         from ..analysis.plane_cut import SectionError
@@ -246,6 +278,11 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
     bl_idname = "vitrify.section_image"
     bl_label = "Section image"
     bl_options = {"REGISTER"}
+
+
+    @classmethod
+    def poll(cls, context):
+        return _has_element(cls, context)
 
     def execute(self, context):
         import json
@@ -307,6 +344,11 @@ class VITRIFY_OT_uncut(bpy.types.Operator):
     bl_label = "Uncut"
     bl_options = {"REGISTER", "UNDO"}
 
+
+    @classmethod
+    def poll(cls, context):
+        return _has_element(cls, context)
+
     def execute(self, context):
         from .cutaway import remove_cutaway
 
@@ -322,6 +364,16 @@ class VITRIFY_OT_render(bpy.types.Operator):
 
     bl_idname = "vitrify.render"
     bl_label = "Render figures"
+
+
+    @classmethod
+    def poll(cls, context):
+        if not _has_element(cls, context):
+            return False
+        if not any("vitrify_cutaway" in c for c in active_element(context).children):
+            cls.poll_message_set("Cut the element open first")
+            return False
+        return True
 
     def execute(self, context):
         from .render import preserved_render_settings, render_cutaway, render_section
