@@ -189,7 +189,7 @@ def test_cut_produces_closed_caps(addon, small_dir):
     assert not bpy.data.objects["Grains"].hide_render
 
 
-@pytest.mark.parametrize("engine", ["workbench", "cycles"])
+@pytest.mark.parametrize("engine", ["workbench", "cycles", "eevee"])
 def test_renders_write_pngs_of_the_requested_size(addon, small_dir, tmp_path, engine):
     from vitrify.blender import cutaway, render
 

@@ -178,6 +178,7 @@ def _settings_class():
                                                                      ("above", "Above", "Keep the upper part")],
                                                  default="below", description="Side of the plane to keep")
     ann["render_engine"] = bpy.props.EnumProperty(name="Engine", items=[("cycles", "Cycles", "CPU, denoising off"),
+                                                                        ("eevee", "EEVEE", "Real-time, headless by EGL"),
                                                                         ("workbench", "Workbench", "")],
                                                   default="workbench")
     ann["render_size"] = bpy.props.IntVectorProperty(name="Resolution", size=2, default=(1280, 960), min=16,

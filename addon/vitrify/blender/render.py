@@ -18,7 +18,7 @@ from ..io.staging import atomic_path
 from . import materials
 from .cutaway import cutaway_of
 
-ENGINES = ("cycles", "workbench")
+ENGINES = ("cycles", "eevee", "workbench")
 RENDER_TAG = "vitrify_render"
 
 
@@ -74,6 +74,11 @@ def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], 
         scene.cycles.samples = samples
         scene.cycles.use_denoising = False
         scene.cycles.use_adaptive_sampling = False
+    elif engine == "eevee":
+        # EEVEE renders headless through EGL (no display needed); its samples are the
+        # temporal anti-aliasing passes.
+        scene.render.engine = "BLENDER_EEVEE"
+        scene.eevee.taa_render_samples = samples
     else:
         scene.render.engine = "BLENDER_WORKBENCH"
         scene.display.shading.color_type = "MATERIAL"
@@ -248,11 +253,14 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     grey, bond black, pores white), with a scale bar below the element."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
+    # Always by Workbench, whatever ``engine`` (checked, for the same errors): flat
+    # colours need no light transport, and the image is the same (Cycles took 26 s
+    # for what Workbench draws in 1.5 s).
     configure(scene, engine, resolution, samples)
+    configure(scene, "workbench", resolution, samples)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
-    if engine == "workbench":
-        scene.display.shading.light = "FLAT"
+    scene.display.shading.light = "FLAT"
     lo, hi = _element_box(coll)
     u, w, n = _frame(axis, keep)
     ext = hi - lo

@@ -22,8 +22,9 @@ DESCRIPTION = ("Build the element of DIR (the output of 'vitrify generate') in B
 
 def add_arguments(r) -> None:
     r.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
-    r.add_argument("--engine", choices=("cycles", "workbench"), default="cycles",
-                   help="Cycles on the CPU (denoising off) or Workbench (default: cycles)")
+    r.add_argument("--engine", choices=("cycles", "eevee", "workbench"), default="cycles",
+                   help="the cutaway by Cycles on the CPU (denoising off), EEVEE or Workbench; the section "
+                        "is always drawn by Workbench (default: cycles)")
     r.add_argument("--resolution", type=int, nargs=2, default=(1280, 960), metavar=("W", "H"),
                    help="image size in pixels (default: 1280 960)")
     r.add_argument("--samples", type=int, default=32, metavar="N", help="Cycles samples (default: 32)")
