@@ -304,7 +304,7 @@ def test_render_writes_figures_and_blend(tmp_path):
     (["--resolution", "8", "8"], "--resolution"),
     (["--samples", "0"], "--samples"),
     (["--position", "500"], "--position"),
-    (["--engine", "eevee"], "invalid choice"),
+    (["--engine", "luxcore"], "invalid choice"),
 ])
 def test_render_bad_arguments_exit_2(paper_run, args, message):
     proc = run_cli("render", str(paper_run), *args)
