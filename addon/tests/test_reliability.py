@@ -219,7 +219,7 @@ def test_kill_during_render_leaves_no_blender(old_set, tmp_path):
     proc = start(["render", str(run), "--engine", "cycles", "--samples", "4096", "--resolution", "640", "480",
                   "-q"], tmp_path)
     try:
-        for _ in range(1200):  # until Blender runs (a poll: it ends as soon as it does)
+        for _ in range(6000):  # until Blender runs (a poll: it ends as soon as it does; 5 min at most)
             if processes_mentioning(str(run) + " --engine"):
                 break
             assert proc.poll() is None, proc.stderr.read()

@@ -24,6 +24,19 @@ def describe_mode(mode: int) -> str:
     return "not a regular file"
 
 
+def machine_memory() -> float:
+    """This machine's memory in bytes (infinite where the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return float("inf")
+
+
+# Share of the machine's memory one run may plan to use (the TetGen worker's own
+# ceiling is three quarters of it too).
+MEMORY_SHARE = 0.75
+
+
 def check_regular(path: str, what: str, max_bytes: int | None = None,
                   error: type[InputError] = InputError) -> int:
     """The size of ``path`` if it is a regular file (after symlinks) of at most

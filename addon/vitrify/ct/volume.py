@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..files import check_regular
+from ..files import MEMORY_SHARE, check_regular, machine_memory
 
 
 class VolumeError(InputError):
@@ -85,11 +85,8 @@ BYTES_PER_VOXEL = 16
 
 def _check_voxels(path: str, shape) -> None:
     voxels = math.prod(int(n) for n in shape)
-    try:
-        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return
-    if voxels * BYTES_PER_VOXEL > 0.75 * memory:
+    memory = machine_memory()
+    if voxels * BYTES_PER_VOXEL > MEMORY_SHARE * memory:
         raise VolumeError(f"{path}: {' x '.join(map(str, shape))} voxels would need about "
                           f"{voxels * BYTES_PER_VOXEL / 1e9:.3g} GB to segment, more than three quarters of this "
                           f"machine's {memory / 1e9:.3g} GB: crop or downsample the volume")

@@ -253,17 +253,7 @@ class RunFolder:
         if not os.access(parent, os.W_OK | os.X_OK):
             raise self._fail(f"the folder it is in ({parent}) must be writable: the finished set is put in "
                              f"place by a rename there; give a folder inside {self.given} instead")
-        for _ in range(3):  # a concurrent commit may swap the folder between open and lock
-            fd = _flock(self.path)
-            if fd is None:
-                raise self._fail("another vitrify run is writing to it: wait for it to finish or give "
-                                 "another folder")
-            if os.fstat(fd).st_ino == os.stat(self.path).st_ino:
-                self.fd = fd
-                break
-            os.close(fd)
-        else:
-            raise self._fail("changes while being opened (another run?)")
+        self.fd = self._lock_current()
         try:
             self._check_contents(inputs_inside)
             self._remove_stale()
@@ -271,6 +261,20 @@ class RunFolder:
             self.close()  # the lock goes (and a folder made here), also on an error in the checks
             raise
         return self
+
+    def _lock_current(self) -> int:
+        """A descriptor holding the lock of the folder now at ``self.path``: a commit
+        may swap the folder between the open and the lock (then the lock is on an
+        inode no longer there, and is taken again)."""
+        for _ in range(3):
+            fd = _flock(self.path)
+            if fd is None:
+                raise self._fail("another vitrify run is writing to it: wait for it to finish or give "
+                                 "another folder")
+            if os.fstat(fd).st_ino == os.stat(self.path).st_ino:
+                return fd
+            os.close(fd)
+        raise self._fail("changes while being opened (another run?)")
 
     def _check_contents(self, inputs_inside: set) -> None:
         dev = os.stat(self.path).st_dev
@@ -321,15 +325,7 @@ class RunFolder:
     @contextmanager
     def lock_only(self) -> Iterator["RunFolder"]:
         """The folder's lock alone (for a command that adds to an existing set)."""
-        for _ in range(3):  # locked, but an inode a commit has just swapped out: again
-            fd = _flock(self.path)
-            if fd is None:
-                raise self._fail("another vitrify run is writing to it: wait for it to finish")
-            if os.fstat(fd).st_ino == os.stat(self.path).st_ino:
-                break
-            os.close(fd)
-        else:
-            raise self._fail("changes while being opened (another run?)")
+        fd = self._lock_current()
         try:
             yield self
         finally:

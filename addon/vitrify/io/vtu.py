@@ -6,7 +6,6 @@ write, and read by ParaView, VTK and meshio.
 from __future__ import annotations
 
 import io
-import os
 
 import numpy as np
 
@@ -87,13 +86,11 @@ def read_vtu(path: str, required: tuple[str, ...] = ("grain_id", "bridge_id")
     points (N, 3), tets (M, 4) and the cell data. Other VTU flavours are refused with
     a message that names the file (use meshio for those), as is one without the cell
     data ``required``."""
-    from ..files import check_regular
+    from ..files import MEMORY_SHARE, check_regular, machine_memory
 
-    try:  # an element's mesh is read whole: at most three quarters of the machine
-        limit = int(0.75 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        limit = None
-    check_regular(path, "element mesh", limit)
+    # An element's mesh is read whole: at most the share of the machine a run may use.
+    memory = machine_memory()
+    check_regular(path, "element mesh", int(MEMORY_SHARE * memory) if memory < float("inf") else None)
     with open(path, "rb") as fh:
         data = fh.read()
     try:

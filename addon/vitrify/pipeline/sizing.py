@@ -15,8 +15,7 @@ The estimates are upper ones, from measurements on the paper's cases:
 
 from __future__ import annotations
 
-import os
-
+from .. import files
 from ..spec import SpecError
 from .params import box_size
 
@@ -25,16 +24,6 @@ TETS_PER_SURFACE_TRIANGLE = 3.0
 BASE_BYTES = 100e6
 BYTES_PER_TET = 1000.0
 TETS_PER_SECOND = 5e4
-# Share of the machine's memory a run may plan to use (the TetGen worker's own
-# ceiling is three quarters of it).
-MEMORY_SHARE = 0.75
-
-
-def machine_memory() -> float:
-    try:
-        return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return float("inf")
 
 
 def estimate(spec: dict) -> dict:
@@ -56,7 +45,7 @@ def check(spec: dict, max_memory_bytes: float | None = None) -> dict:
     """The estimate, or a SpecError naming the mesh key if the run needs more memory
     than ``max_memory_bytes`` (default: three quarters of this machine's)."""
     e = estimate(spec)
-    limit = max_memory_bytes if max_memory_bytes is not None else MEMORY_SHARE * machine_memory()
+    limit = max_memory_bytes if max_memory_bytes is not None else files.MEMORY_SHARE * files.machine_memory()
     if e["memory_bytes"] > limit:
         m = spec["mesh"]
         key = ("mesh.max_grain_face_area_um2" if m.get("max_grain_face_area_um2", 0.0) > 0 and
