@@ -448,6 +448,15 @@ def test_a_second_cut_by_fewer_planes_leaves_no_old_images(tmp_path, element):
     assert sorted(os.listdir(run / "sections")) == ["section_00.png", "section_00_ids.png", "sections.json"]
 
 
+def test_an_output_folder_under_new_folders_is_made(tmp_path):
+    """The README's `vitrify generate -o out/paper` in a fresh folder: both made."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(SMALL_SPEC)
+    proc = vitrify("generate", str(spec), "-o", "out/paper", "-q", cwd=str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "out" / "paper" / "report.json").is_file()
+
+
 def test_long_output_names(tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(SMALL_SPEC)

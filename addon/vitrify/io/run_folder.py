@@ -295,6 +295,8 @@ class RunFolder:
         killed between them, the folder is absent (or empty, made since) and the
         earlier set waits in the ``-old`` sibling: it is put back before anything."""
         parent = os.path.dirname(self.path)
+        if not os.path.isdir(parent):  # a new path (made below): nothing to recover
+            return
         prefix = self._siblings_prefix()
         olds = sorted(n for n in os.listdir(parent) if n.startswith(prefix) and n.endswith("-old"))
         if not olds or (os.path.isdir(self.path) and os.listdir(self.path)):
