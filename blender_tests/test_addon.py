@@ -114,7 +114,12 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
     coll = bpy.data.collections[bpy.context.scene.vitrify_active]
     report = json.loads(coll["vitrify_report"])
     names = sorted(o.name for o in coll.objects)
-    assert names == ["Bond", "Bond bridges", "Box", "Grains"]
+    assert names == ["Bond", "Box", "Grains"]
+    # The uncut bridges in their own sub-collection, out of the view until ticked.
+    (sub,) = coll.children
+    assert [o.name for o in sub.objects] == ["Bond bridges"]
+    assert not bpy.data.objects["Bond bridges"].visible_get()
+    assert all(bpy.data.objects[n].visible_get() for n in ("Grains", "Bond"))
     grains, bridges, bond = (bpy.data.objects[n] for n in ("Grains", "Bond bridges", "Bond"))
     assert len(set(face_ids(grains, "grain_id"))) == report["grains_in_box"] == grains["vitrify_grains_in_box"]
     assert len(set(face_ids(bridges, "bridge_id"))) == report["bridges"]
@@ -134,7 +139,6 @@ def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path)
     assert sum(per_bridge) / vbox >= report["bond_volume_fraction"] * (1 - 1e-12)
     assert "grain_volume_um3" in grains.data.attributes and "bond_volume_um3" in bond.data.attributes
     assert grains.active_material.name == "Vitrify CBN grain" and bond.active_material.name == "Vitrify bond"
-    assert bpy.context.scene.unit_settings.length_unit == "MICROMETERS"
     # The run's files are where the collection says, as 'vitrify generate' writes them.
     assert os.path.exists(os.path.join(coll["vitrify_output_dir"], "report.json"))
 
@@ -147,7 +151,8 @@ def test_section_image_button_makes_the_image_and_its_statistics(addon, tmp_path
     s.preset = "quick"
     s.output_dir = str(tmp_path)
     assert bpy.ops.vitrify.generate() == {"FINISHED"}
-    s.section_axis, s.section_position, s.section_pixel_um = "z", 0.5, 1.0
+    assert s.section_position_um == 50.0  # set to the new element's middle
+    s.section_axis, s.section_pixel_um = "z", 1.0
     assert bpy.ops.vitrify.section_image() == {"FINISHED"}
     img = bpy.data.images["Vitrify section"]
     assert tuple(img.size) == (100, 100)  # the quick preset's 100 um at 1 um pixels
@@ -167,7 +172,7 @@ def test_cut_produces_closed_caps(addon, small_dir):
 
     coll = build_from(small_dir)
     s = bpy.context.scene.vitrify
-    s.section_axis, s.section_position, s.section_keep = "z", 0.43, "below"
+    s.section_axis, s.section_position_um, s.section_keep = "z", 43.0, "below"
     assert bpy.ops.vitrify.cut() == {"FINISHED"}
     cut = next(c for c in coll.children if "vitrify_cutaway" in c)
     plane = json.loads(cut["vitrify_cutaway"])["plane_um"]
@@ -181,7 +186,7 @@ def test_cut_produces_closed_caps(addon, small_dir):
         # grains; its own closed surface is tested in test_section.py.)
         caps = [f for f in bm.faces if f.material_index == 1]
         assert caps, name
-        assert all(abs(v.co.z - plane) < 1e-3 for f in caps for v in f.verts), name
+        assert all(abs(v.co.z * 1e3 - plane) < 1e-3 for f in caps for v in f.verts), name  # 1 unit = 1 mm
         bm.free()
     assert all(o.hide_render for o in coll.objects if o.name in ("Grains", "Bond", "Bond bridges"))
     assert bpy.ops.vitrify.uncut() == {"FINISHED"}
@@ -391,3 +396,128 @@ def test_operators_poll_what_they_need(addon, small_dir):
     assert ops.cut() == {"FINISHED"}
     assert ops.render.poll()
     assert not ops.cancel.poll()  # no run
+
+
+def test_lengths_read_true_micrometres_and_the_scene_units_stay_the_users(addon, tmp_path):
+    """1 Blender unit = 1 mm: the element's coordinates are its micrometres / 1000, so a
+    scene set to millimetre units (scale 0.001) shows true values, and Blender's own
+    unit parser turns '100 um' into the box's edge. Generate leaves the scene's unit
+    settings alone unless the preference asks; the panel's button sets them."""
+    from vitrify.blender import prefs, units
+
+    us = bpy.context.scene.unit_settings
+    us.system, us.scale_length, us.length_unit = "IMPERIAL", 1.0, "INCHES"  # the user's choice
+    s = bpy.context.scene.vitrify
+    s.preset, s.output_dir = "quick", str(tmp_path)
+    assert bpy.ops.vitrify.generate() == {"FINISHED"}
+    assert (us.system, us.scale_length, us.length_unit) == ("IMPERIAL", 1.0, "INCHES")
+    box = bpy.data.objects["Box"]
+    assert tuple(box.dimensions) == pytest.approx((0.1, 0.1, 0.1), rel=1e-6)  # the 100 um cube in mm
+    assert not units.shows_true_lengths(bpy.context.scene)
+    assert bpy.ops.vitrify.use_micrometres() == {"FINISHED"}
+    assert (us.system, us.scale_length, us.length_unit) == ("METRIC", pytest.approx(1e-3), "MICROMETERS")
+    assert units.shows_true_lengths(bpy.context.scene)
+    # What a user types in a field, parsed by Blender with the scene's scale, is the
+    # box's edge; and the edge is shown as 0.1 mm (the interface shows it in um).
+    typed = bpy.utils.units.to_value("METRIC", "LENGTH", "100um") / us.scale_length
+    assert typed == pytest.approx(box.dimensions.x, rel=1e-6)
+    assert units.length_text(bpy.context.scene, box.dimensions.x) == "0.1 mm"
+    grains = bpy.data.objects["Grains"]
+    assert max(grains.dimensions) <= 0.1 * (1 + 1e-6)  # grains cut by the box: inside it
+    assert not bpy.ops.vitrify.use_micrometres.poll()  # already so: greyed out
+    # The preference: Generate sets the units itself.
+    bpy.ops.wm.read_homefile(use_empty=True)  # another file; the add-on stays enabled
+    s = bpy.context.scene.vitrify
+    prefs.get().set_scene_units = True
+    try:
+        s.preset, s.output_dir = "quick", str(tmp_path)
+        assert bpy.ops.vitrify.generate() == {"FINISHED"}
+        assert units.shows_true_lengths(bpy.context.scene)
+    finally:
+        prefs.get().set_scene_units = False
+
+
+def test_preferences_threads_data_folder_and_clean_up(addon, tmp_path, monkeypatch):
+    """The preferences: runs of an unsaved file go to their folder and are removed when
+    another file is opened (policy 'unused') unless a saved file uses them; the data
+    folder is where presets find the CT stack; the threads reach the run."""
+    from vitrify.blender import prefs
+    from vitrify.pipeline import jobs
+    from vitrify.spec import presets
+
+    p = prefs.get()
+    p.output_root = str(tmp_path / "runs")
+    seen = []
+    real = jobs.Job.__init__
+
+    def spy(self, spec, out_dir=None, threads=0, listener=None):
+        seen.append(threads)
+        real(self, spec, out_dir, threads, listener)
+
+    monkeypatch.setattr(jobs.Job, "__init__", spy)
+    try:
+        p.threads = 1
+        s = bpy.context.scene.vitrify
+        s.preset = "quick"  # output_dir stays '//vitrify': unsaved, so the runs folder
+        assert bpy.ops.vitrify.generate() == {"FINISHED"}
+        assert seen == [1]
+        first = bpy.path.abspath(bpy.data.collections[bpy.context.scene.vitrify_active]["vitrify_output_dir"])
+        assert os.path.dirname(first) == str(tmp_path / "runs") and os.path.isdir(first)
+        bpy.ops.wm.read_homefile(use_empty=True)  # another file: the unsaved run goes
+        assert not os.path.exists(first)
+        # Saved after Generate: the run is the saved file's and stays.
+        s = bpy.context.scene.vitrify
+        s.preset = "quick"
+        assert bpy.ops.vitrify.generate() == {"FINISHED"}
+        second = bpy.path.abspath(bpy.data.collections[bpy.context.scene.vitrify_active]["vitrify_output_dir"])
+        bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "kept.blend"))
+        bpy.ops.wm.read_homefile(use_empty=True)
+        assert os.path.isdir(second)
+        # The policy 'keep' keeps every run.
+        p.cleanup = "keep"
+        s = bpy.context.scene.vitrify
+        s.preset = "quick"
+        assert bpy.ops.vitrify.generate() == {"FINISHED"}
+        third = bpy.path.abspath(bpy.data.collections[bpy.context.scene.vitrify_active]["vitrify_output_dir"])
+        bpy.ops.wm.read_homefile(use_empty=True)
+        assert os.path.isdir(third)
+        # The data folder: the CT preset's stack is looked for there.
+        p.data_dir = str(tmp_path / "data")
+        bpy.context.scene.vitrify.preset = "paper_right_ct"
+        got = bpy.context.scene.vitrify.s_grains__ct__volume
+        assert got.startswith(str(tmp_path / "data")), got
+        assert presets.preset("paper_right_ct", str(tmp_path / "data"))["grains"]["ct"]["volume"] == got
+    finally:
+        p.output_root, p.threads, p.cleanup, p.data_dir = "", 0, "unused", ""
+
+
+def test_the_documented_headless_script_runs(addon, tmp_path):
+    """docs/examples/headless.py, the script docs/blender.md shows, run as a user runs
+    it (its output folder and spec from the command line)."""
+    import runpy
+
+    script = os.path.join(ROOT, "docs", "examples", "headless.py")
+    out = tmp_path / "run"
+    argv = sys.argv
+    sys.argv = ["blender", "--", str(out), SMALL_SPEC_PATH]
+    try:
+        g = runpy.run_path(script, run_name="__main__")
+    finally:
+        sys.argv = argv
+    coll = g["coll"]
+    from vitrify.blender import api
+
+    assert api.output_dir(coll) == str(out)
+    r = api.report(coll)
+    for name in ("element.vtu", "report.json", "cutaway.png", "section.png"):
+        assert (out / name).is_file(), name
+    img = bpy.data.images.load(str(out / "section.png"))
+    assert tuple(img.size) == (640, 480)
+    assert r["grains_in_box"] == len(set(face_ids(bpy.data.objects["Grains"], "grain_id")))
+    # The render settings are the user's again, and the rig is gone.
+    assert bpy.context.scene.render.resolution_x == 1920
+    assert api.property_name("grains.count") == "s_grains__count"
+    with pytest.raises(KeyError, match="not a spec key"):
+        api.property_name("grains.cont")
+    with pytest.raises(FileExistsError, match="output_dir"):
+        api.generate(SMALL_SPEC_PATH, output_dir=str(out))

@@ -10,6 +10,8 @@ import shutil
 import subprocess
 
 import bpy
+import numpy as np
+import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SPEC = os.path.join(os.path.dirname(HERE), "addon", "tests", "data", "small.toml")
@@ -20,6 +22,7 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     assert xvfb, "xvfb-run is needed for the UI scenarios (./setup installs xvfb)"
     out = tmp_path / "ui.json"
     proc = subprocess.run([xvfb, "-a", "-s", "-screen 0 1280x1024x24", bpy.app.binary_path, "--factory-startup",
+                           "--enable-event-simulate",
                            "--python", os.path.join(HERE, "ui_scenarios.py"), "--", str(out), SPEC],
                           capture_output=True, text=True, timeout=600)
     assert out.exists(), proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -33,6 +36,24 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     assert r["polls_while_running"] >= 1
     assert r["generate_error"] is None
     assert r["after_generate"][0] == r["before_generate"][0] + 4  # Grains, Bond bridges, Bond, Box
+    # The view framed on the new element (1 unit = 1 mm): centred on its box, the whole
+    # of it in sight, zooming in to a bridge not clipped.
+    v = r["view"]
+    lo, hi = np.array(v["box_um"][:3]) / 1e3, np.array(v["box_um"][3:]) / 1e3
+    diag = float(np.linalg.norm(hi - lo))
+    assert v["location"] == pytest.approx(list((lo + hi) / 2), abs=1e-6)
+    assert diag < v["distance"] < 3 * diag
+    assert v["clip_start"] <= diag / 100 + 1e-9
+    # What the 3D view shows: the element (amber grains, blue-green bond), not a wall of
+    # one colour from inside it.
+    from PIL import Image
+
+    px = np.asarray(Image.open(r["screenshot"]).convert("RGB"), dtype=float) / 255
+    h, w, _ = px.shape
+    centre = px[h // 4: 3 * h // 4, w // 4: 3 * w // 4]
+    amber = (centre[..., 0] > centre[..., 2] + 0.1)
+    assert 0.02 < amber.mean() < 0.9, amber.mean()
+    assert centre.std() > 0.05
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]
     assert r["cancel_error"] == "Cancelled"
     assert r["after_cancel"] == r["before_cancel"]  # the scene as it was

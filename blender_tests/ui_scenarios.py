@@ -1,7 +1,8 @@
 """Scenarios that need Blender's event loop (the modal Generate, Cancel), run in a
 Blender with a UI under a virtual display by test_ui.py:
 
-    xvfb-run -a blender --factory-startup --python blender_tests/ui_scenarios.py -- OUT.json SPEC.toml
+    xvfb-run -a blender --factory-startup --enable-event-simulate --python blender_tests/ui_scenarios.py -- \
+        OUT.json SPEC.toml
 
 Timers drive the scenarios one after the other and the results go to OUT.json; the
 test asserts on them. Blender quits at the end (or after a timeout).
@@ -50,7 +51,8 @@ class Scenario:
     """generate: a modal run to the end; cancel: a modal run cancelled while it runs."""
 
     def __init__(self):
-        self.steps = [self.start_generate, self.wait_generate, self.start_cancel, self.wait_running, self.wait_cancelled]
+        self.steps = [self.close_splash, self.start_generate, self.wait_generate, self.screenshot, self.start_cancel, self.wait_running,
+                      self.wait_cancelled]
         self.i = 0
         self.seen = []
 
@@ -78,6 +80,14 @@ class Scenario:
         with bpy.context.temp_override(window=win, area=area):
             return sorted(bpy.ops.vitrify.generate("INVOKE_DEFAULT"))
 
+    def close_splash(self):
+        """The splash screen would cover the view in the screenshot: Esc closes it (the
+        run is not going yet, so Esc cancels nothing)."""
+        win = bpy.context.window_manager.windows[0]
+        win.event_simulate(type="ESC", value="PRESS")
+        win.event_simulate(type="ESC", value="RELEASE")
+        return True
+
     def start_generate(self):
         s = bpy.context.scene.vitrify
         s.spec_path = SPEC
@@ -100,8 +110,27 @@ class Scenario:
             results["after_generate"] = counts()
             results["generate_error"] = repr(j.error) if j.error else None
             results["collections"] = sorted(c.name for c in bpy.data.collections)
+            _, area = view3d()
+            r3d = area.spaces.active.region_3d
+            coll = next(c for c in bpy.data.collections if "vitrify_element" in c)
+            results["view"] = {"location": list(r3d.view_location), "distance": r3d.view_distance,
+                               "clip_start": area.spaces.active.clip_start, "box_um": list(coll["vitrify_box_um"])}
             return True
         return False
+
+    def screenshot(self):
+        """The window after Generate (a turn later, once the view has redrawn)."""
+        if not hasattr(self, "shot_wait"):
+            self.shot_wait = 0
+        self.shot_wait += 1
+        if self.shot_wait < 4:
+            return False
+        win, area = view3d()
+        path = os.path.join(os.path.dirname(OUT), "after_generate.png")
+        with bpy.context.temp_override(window=win, area=area):
+            bpy.ops.screen.screenshot_area(filepath=path)
+        results["screenshot"] = path
+        return True
 
     def start_cancel(self):
         results["before_cancel"] = counts()

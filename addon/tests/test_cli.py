@@ -8,6 +8,8 @@ from conftest import SMALL_SPEC, run_cli
 from vitrify import native
 from vitrify.io.ply import read_ply
 
+ADDON = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # the folder holding the package
+
 
 def test_paper_case_outputs(paper_run):
     report = json.loads((paper_run / "report.json").read_text())
@@ -298,6 +300,26 @@ def test_render_writes_figures_and_blend(tmp_path):
             assert len(set(im.convert("L").getdata())) > 10, name  # not uniform
     assert (out / "element.blend").stat().st_size > 0
     assert not list(out.glob("*.partial*")), "no half-written outputs left"
+    # element.blend finds its element's files relative to itself: the folder moved
+    # whole, the element still cuts; the scene shows true micrometres and holds no
+    # render rig.
+    import shutil
+    import subprocess
+
+    moved = tmp_path / "moved"
+    shutil.move(str(out), str(moved))
+    check = ("import bpy, json; c = next(c for c in bpy.data.collections if 'vitrify_element' in c); "
+             "import sys; sys.path.insert(0, %r); "
+             "from vitrify.blender import cutaway, units; from vitrify.pipeline import scene_data; "
+             "d = scene_data.from_directory(bpy.path.abspath(c['vitrify_output_dir'])); "
+             "cutaway.make_cutaway(c, d, 'x', 50.0); "
+             "print('CHECK', json.dumps([c['vitrify_output_dir'], units.shows_true_lengths(bpy.context.scene), "
+             "[o.name for o in bpy.data.objects if o.type in ('CAMERA', 'LIGHT')]]))") % ADDON
+    proc = subprocess.run(["blender", "-b", "--factory-startup", str(moved / "element.blend"), "--python-exit-code", "1",
+                           "--python-expr", check], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("CHECK "))
+    assert json.loads(line[6:]) == ["//", True, []]
 
 
 @pytest.mark.parametrize("args,message", [

@@ -9,6 +9,7 @@ raising.
 
 from __future__ import annotations
 
+import atexit
 import os
 import stat
 
@@ -16,9 +17,20 @@ import bpy
 from bpy.app.handlers import persistent
 
 from .. import native
-from . import operators, panel, props, session
+from . import operators, panel, prefs, props, session
+
+# The Python packages the add-on imports beyond Blender's own (Debian: python3-<name>).
+PACKAGES = (("PIL", "python3-pil"), ("scipy", "python3-scipy"), ("skimage", "python3-skimage"),
+            ("tifffile", "python3-tifffile"))
+
 
 def _check_native() -> str:
+    import importlib.util
+
+    missing = [deb for module, deb in PACKAGES if importlib.util.find_spec(module) is None]
+    if missing:
+        return (f"This Blender's Python lacks {', '.join(missing)} (Debian packages; the extension ships no "
+                f"wheels): install them, or use the system's Blender.")
     try:
         nat = native.load()
     except native.NativeModuleError as exc:
@@ -39,27 +51,57 @@ def _check_native() -> str:
 
 @persistent
 def _on_load_pre(*_args):
-    """Another file is loaded: stop a run (its result belongs to the old file) and drop
-    the cached element data."""
+    """Another file is loaded: stop a run (its result belongs to the old file), drop
+    the cached element data and apply the clean-up policy to unsaved runs."""
     session.stop_job()
     session.forget_all()
+    session.remove_unused_runs(prefs.get().cleanup)
+
+
+@persistent
+def _on_save_post(*_args):
+    session.keep_runs_used_by_file()
+
+
+_exit_registered = False
+
+
+def _at_exit():
+    """Blender quits normally: the clean-up policy, and the recovery copy is no longer
+    needed (after a crash this does not run, and the copy stays)."""
+    try:
+        session.stop_job()
+        session.remove_unused_runs(prefs.get().cleanup)
+        session.remove_recovery_copy()
+    except Exception:  # noqa: BLE001 - Python is finalizing; nothing to report to
+        pass
 
 
 def register():
     session.native_status = _check_native()
+    for cls in prefs.classes:
+        bpy.utils.register_class(cls)
     props.register()
     bpy.types.Scene.vitrify_active = bpy.props.StringProperty(
         name="Active element", description="The element collection the panel's report and cut refer to")
     for cls in operators.classes + panel.classes:
         bpy.utils.register_class(cls)
     bpy.app.handlers.load_pre.append(_on_load_pre)
+    bpy.app.handlers.save_post.append(_on_save_post)
+    global _exit_registered
+    if not _exit_registered:  # once per process: disabling the add-on must not skip the clean-up at exit
+        atexit.register(_at_exit)
+        _exit_registered = True
 
 
 def unregister():
     session.stop_job()  # a modal run must not outlive its operator class
-    if _on_load_pre in bpy.app.handlers.load_pre:
-        bpy.app.handlers.load_pre.remove(_on_load_pre)
+    for handlers, fn in ((bpy.app.handlers.load_pre, _on_load_pre), (bpy.app.handlers.save_post, _on_save_post)):
+        if fn in handlers:
+            handlers.remove(fn)
     for cls in reversed(operators.classes + panel.classes):
         bpy.utils.unregister_class(cls)
     del bpy.types.Scene.vitrify_active
     props.unregister()
+    for cls in reversed(prefs.classes):
+        bpy.utils.unregister_class(cls)

@@ -13,9 +13,10 @@ from ..analysis import plane_cut
 from ..io.regions import REGION_BOND, REGION_GRAIN
 from . import materials
 from .scene import mesh_object, remove_data
+from .units import um_per_unit
 
 CUTAWAY = "vitrify_cutaway"
-UNCUT = ("Grains", "Bond", "Bond bridges")
+UNCUT = ("Grains", "Bond")  # the uncut bridges keep whatever visibility the user gave them
 
 
 def _uncut(coll):
@@ -43,6 +44,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
                       regions=(REGION_GRAIN, REGION_BOND))
     s = sec.surface
     mats = materials.ensure()
+    scale = 1.0 / um_per_unit(coll)  # the cut in the element's own unit
     created = []
     try:
         objs = []
@@ -53,7 +55,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
             shown = (s.region == reg) & ~((s.region == REGION_BOND) & (s.other == REGION_GRAIN))
             part = s.select(shown)
             obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
-                              material_index=part.cap.astype(np.int32))
+                              material_index=part.cap.astype(np.int32), units_per_um=scale)
             created.append(obj)
             obj.data.materials.append(surface_mat)
             obj.data.materials.append(cap_mat)
@@ -61,7 +63,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
         # The 2D section: the caps alone, grains grey and bond black (pores stay empty).
         caps = s.select(s.cap)
         flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region},
-                           material_index=(caps.region == REGION_BOND).astype(np.int32))
+                           material_index=(caps.region == REGION_BOND).astype(np.int32), units_per_um=scale)
         created.append(flat)
         flat.data.materials.append(mats.section_grain)
         flat.data.materials.append(mats.section_bond)

@@ -1,7 +1,8 @@
 """Materials: CBN grains (amber to dark brown, crystalline, a shade per grain), the
 vitrified bond (glassy), and opaque cap colours for cut faces. Every material also has
 a viewport colour (``diffuse_color``) so that Workbench and Solid view, which ignore
-the node tree, show the same distinction: amber grains, pale blue-green bond."""
+the node tree, show the same distinction: amber grains, pale blue-green bond, violet
+uncut bridges."""
 
 from __future__ import annotations
 
@@ -12,6 +13,9 @@ import bpy
 # Viewport (Workbench/Solid) colours, linear RGBA.
 GRAIN_VIEW = (0.50, 0.22, 0.04, 1.0)
 BOND_VIEW = (0.55, 0.78, 0.80, 1.0)
+# The uncut bridges (eqs. 15-16) are a construction aid, not the bond: violet, so that
+# they are never taken for it when shown.
+BRIDGE_VIEW = (0.45, 0.25, 0.70, 1.0)
 GRAIN_CAP_VIEW = (0.80, 0.45, 0.10, 1.0)
 BOND_CAP_VIEW = (0.15, 0.45, 0.55, 1.0)
 # The 2D section (section.png): grains grey, bond black; pores are the white background.
@@ -101,8 +105,8 @@ def ensure() -> Materials:
     return Materials(
         grain=get("Vitrify CBN grain", _grain),
         bond=get("Vitrify bond", lambda: _glass("Vitrify bond", BOND_VIEW, (0.80, 0.90, 0.86, 1.0), 0.85)),
-        bridge=get("Vitrify bond bridge", lambda: _glass("Vitrify bond bridge", BOND_VIEW,
-                                                          (0.85, 0.93, 0.90, 1.0), 0.95)),
+        bridge=get("Vitrify bond bridge", lambda: _glass("Vitrify bond bridge", BRIDGE_VIEW,
+                                                          (0.55, 0.35, 0.80, 1.0), 0.5)),
         grain_cap=get("Vitrify grain cap", lambda: _principled(
             "Vitrify grain cap", GRAIN_CAP_VIEW, values={"Base Color": (0.50, 0.22, 0.03, 1.0),
                                                          "Roughness": 0.6})[0]),

@@ -22,17 +22,18 @@ from . import session
 from .session import active_element, element_data, report_error
 
 
-def _output_dir(settings) -> str:
+def _output_dir(settings, root_for_unsaved: str) -> str:
     """A new directory for this run's files: under the Output setting (relative to the
-    saved .blend), or under ~/vitrify/runs while the file is unsaved, so that the
-    files outlive the session either way."""
+    saved .blend), or under the preferences' folder for unsaved files while the file
+    is unsaved (those are removed again by the clean-up policy, ``session``)."""
     path = settings.output_dir
-    if path.startswith("//") and not bpy.data.filepath:
-        root = os.path.join(os.path.expanduser("~"), "vitrify", "runs")
-    else:
-        root = bpy.path.abspath(path)
+    unsaved = path.startswith("//") and not bpy.data.filepath
+    root = root_for_unsaved if unsaved else bpy.path.abspath(path)
     os.makedirs(root, exist_ok=True)
-    return tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
+    out = tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
+    if unsaved:
+        session.track_unsaved_run(out)
+    return out
 
 
 def _stored_path(path: str) -> str:
@@ -57,7 +58,9 @@ def _discard(out_dir: str | None) -> None:
 def _save_recovery_copy() -> str:
     """TetGen runs in its own process, but the rest of the native core runs in
     Blender's: before a run, unsaved work is copied to a recovery file, so that even a
-    crash cannot lose it (File > Open the copy). The open file is not changed."""
+    crash cannot lose it (File > Open the copy). The open file is not changed. One
+    copy per session: the previous one is removed, and the last when Blender quits
+    normally (after a crash it stays)."""
     name = os.path.splitext(os.path.basename(bpy.data.filepath))[0] or "untitled"
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}-{stamp}-{os.getpid()}.blend")
@@ -65,34 +68,77 @@ def _save_recovery_copy() -> str:
 
     with atomic_path(path) as tmp:
         bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
+    session.replace_recovery_copy(path)
     return path
+
+
+def frame_element(context, coll) -> None:
+    """Point every 3D view of the window at the new element (the view otherwise sits
+    inside it, showing a flat wall): centred on its box, at a distance that shows it
+    whole, with the near clipping plane below a hundredth of the element so that
+    zooming in on a bridge does not clip it."""
+    from .units import um_per_unit
+
+    b = [x / um_per_unit(coll) for x in coll["vitrify_box_um"]]
+    centre = [(b[i] + b[i + 3]) / 2 for i in range(3)]
+    diag = sum((b[i + 3] - b[i]) ** 2 for i in range(3)) ** 0.5
+    for window in context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type != "VIEW_3D":
+                continue
+            space = area.spaces.active
+            r3d = space.region_3d
+            r3d.view_location = centre
+            r3d.view_distance = 1.2 * diag
+            space.clip_start = min(space.clip_start, diag / 100)
+            area.tag_redraw()
+
+
+def finish_job(job, scene):
+    """The scene from a finished job (main thread): the element's collection,
+    remembered by the session, or the job's error raised (the scene unchanged)."""
+    from . import prefs
+    from .scene import build_element
+    from .units import use_micrometres
+
+    if job.cancelled:
+        _discard(job.out_dir)
+        raise native.load().Cancelled("cancelled")
+    if job.error is not None:
+        _discard(job.out_dir)
+        raise job.error
+    coll = build_element(job.data, scene=scene)
+    if job.out_dir:
+        coll["vitrify_output_dir"] = _stored_path(job.out_dir)
+    session.remember(coll, job.data)
+    scene.vitrify_active = coll.name
+    scene.vitrify.section_position_um = middle_of(job.data.box, scene.vitrify.section_axis)
+    if prefs.get().set_scene_units:
+        use_micrometres(scene)
+    return coll
 
 
 def _finish(operator, context, job) -> set:
     """Turn a finished job into the scene (main thread), or a report."""
-    from .scene import build_element
-
-    if job.cancelled or job.error is not None:
+    if job.cancelled or isinstance(job.error, native.load().Cancelled):
         _discard(job.out_dir)
-        err = job.error
-        if job.cancelled or isinstance(err, native.load().Cancelled):
-            operator.report({"WARNING"}, "Vitrify: cancelled; the scene is unchanged")
-        else:
-            report_error(operator, "", err)
+        operator.report({"WARNING"}, "Vitrify: cancelled; the scene is unchanged")
+        return {"CANCELLED"}
+    if job.error is not None:
+        _discard(job.out_dir)
+        report_error(operator, "", job.error)
         return {"CANCELLED"}
     try:
-        coll = build_element(job.data, scene=context.scene)
+        coll = finish_job(job, context.scene)
     except Exception as exc:
         report_error(operator, "building the scene failed", exc)
         return {"CANCELLED"}
-    if job.out_dir:
-        coll["vitrify_output_dir"] = _stored_path(job.out_dir)
-    session.remember(coll, job.data)
+    if not bpy.app.background and context.window_manager is not None:
+        frame_element(context, coll)
     r = job.data.report
     operator.report({"INFO"}, f"Vitrify: {r['grains_in_box']} grains, grain {r['grain_volume_fraction']:.4f}, "
                               f"bond {r['bond_volume_fraction']:.4f} in {len(r['bond_iterations'])} iterations, "
                               f"{r['bridges']} bridges, {job.finished - job.started:.1f} s")
-    context.scene.vitrify_active = coll.name
     return {"FINISHED"}
 
 
@@ -116,6 +162,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
 
     def _start(self, context):
         from ..pipeline.jobs import Job
+        from . import prefs
         from .props import spec_from_props
 
         job = session.running_job()
@@ -134,11 +181,12 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         try:
             if not bpy.app.background and bpy.data.is_dirty:
                 self.report({"INFO"}, f"Vitrify: unsaved work copied to {_save_recovery_copy()}")
-            out_dir = _output_dir(context.scene.vitrify)
+            p = prefs.get(context)
+            out_dir = _output_dir(context.scene.vitrify, prefs.runs_root(p))
         except (OSError, RuntimeError) as exc:
             self.report({"ERROR"}, f"Vitrify: cannot start: {exc} (check the Output directory, or save first)")
             return None
-        return session.start_job(Job(spec, out_dir))
+        return session.start_job(Job(spec, out_dir, threads=p.threads))
 
     def execute(self, context):
         job = self._start(context)
@@ -217,12 +265,17 @@ class VITRIFY_OT_cancel(bpy.types.Operator):
         return {"FINISHED"}
 
 
-def _plane_position(data, s, margin: float = 0.0) -> float:
-    """The panel's section plane in um: its position (a fraction of the element along
-    the axis, clamped to [margin, 1 - margin]) in the box of ``data``."""
-    axis = "xyz".index(s.section_axis)
-    lo, hi = data.box[0][axis], data.box[1][axis]
-    return lo + min(max(s.section_position, margin), 1 - margin) * (hi - lo)
+def _plane_position(data, s) -> float:
+    """The panel's section plane in um: its position along the axis, the coordinate
+    ``vitrify section --position`` and ``vitrify render --position`` take. A position
+    outside the element is refused by the cut with the element's range."""
+    return float(s.section_position_um)
+
+
+def middle_of(box, axis: str) -> float:
+    """The element's mid-plane along ``axis`` (um)."""
+    a = "xyz".index(axis)
+    return 0.5 * (float(box[0][a]) + float(box[1][a]))
 
 
 def _has_element(cls, context) -> bool:
@@ -301,7 +354,7 @@ class VITRIFY_OT_section_image(bpy.types.Operator):
             t = data.tets
             # Kept strictly inside the box: a section needs tetrahedra on both sides.
             im = sc.section_image(t.points, t.tets, t.region, t.grain_id, s.section_axis,
-                                  _plane_position(data, s, margin=1e-6), s.section_pixel_um, t.bridge_id)
+                                  _plane_position(data, s), s.section_pixel_um, t.bridge_id)
             stats = sc.section_statistics(im)
         except (SectionError, OSError, ValueError, KeyError) as exc:
             report_error(self, f"no section image of {coll.name}", exc)
@@ -393,6 +446,32 @@ class VITRIFY_OT_render(bpy.types.Operator):
             report_error(self, "rendering failed", exc)
             return {"CANCELLED"}
         self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t1:.1f} s) and section.png ({t2:.1f} s) to {out}")
+        return {"FINISHED"}
+
+
+class VITRIFY_OT_use_micrometres(bpy.types.Operator):
+    """Set the scene's units so that lengths read true micrometres: metric, 1 unit = 1 mm
+    (the elements' unit), lengths shown in µm"""
+
+    bl_idname = "vitrify.use_micrometres"
+    bl_label = "Show µm"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        from .units import shows_true_lengths
+
+        if context.scene is None:
+            return False
+        if shows_true_lengths(context.scene) and context.scene.unit_settings.length_unit == "MICROMETERS":
+            cls.poll_message_set("The scene shows micrometres already")
+            return False
+        return True
+
+    def execute(self, context):
+        from .units import use_micrometres
+
+        use_micrometres(context.scene)
         return {"FINISHED"}
 
 
@@ -489,5 +568,5 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
 
 
 classes = (VITRIFY_OT_preview_grains, VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut,
-           VITRIFY_OT_section_image, VITRIFY_OT_render,
+           VITRIFY_OT_section_image, VITRIFY_OT_render, VITRIFY_OT_use_micrometres,
            VITRIFY_OT_load_spec, VITRIFY_OT_save_spec)

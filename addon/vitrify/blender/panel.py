@@ -48,6 +48,16 @@ class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
                 box.label(text=line)
             return
         s = context.scene.vitrify
+        from . import units
+        from .scene import elements
+
+        if elements(context.scene) and not units.shows_true_lengths(context.scene):
+            # The element is in millimetres (units.py); this scene's units show other
+            # numbers, so say so rather than change the user's settings unasked.
+            box = layout.box()
+            box.label(text="Scene units: 1 unit ≠ 1 mm", icon="INFO")
+            box.label(text="Lengths read wrong here")
+            box.operator("vitrify.use_micrometres")
         layout.prop(s, "preset")
         row = layout.row(align=True)
         row.prop(s, "spec_path", text="")
@@ -116,7 +126,7 @@ class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
         col = self.layout.column()
         row = col.row(align=True)
         row.prop(s, "section_axis", expand=True)
-        col.prop(s, "section_position")
+        col.prop(s, "section_position_um")
         row = col.row(align=True)
         row.prop(s, "section_keep", expand=True)
         row = col.row(align=True)

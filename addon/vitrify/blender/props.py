@@ -150,7 +150,9 @@ def props_from_spec(p, spec: dict) -> None:
 
 def _apply_preset(self, context):
     if self.preset != "custom":
-        props_from_spec(self, presets.preset(self.preset))
+        from . import prefs
+
+        props_from_spec(self, presets.preset(self.preset, prefs.data_dir(prefs.get(context))))
 
 
 def _settings_class():
@@ -168,9 +170,10 @@ def _settings_class():
                     "writes them; relative to the .blend (a temporary directory while it is unsaved)")
     ann["section_axis"] = bpy.props.EnumProperty(name="Axis", items=[(a, a, f"Plane normal to {a}") for a in "xyz"],
                                                  default="y", description="Normal of the section plane")
-    ann["section_position"] = bpy.props.FloatProperty(
-        name="Position", default=0.5, min=0.0, max=1.0, subtype="FACTOR",
-        description="Position of the section plane, as a fraction of the element along the axis")
+    ann["section_position_um"] = bpy.props.FloatProperty(
+        name="Position (µm)", default=80.0, precision=2,
+        description="Coordinate of the section plane along the axis, micrometres (as 'vitrify section "
+                    "--position'); set to the middle of each new element")
     ann["section_pixel_um"] = bpy.props.FloatProperty(
         name="Pixel", default=0.5, min=0.05, max=100.0, unit="NONE",
         description="Pixel size of the section image, micrometres")

@@ -17,6 +17,7 @@ from mathutils import Matrix, Vector
 from ..io.staging import atomic_path
 from . import materials
 from .cutaway import cutaway_of
+from .units import um_per_unit
 
 ENGINES = ("cycles", "eevee", "workbench")
 RENDER_TAG = "vitrify_render"
@@ -110,17 +111,7 @@ def _render_collection(scene) -> bpy.types.Collection:
 def _replace(coll, name, data):
     old = bpy.data.objects.get(name)
     if old is not None:
-        old_data = old.data
-        bpy.data.objects.remove(old)
-        if old_data is not None and old_data.users == 0:
-            if isinstance(old_data, bpy.types.Mesh):
-                bpy.data.meshes.remove(old_data)
-            elif isinstance(old_data, bpy.types.Camera):
-                bpy.data.cameras.remove(old_data)
-            elif isinstance(old_data, bpy.types.Light):
-                bpy.data.lights.remove(old_data)
-            elif isinstance(old_data, bpy.types.Curve):
-                bpy.data.curves.remove(old_data)
+        _remove_object(old)
     obj = bpy.data.objects.new(name, data)
     coll.objects.link(obj)
     return obj
@@ -150,22 +141,54 @@ def _look(obj, direction: Vector, up: Vector):
 
 
 def _element_box(coll):
-    b = list(coll["vitrify_box_um"])
-    return np.array(b[:3]), np.array(b[3:])
+    """The element's box in Blender units (the rig is placed in them)."""
+    b = np.array(list(coll["vitrify_box_um"]), dtype=float) / um_per_unit(coll)
+    return b[:3], b[3:]
 
 
 def _section_info(coll):
+    """The cutaway's collection, its record, axis, plane (Blender units) and side."""
     sub = cutaway_of(coll)
     if sub is None:
         raise RuntimeError("no cutaway: cut the element first (vitrify.cut)")
     info = json.loads(sub["vitrify_cutaway"])
-    return sub, info, "xyz".index(info["axis"]), info["plane_um"], info["keep"]
+    return sub, info, "xyz".index(info["axis"]), info["plane_um"] / um_per_unit(coll), info["keep"]
+
+
+def _remove_object(obj) -> None:
+    """Remove a rig object and its data once nothing else uses it."""
+    data = obj.data
+    bpy.data.objects.remove(obj)
+    if data is None or data.users:
+        return
+    for kind, store in ((bpy.types.Mesh, bpy.data.meshes), (bpy.types.Camera, bpy.data.cameras),
+                        (bpy.types.Light, bpy.data.lights), (bpy.types.Curve, bpy.data.curves)):
+        if isinstance(data, kind):
+            store.remove(data)
+            return
+
+
+def remove_rig(scene) -> None:
+    """Remove the figures' cameras, light, scale bar and their collection (and the
+    figures' world once nothing uses it): rendering leaves the user's scene as it was,
+    so the rig's sun cannot light the user's own renders."""
+    for c in list(scene.collection.children):
+        if RENDER_TAG in c:
+            for obj in list(c.objects):
+                _remove_object(obj)
+            bpy.data.collections.remove(c)
+    world = bpy.data.worlds.get("Vitrify render world")
+    if world is not None and world.users == 0:
+        bpy.data.worlds.remove(world)
 
 
 def _render(scene, coll, path):
-    with atomic_path(path) as tmp, _only(scene, coll):
-        scene.render.filepath = tmp
-        bpy.ops.render.render(write_still=True)
+    try:
+        with atomic_path(path) as tmp, _only(scene, coll):
+            scene.render.filepath = tmp
+            bpy.ops.render.render(write_still=True)
+    finally:
+        remove_rig(scene)
 
 
 def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
@@ -226,7 +249,7 @@ def _nice_length(span: float) -> float:
 
 
 def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, length: float, height: float,
-               text_size: float):
+               text_size: float, length_um: float):
     mats = materials.ensure()
     p = [origin, origin + right * length, origin + right * length + up * height, origin + up * height]
     mesh = bpy.data.meshes.new("Vitrify scale bar")
@@ -235,7 +258,7 @@ def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, le
     bar = _replace(rc, "Vitrify scale bar", mesh)
     bar.hide_viewport = True  # a render prop, not part of the model
     curve = bpy.data.curves.new("Vitrify scale label", "FONT")
-    curve.body = f"{length:g} µm"
+    curve.body = f"{length_um:g} µm"
     curve.size = text_size
     curve.align_y = "BOTTOM"
     curve.materials.append(mats.scale_bar)
@@ -283,18 +306,21 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     view_centre = centre - w * (bar_band / 2)
     cam.location = Vector(view_centre + n * diag)
     _look(cam, -Vector(n), Vector(w))
-    length = _nice_length(width)
+    um = um_per_unit(coll)
+    length_um = _nice_length(width * um)
+    length = length_um / um
     bar_origin = centre - u * (width / 2) - w * (height / 2 + margin + 0.55 * bar_band) + n * (0.01 * diag)
     bar, label = _scale_bar(rc, Vector(bar_origin), Vector(u), Vector(w), Vector(n), length, 0.12 * bar_band,
-                            0.45 * bar_band)
+                            0.45 * bar_band, length_um)
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
     scene.camera = cam
     section = [o for o in sub.objects if o.name.startswith("Section")]
     hidden = []
+    rig = set(rc.objects)  # removed after the render: not hidden, not restored
     for obj in scene.objects:
         if obj in (bar, label) or obj in section:
             obj.hide_render = False
-        elif not obj.hide_render:
+        elif obj not in rig and not obj.hide_render:
             obj.hide_render = True
             hidden.append(obj)
     t0 = time.perf_counter()
@@ -303,7 +329,6 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     finally:
         for obj in hidden:
             obj.hide_render = False
-        bar.hide_render = label.hide_render = True
         for o in section:
             o.hide_render = True
     return time.perf_counter() - t0

@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspa
 import bpy  # noqa: E402
 
 from vitrify.pipeline import scene_data  # noqa: E402
-from vitrify.blender import cutaway, render, scene  # noqa: E402
+from vitrify.blender import cutaway, render, scene, units  # noqa: E402
 from vitrify.io.staging import atomic_path  # noqa: E402
 
 
@@ -40,6 +40,7 @@ def main(argv):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     t = time.perf_counter()
     coll = scene.build_element(data)
+    units.use_micrometres(bpy.context.scene)  # a scene of its own: it shows true micrometres
     coll["vitrify_output_dir"] = os.path.abspath(a.dir)  # the cutaway reads the tetrahedra from there
     times["scene"] = time.perf_counter() - t
     axis = "xyz".index(a.axis)
@@ -52,6 +53,9 @@ def main(argv):
     times["section.png"] = render.render_section(coll, os.path.join(a.dir, "section.png"), a.engine,
                                                  tuple(a.resolution), a.samples)
     t = time.perf_counter()
+    # element.blend lies in DIR: the folder it reads the tetrahedra from is its own,
+    # stored relative so that DIR can be moved or copied whole.
+    coll["vitrify_output_dir"] = "//"
     with atomic_path(os.path.join(a.dir, "element.blend")) as tmp:
         bpy.ops.wm.save_as_mainfile(filepath=tmp, check_existing=False, compress=True, copy=True)
     times["save"] = time.perf_counter() - t

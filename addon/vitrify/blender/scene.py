@@ -1,6 +1,7 @@
 """Builds Blender data from scene data (main thread only).
 
-One collection per element holds four objects: Grains, Bond bridges, Bond and Box.
+One collection per element holds Grains, Bond and Box, and a sub-collection with the
+uncut Bond bridges (excluded from the view until the user ticks it).
 Each is one mesh with an integer face attribute (``grain_id`` or ``bridge_id``), not
 one object per grain: a hundred objects cost seconds to create and make the outliner
 unusable at 1000 grains, one mesh is built in milliseconds with ``foreach_set``, and
@@ -15,18 +16,21 @@ import bpy
 import numpy as np
 
 from .. import __version__
-from . import materials
+from . import materials, units
 
 ELEMENT_TAG = "vitrify_element"  # custom property marking an element's collection
+BRIDGES = "Bond bridges (uncut)"  # the sub-collection of the bridges' surfaces
 
 
 def mesh_object(name: str, vertices: np.ndarray, triangles: np.ndarray,
                 face_attributes: dict[str, np.ndarray] | None = None,
                 material_index: np.ndarray | None = None,
-                float_attributes: dict[str, np.ndarray] | None = None) -> bpy.types.Object:
-    """A mesh object from (N, 3) vertices and (M, 3) triangles, with integer (and
-    float) face attributes; Blender's validation must not have to correct anything."""
-    v = np.ascontiguousarray(vertices, dtype=np.float32)
+                float_attributes: dict[str, np.ndarray] | None = None,
+                units_per_um: float = units.BU_PER_UM) -> bpy.types.Object:
+    """A mesh object from (N, 3) vertices in micrometres (placed in Blender units,
+    ``units``; ``units_per_um`` for an element built with another unit) and (M, 3) triangles, with integer (and float) face attributes;
+    Blender's validation must not have to correct anything."""
+    v = np.ascontiguousarray(np.asarray(vertices, dtype=float) * units_per_um, dtype=np.float32)
     t = np.ascontiguousarray(triangles, dtype=np.int32)
     mesh = bpy.data.meshes.new(name)
     try:
@@ -74,8 +78,8 @@ def visible_bond(data):
 
 
 def box_object(box, name: str = "Box") -> bpy.types.Object:
-    """The element's box as 12 edges (shown as wire, not rendered)."""
-    lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
+    """The element's box (micrometres) as 12 edges (shown as wire, not rendered)."""
+    lo, hi = units.to_bu(box[0]), units.to_bu(box[1])
     corners = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
                         for i in range(8)], dtype=np.float32)
     edges = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
@@ -86,14 +90,6 @@ def box_object(box, name: str = "Box") -> bpy.types.Object:
     obj.display_type = "WIRE"
     obj.hide_render = True
     return obj
-
-
-def set_micrometre_units(scene: bpy.types.Scene) -> None:
-    """1 Blender unit = 1 um, shown as um."""
-    us = scene.unit_settings
-    us.system = "METRIC"
-    us.scale_length = 1e-6
-    us.length_unit = "MICROMETERS"
 
 
 def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | None = None) -> bpy.types.Collection:
@@ -126,11 +122,14 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
         bond.data.materials.append(mats.bond)
         coll = bpy.data.collections.new(name)
         created.append(coll)
+        bridge_coll = bpy.data.collections.new(BRIDGES)
+        created.append(bridge_coll)
     except Exception:
         remove_data(created)
         raise
     r = data.report
     coll[ELEMENT_TAG] = __version__
+    coll[units.UNIT_TAG] = units.UM_PER_BU
     coll["vitrify_spec"] = json.dumps(data.spec, sort_keys=True)
     coll["vitrify_report"] = json.dumps(r, sort_keys=True)
     coll["vitrify_box_um"] = [float(x) for x in (*data.box[0], *data.box[1])]
@@ -143,11 +142,29 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
     grains["vitrify_grain_ids"] = ids
     grains["vitrify_grain_volumes_um3"] = [float(data.grain_volume[i]) for i in ids]
     bond["vitrify_bond_volumes_um3"] = [float(x) for x in bvol]
-    for obj in (grains, bridges, bond, box):
+    for obj in (grains, bond, box):
         coll.objects.link(obj)
+    # The bridges' surfaces of revolution reach beyond the box and through the grains:
+    # what the bond is made from, not the bond. Their own sub-collection, excluded
+    # from the view layers until the user ticks it in the outliner.
+    bridge_coll.objects.link(bridges)
+    coll.children.link(bridge_coll)
     scene.collection.children.link(coll)
-    set_micrometre_units(scene)
+    for layer in scene.view_layers:
+        lc = _layer_collection(layer.layer_collection, bridge_coll)
+        if lc is not None:
+            lc.exclude = True
     return coll
+
+
+def _layer_collection(lc, coll):
+    if lc.collection is coll:
+        return lc
+    for child in lc.children:
+        found = _layer_collection(child, coll)
+        if found is not None:
+            return found
+    return None
 
 
 def remove_data(items) -> None:

@@ -9,6 +9,7 @@ invalid input (``errors.InputError``) as such, anything else as a failure.
 
 from __future__ import annotations
 
+import os
 import uuid
 
 import bpy
@@ -45,6 +46,57 @@ def stop_job(wait: bool = True) -> None:
         _job.cancel()
         if wait:
             _job.wait(10.0)
+
+
+# Run folders made while the file was unsaved, not yet used by a saved .blend: removed
+# when Blender quits or opens another file (the preference "Clean-up"), so that
+# runs undone or never saved do not pile up. A folder leaves the set when a saved
+# file uses it.
+_unsaved_runs: set[str] = set()
+# This session's recovery copy of unsaved work (one at a time).
+_recovery_copy = ""
+
+
+def track_unsaved_run(path: str) -> None:
+    _unsaved_runs.add(os.path.abspath(path))
+
+
+def keep_runs_used_by_file() -> None:
+    """After a save: the run folders the saved file's elements use are kept."""
+    used = {os.path.abspath(bpy.path.abspath(c.get("vitrify_output_dir", ""))) for c in bpy.data.collections
+            if "vitrify_output_dir" in c}
+    _unsaved_runs.difference_update(used)
+
+
+def remove_unused_runs(policy: str) -> list[str]:
+    """Remove the tracked run folders (policy "unused"); returns those removed."""
+    import shutil
+
+    removed = []
+    if policy == "unused":
+        for path in sorted(_unsaved_runs):
+            if os.path.isdir(path) and not os.path.islink(path):
+                shutil.rmtree(path, ignore_errors=True)
+                removed.append(path)
+    _unsaved_runs.clear()
+    return removed
+
+
+def replace_recovery_copy(path: str) -> None:
+    """``path`` is the session's recovery copy now; the previous one is removed."""
+    global _recovery_copy
+    remove_recovery_copy()
+    _recovery_copy = path
+
+
+def remove_recovery_copy() -> None:
+    global _recovery_copy
+    if _recovery_copy:
+        try:
+            os.unlink(_recovery_copy)
+        except FileNotFoundError:
+            pass
+        _recovery_copy = ""
 
 
 def remember(coll, data) -> None:

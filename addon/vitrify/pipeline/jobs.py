@@ -17,8 +17,11 @@ class Job:
     """Run the stages for a validated spec, write the outputs to ``out_dir`` (when
     given) and prepare the scene data. Poll ``done``; then ``error`` or ``data``."""
 
-    def __init__(self, spec: dict, out_dir: str | None = None, threads: int = 0):
+    def __init__(self, spec: dict, out_dir: str | None = None, threads: int = 0, listener=None):
+        """``listener(stage, fraction)``, if given, is called from the worker thread at
+        each progress report; returning False cancels the run."""
         self.spec, self.out_dir, self.threads = spec, out_dir, threads
+        self._listener = listener
         self.stage, self.fraction = "start", 0.0
         # Every progress value the run reported, at 1 % resolution: what a progress bar
         # could have shown, recorded by the job itself (not sampled by a poller).
@@ -56,6 +59,8 @@ class Job:
         step = (stage, round(fraction, 2))
         if not self.reported or self.reported[-1] != step:
             self.reported.append(step)
+        if self._listener is not None and self._listener(stage, fraction) is False:
+            self._cancel.set()
         return not self._cancel.is_set()
 
     def _run(self) -> None:

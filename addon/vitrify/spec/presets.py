@@ -55,11 +55,12 @@ def shared_data() -> str:
     return os.path.normpath(os.path.join(project, "..", "shared", "data"))
 
 
-def preset(name: str) -> dict:
+def preset(name: str, data_dir: str | None = None) -> dict:
     """The complete, validated spec of a preset, its paths made absolute against
-    ``shared_data()``."""
+    ``data_dir`` (the add-on's preference), else ``shared_data()``."""
     from . import resolve_paths, validate
 
     if name not in PRESETS:
         raise KeyError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}")
-    return validate(resolve_paths(validate(PRESETS[name][1]), shared_data()))
+    base = os.path.abspath(os.path.expanduser(data_dir)) if data_dir else shared_data()
+    return validate(resolve_paths(validate(PRESETS[name][1]), base))
