@@ -69,14 +69,14 @@ def test_register_and_unregister_cleanly():
 
 def test_every_spec_field_is_a_property_with_limits(addon):
     from vitrify import spec
-    from vitrify.blender.props import VitrifySettings, prop_name, spec_from_props
+    from vitrify.blender.props import VitrifySettings, prop_name, spec_from_props, unit_symbol
 
     s = bpy.context.scene.vitrify
     for key, f in spec.fields():
         rna = VitrifySettings.bl_rna.properties[prop_name(key)]
         assert f.doc.split()[0] in rna.description, key
         if f.unit:
-            assert f.unit in rna.name, key
+            assert unit_symbol(f.unit) in rna.name, key
         if f.kind in ("int", "float") and f.minimum is not None:
             assert rna.hard_min == pytest.approx(max(f.minimum, -(2**31))), key
     assert spec_from_props(s) == spec.default_spec()  # the defaults are the schema's
@@ -88,22 +88,88 @@ def test_presets_and_toml_round_trip(addon, tmp_path):
     from vitrify.blender.props import spec_from_props
 
     s = bpy.context.scene.vitrify
+    assert s.preset_name == "Defaults" and spec_from_props(s) == spec.default_spec()
     for name in presets.PRESETS:
         s.preset = name
         assert spec_from_props(s) == presets.preset(name), name
-    s.preset = "quick"
-    s.spec_path = str(tmp_path / "quick.toml")
-    assert bpy.ops.vitrify.save_spec() == {"FINISHED"}
-    assert spec.load(s.spec_path) == presets.preset("quick")  # the file the command reads
-    s.preset = "paper_left"
-    assert bpy.ops.vitrify.load_spec() == {"FINISHED"}
-    assert spec_from_props(s) == presets.preset("quick")
+        assert s.preset_name == presets.PRESETS[name][0]
+    # The preset button's operator, as the popover calls it.
+    assert bpy.ops.vitrify.apply_preset(name="quick") == {"FINISHED"}
+    assert spec_from_props(s) == presets.preset("quick") and s.preset_name == "Small and quick"
+    # An edit: the fields no longer hold the preset.
+    s.s_grains__count = 41
+    assert s.preset_name == "Custom"
+    s.s_grains__count = 40
+    # Load and save through the file browser's operators (ImportHelper, ExportHelper).
+    path = str(tmp_path / "quick.toml")
+    assert bpy.ops.vitrify.save_spec(filepath=path) == {"FINISHED"}
+    assert spec.load(path) == presets.preset("quick")  # the file the command reads
+    assert bpy.ops.vitrify.apply_preset(name="paper_left") == {"FINISHED"}
+    assert bpy.ops.vitrify.load_spec(filepath=path) == {"FINISHED"}
+    assert spec_from_props(s) == presets.preset("quick") and s.preset_name == "quick.toml"
     # A seed the panel cannot hold is refused with the reason; the fields stay.
     (tmp_path / "big.toml").write_text("seed = 1099511627776\n")
-    s.spec_path = str(tmp_path / "big.toml")
     with pytest.raises(RuntimeError, match="seed: 1099511627776 is above 2147483647"):
-        bpy.ops.vitrify.load_spec()
+        bpy.ops.vitrify.load_spec(filepath=str(tmp_path / "big.toml"))
     assert spec_from_props(s) == presets.preset("quick")
+    with pytest.raises(RuntimeError, match="preset: must be defaults or one of"):
+        bpy.ops.vitrify.apply_preset(name="papr_left")
+
+
+def test_users_own_presets_through_blenders_preset_machinery(addon):
+    """+ in the preset popover saves the fields as a preset file in Blender's user
+    presets folder; choosing it runs the file (script.execute_preset) and fills the
+    fields again; - removes it."""
+    from vitrify.spec import presets
+    from vitrify.blender.props import spec_from_props
+
+    s = bpy.context.scene.vitrify
+    s.preset = "quick"
+    s.s_grains__count = 37
+    name = "vitrify test preset"
+    assert bpy.ops.vitrify.preset_add(name=name) == {"FINISHED"}
+    path = bpy.utils.preset_find(name, "vitrify", display_name=True)
+    assert path and os.path.isfile(path)
+    try:
+        saved = spec_from_props(s)
+        s.preset = "paper_left"
+        assert bpy.ops.script.execute_preset(filepath=path, menu_idname="VITRIFY_PT_presets") == {"FINISHED"}
+        assert spec_from_props(s) == saved
+        assert s.preset_name == bpy.path.display_name(os.path.basename(path), title_case=False)
+        assert bpy.ops.vitrify.preset_add(name=bpy.types.VITRIFY_PT_presets.bl_label, remove_active=True) == \
+            {"FINISHED"}
+        assert not os.path.exists(path)
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+    assert saved["grains"]["count"] == 37 and presets.preset("quick")["grains"]["count"] == 40
+
+
+def test_panel_shows_the_fields_that_apply(addon):
+    from vitrify.blender import panel
+
+    s = bpy.context.scene.vitrify
+    shown = lambda: {k for k, _ in __import__("vitrify").spec.fields() if panel.applies(k, s)}  # noqa: E731
+    s.s_grains__source = "convex"
+    assert "grains.shape" in shown() and not any(k.startswith("grains.ct.") for k in shown())
+    assert "grains.meshes" not in shown()
+    s.s_grains__source = "ct"
+    assert {"grains.ct.volume", "grains.ct.voxel_size_um"} <= shown() and "grains.shape" not in shown()
+    s.s_grains__source = "meshes"
+    assert "grains.meshes" in shown() and "grains.randomization.stretch" not in shown()
+    s.s_packing__method = "paper"
+    assert "packing.compact_toward" in shown() and "packing.stickiness" not in shown()
+    assert "packing.plane_axis" not in shown()
+    s.s_packing__compact_toward = "plane"
+    assert "packing.plane_axis" in shown()
+    s.s_packing__method = "monte_carlo"
+    assert "packing.compact_toward" not in shown() and "packing.contacts" in shown()
+    s.s_bond__model = "paper"
+    assert "bond.attachment.width" not in shown()
+    # Vectors by component, ranges by end.
+    assert [r[0] for r in panel.rows("element.size_um")] == ["Size X", "Y", "Z"]
+    assert [r[0] for r in panel.rows("bond.adjacency_factor")] == ["R min", "Max"]
+    assert panel.rows("mesh.max_tet_volume_um3")[0][2] == "µm³"
 
 
 def test_generate_creates_the_element_with_counts_of_the_report(addon, tmp_path):

@@ -55,6 +55,23 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     assert 0.02 < amber.mean() < 0.9, amber.mean()
     assert centre.std() > 0.05
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]
+    # Every label fits its column in the sidebar at its default width. Blender draws a
+    # label in the property split's first 40 % of the panel's width (the region less
+    # a widget unit each side), less its text margin of 0.4 widget units; a boolean's
+    # text beside its checkbox in the other 60 %, less the box and 0.6 units. Both
+    # calibrated on this window's screenshots: 'Max sweeps' (65 px) was drawn whole and
+    # 'R (eq. 1) min' (69 px) cut; 'Skip occluded' (76 px) whole, 'Skip wide gaps'
+    # (81 px) cut.
+    sb = r["sidebar"]
+    unit = 20 * sb["ui_scale"]
+    content = sb["width"] - 2 * unit
+    label_room = 0.4 * content - 0.4 * unit
+    box_room = 0.6 * content - unit - 0.6 * unit
+    assert 65 < label_room < 69 and 76 < box_room < 81, (sb["width"], label_room, box_room)
+    too_long = {t: w for t, w in sb["widths"]["label"].items() if w > label_room}
+    assert not too_long, f"labels cut at {label_room:.0f} px: {too_long}"
+    too_long = {t: w for t, w in sb["widths"]["checkbox"].items() if w > box_room}
+    assert not too_long, f"checkbox texts cut at {box_room:.0f} px: {too_long}"
     assert r["cancel_error"] == "Cancelled"
     assert r["after_cancel"] == r["before_cancel"]  # the scene as it was
     print(f"cancel stopped the run {r['cancel_seconds']:.3f} s after the request")

@@ -51,7 +51,7 @@ class Scenario:
     """generate: a modal run to the end; cancel: a modal run cancelled while it runs."""
 
     def __init__(self):
-        self.steps = [self.close_splash, self.start_generate, self.wait_generate, self.screenshot, self.start_cancel, self.wait_running,
+        self.steps = [self.close_splash, self.open_sidebar, self.measure_labels, self.start_generate, self.wait_generate, self.screenshot, self.start_cancel, self.wait_running,
                       self.wait_cancelled]
         self.i = 0
         self.seen = []
@@ -88,10 +88,49 @@ class Scenario:
         win.event_simulate(type="ESC", value="RELEASE")
         return True
 
+    def open_sidebar(self):
+        _, area = view3d()
+        area.spaces.active.show_region_ui = True
+        return True
+
+    def measure_labels(self):
+        """The sidebar at its default width (a turn after it opened) and the drawn
+        width of every label the panels show, for each grain source, packing method
+        and bond model (measured with Blender's font module at the UI's scale)."""
+        import blf
+
+        from vitrify.blender import panel
+        from vitrify.blender.props import prop_name
+
+        _, area = view3d()
+        region = next(r for r in area.regions if r.type == "UI")
+        if region.width <= 1:
+            return False
+        scale = bpy.context.preferences.system.ui_scale
+        blf.size(0, 11 * scale)
+        s = bpy.context.scene.vitrify
+        texts = {"label": set(), "checkbox": set()}
+        for source in ("convex", "ct", "meshes"):
+            for method in ("monte_carlo", "paper"):
+                for model in ("solid", "paper"):
+                    setattr(s, prop_name("grains.source"), source)
+                    setattr(s, prop_name("packing.method"), method)
+                    setattr(s, prop_name("bond.model"), model)
+                    setattr(s, prop_name("packing.compact_toward"), "plane")
+                    for where, labels in panel.drawn_labels(s).items():
+                        texts[where] |= set(labels)
+        # The other panels' labels in property-split columns.
+        texts["label"] |= {"Preset", "Output", "Axis", "Position µm", "Keep", "Pixel µm", "Engine", "Resolution",
+                           "Samples"}
+        results["sidebar"] = {"width": region.width, "ui_scale": scale,
+                              "widths": {w: {t: blf.dimensions(0, t)[0] for t in sorted(ts)}
+                                         for w, ts in texts.items()}}
+        s.preset = "defaults"
+        return True
+
     def start_generate(self):
         s = bpy.context.scene.vitrify
-        s.spec_path = SPEC
-        bpy.ops.vitrify.load_spec()
+        bpy.ops.vitrify.load_spec(filepath=SPEC)
         s.output_dir = os.path.join(os.path.dirname(OUT), "runs")
         results["before_generate"] = counts()
         results["generate_invoke"] = self.invoke()

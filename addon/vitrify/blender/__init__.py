@@ -86,6 +86,9 @@ def register():
         name="Active element", description="The element collection the panel's report and cut refer to")
     for cls in operators.classes + panel.classes:
         bpy.utils.register_class(cls)
+    # The folder of the user's own presets, so that the preset popover lists it (empty
+    # until the user saves one).
+    bpy.utils.user_resource("SCRIPTS", path=os.path.join("presets", operators.PRESET_SUBDIR), create=True)
     bpy.app.handlers.load_pre.append(_on_load_pre)
     bpy.app.handlers.save_post.append(_on_save_post)
     global _exit_registered

@@ -15,6 +15,8 @@ import tempfile
 import time
 
 import bpy
+from bl_operators.presets import AddPresetBase
+from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from .. import native
 from ..errors import InputError
@@ -475,53 +477,101 @@ class VITRIFY_OT_use_micrometres(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class _SpecFile:
-    """Load and Save: the panel's spec file path, resolved against the .blend, and one
-    report for a bad spec or an unreadable or unwritable file."""
-
-    def execute(self, context):
-        s = context.scene.vitrify
-        path = bpy.path.abspath(s.spec_path)
-        if not path:
-            self.report({"ERROR"}, "Vitrify: choose a spec file first")
-            return {"CANCELLED"}
-        try:
-            self.transfer(s, path)
-        except (InputError, OSError) as exc:
-            # Loading, a spec error is the file's; saving, it is in the fields.
-            report_error(self, path if self.reads_file or isinstance(exc, OSError) else "", exc)
-            return {"CANCELLED"}
-        return {"FINISHED"}
-
-
-class VITRIFY_OT_load_spec(_SpecFile, bpy.types.Operator):
-    """Load the spec file (TOML, as the vitrify command reads it) into the fields"""
+class VITRIFY_OT_load_spec(bpy.types.Operator, ImportHelper):
+    """Load a spec file (TOML, as the vitrify command reads it) into the fields"""
 
     bl_idname = "vitrify.load_spec"
-    bl_label = "Load"
-    reads_file = True
+    bl_label = "Load spec"
+    bl_options = {"REGISTER", "UNDO"}
 
-    def transfer(self, s, path):
+    filename_ext = ".toml"
+    filter_glob: bpy.props.StringProperty(default="*.toml", options={"HIDDEN"})
+
+    def execute(self, context):
         from ..spec import load
         from .props import props_from_spec
 
-        props_from_spec(s, load(path))
-        s.preset = "custom"
+        path = bpy.path.abspath(self.filepath)
+        try:
+            spec = load(path)
+            props_from_spec(context.scene.vitrify, spec, os.path.basename(path))
+        except (InputError, OSError) as exc:
+            report_error(self, path, exc)
+            return {"CANCELLED"}
+        context.scene.vitrify.preset = "custom"
+        return {"FINISHED"}
 
 
-class VITRIFY_OT_save_spec(_SpecFile, bpy.types.Operator):
+class VITRIFY_OT_save_spec(bpy.types.Operator, ExportHelper):
     """Save the fields as a spec file (TOML) for the vitrify command"""
 
     bl_idname = "vitrify.save_spec"
-    bl_label = "Save"
-    reads_file = False
+    bl_label = "Save spec"
 
-    def transfer(self, s, path):
+    filename_ext = ".toml"
+    filter_glob: bpy.props.StringProperty(default="*.toml", options={"HIDDEN"})
+
+    def execute(self, context):
         from ..io.staging import write_atomic
         from ..spec import to_toml
         from .props import spec_from_props
 
-        write_atomic(path, to_toml(spec_from_props(s)))
+        path = bpy.path.abspath(self.filepath)
+        try:
+            write_atomic(path, to_toml(spec_from_props(context.scene.vitrify)))
+        except InputError as exc:  # the fields hold an invalid spec: named by its key
+            report_error(self, "", exc)
+            return {"CANCELLED"}
+        except OSError as exc:
+            report_error(self, path, exc)
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Vitrify: spec saved to {path}")
+        return {"FINISHED"}
+
+
+class VITRIFY_OT_apply_preset(bpy.types.Operator):
+    """Fill every field from a built-in preset"""
+
+    bl_idname = "vitrify.apply_preset"
+    bl_label = "Apply preset"
+    bl_options = {"REGISTER", "UNDO"}
+
+    name: bpy.props.StringProperty(name="Preset", description="A key of the built-in presets, or 'defaults'")
+
+    def execute(self, context):
+        from ..spec import presets
+        from .props import apply_preset
+
+        if self.name != "defaults" and self.name not in presets.PRESETS:
+            self.report({"ERROR"}, f"Vitrify: preset: must be defaults or one of {', '.join(presets.PRESETS)}, "
+                                   f"got {self.name!r}")
+            return {"CANCELLED"}
+        try:
+            apply_preset(context.scene.vitrify, self.name, context)
+        except InputError as exc:
+            report_error(self, "", exc)
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+PRESET_SUBDIR = "vitrify"  # the user's presets: <Blender's user scripts>/presets/vitrify/*.py
+
+
+class VITRIFY_OT_preset_add(AddPresetBase, bpy.types.Operator):
+    """Save the fields as a preset of your own (or remove the chosen one)"""
+
+    bl_idname = "vitrify.preset_add"
+    bl_label = "Add Vitrify preset"
+    preset_menu = "VITRIFY_PT_presets"
+    preset_subdir = PRESET_SUBDIR
+    preset_defines = ["s = bpy.context.scene.vitrify"]
+
+    @property
+    def preset_values(self):
+        from ..spec import fields
+        from .props import prop_name
+
+        return ["s." + prop_name(key) for key, _ in fields()]
 
 
 class VITRIFY_OT_preview_grains(bpy.types.Operator):
@@ -569,4 +619,4 @@ class VITRIFY_OT_preview_grains(bpy.types.Operator):
 
 classes = (VITRIFY_OT_preview_grains, VITRIFY_OT_generate, VITRIFY_OT_cancel, VITRIFY_OT_cut, VITRIFY_OT_uncut,
            VITRIFY_OT_section_image, VITRIFY_OT_render, VITRIFY_OT_use_micrometres,
-           VITRIFY_OT_load_spec, VITRIFY_OT_save_spec)
+           VITRIFY_OT_load_spec, VITRIFY_OT_save_spec, VITRIFY_OT_apply_preset, VITRIFY_OT_preset_add)

@@ -1,6 +1,12 @@
-"""Sidebar panel: 3D View > Sidebar > Vitrify. Every spec field (generated from the
-schema), presets, spec load/save, Generate with stage and percent, the last report,
-the cutaway and the figures."""
+"""Sidebar panel: 3D View > Sidebar > Vitrify. The preset button (Blender's preset
+popover: the built-in presets, the user's own, add and remove), spec load/save through
+the file browser, every spec field that applies (generated from the schema), Generate
+with stage and percent, the last report, the cutaway and the figures.
+
+Fields are drawn as Blender's property-split layouts: a right-aligned label in the
+first 40 % of the row, then the value, then its unit (µm, µm³, °) in a column of its
+own, so that labels stay short enough for the sidebar at its default width.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,11 @@ import bpy
 
 from .. import __version__
 from ..spec import SCHEMA, fields
+
+SPLIT = 0.4  # Blender's property split: the label column's share of the row
+UNIT_UNITS = 1.6  # the unit column's width, in Blender's UI units
+NUMERIC = ("int", "float", "size", "range", "floats")
+_FIELDS = dict(fields())
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -19,6 +30,85 @@ def _wrap(text: str, width: int) -> list[str]:
         else:
             cur = f"{cur} {word}".strip()
     return lines + ([cur] if cur else [])
+
+
+def applies(key: str, s) -> bool:
+    """Whether a spec field takes part in a run with the other fields' values (the
+    panel shows only those; the spec file keeps them all)."""
+    from .props import prop_name
+
+    source = getattr(s, prop_name("grains.source"))
+    method = getattr(s, prop_name("packing.method"))
+    if key == "grains.meshes":
+        return source == "meshes"
+    if key.startswith("grains.ct."):
+        return source == "ct"
+    if key == "grains.shape" or key.startswith("grains.randomization."):
+        return source == "convex"
+    if key in ("packing.compact_toward", "packing.plane_axis"):
+        # monte_carlo has no compaction target (packing.method's documentation).
+        if method != "paper":
+            return False
+        return key != "packing.plane_axis" or getattr(s, prop_name("packing.compact_toward")) == "plane"
+    if key in ("packing.contacts", "packing.stickiness", "packing.contact_range_um"):
+        return method == "monte_carlo"
+    if key.startswith("bond.attachment."):
+        return getattr(s, prop_name("bond.model")) == "solid"
+    return True
+
+
+def rows(key: str) -> list[tuple[str, int | None, str]]:
+    """The rows a field is drawn as: (label, vector index or None, unit symbol)."""
+    from .props import short_label, unit_symbol
+
+    f = _FIELDS[key]
+    label, unit = short_label(key), unit_symbol(f.unit) if f.unit else ""
+    if f.kind == "size":
+        return [(f"{label} X", 0, unit), ("Y", 1, unit), ("Z", 2, unit)]
+    if f.kind == "range":
+        return [(f"{label} min", 0, unit), ("Max", 1, unit)]
+    return [(label, None, unit)]
+
+
+def draw_field(layout, s, key: str) -> None:
+    from .props import prop_name
+
+    f = _FIELDS[key]
+    name = prop_name(key)
+    fraction = f.kind == "float" and f.minimum == 0.0 and f.maximum == 1.0
+    col = layout.column(align=True)
+    for label, index, unit in rows(key):
+        split = col.split(factor=SPLIT, align=True)
+        left = split.row()
+        left.alignment = "RIGHT"
+        right = split.row(align=True)
+        if f.kind == "bool":
+            # Blender's convention for booleans in a split layout: the checkbox with its
+            # text in the value column.
+            left.label(text="")
+            right.prop(s, name, text=label)
+            continue
+        left.label(text=label)
+        if index is None:
+            right.prop(s, name, text="", slider=fraction)
+        else:
+            right.prop(s, name, index=index, text="")
+        if f.kind in NUMERIC:  # numbers get their unit (or a blank) in a column of their own
+            unit_col = right.row()
+            unit_col.ui_units_x = UNIT_UNITS
+            unit_col.label(text=unit)
+
+
+def drawn_labels(s) -> dict[str, list[str]]:
+    """The texts the spec fields are drawn with for the present values, by where they
+    sit: 'label' (the label column) or 'checkbox' (a boolean's text beside its box in
+    the value column). For the test that they fit."""
+    out: dict[str, list[str]] = {"label": [], "checkbox": []}
+    for key in _FIELDS:
+        if applies(key, s):
+            where = "checkbox" if _FIELDS[key].kind == "bool" else "label"
+            out[where] += [label for label, _, _ in rows(key)]
+    return out
 
 
 class _Sidebar:
@@ -33,12 +123,58 @@ class _SubPanel(_Sidebar):
     bl_parent_id = "VITRIFY_PT_main"
 
 
+class VITRIFY_PT_presets(bpy.types.Panel):
+    """Blender's preset popover: the built-in presets, then the user's own (saved with
+    +, removed with -, as files in Blender's user presets folder 'vitrify')."""
+
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "HEADER"
+    bl_label = "Presets"
+    preset_subdir = "vitrify"
+    preset_operator = "script.execute_preset"
+    preset_add_operator = "vitrify.preset_add"
+
+    def draw(self, context):
+        from ..spec import presets
+        from .props import PRESET_DEFAULTS
+
+        layout = self.layout
+        layout.emboss = "PULLDOWN_MENU"
+        layout.operator_context = "EXEC_DEFAULT"
+        col = layout.column(align=True)
+        col.label(text="Built in")
+        col.operator("vitrify.apply_preset", text=PRESET_DEFAULTS[1]).name = PRESET_DEFAULTS[0]
+        for key, (label, _) in presets.PRESETS.items():
+            col.operator("vitrify.apply_preset", text=label).name = key
+        layout.separator()
+        layout.label(text="Your presets")
+        bpy.types.Menu.path_menu(self, bpy.utils.preset_paths(self.preset_subdir), self.preset_operator,
+                                 props_default={"menu_idname": self.bl_idname},
+                                 add_operator=self.preset_add_operator)
+
+    @staticmethod
+    def reset_cb(context):
+        """Before a preset file runs (script.execute_preset): its values are not an
+        edit."""
+        from . import props
+
+        props._applying = True
+
+    @classmethod
+    def post_cb(cls, context):
+        from . import props
+
+        props._applying = False
+        context.scene.vitrify.preset_name = cls.bl_label
+
+
 class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
     bl_label = f"Vitrify {__version__}"
     bl_idname = "VITRIFY_PT_main"
 
     def draw(self, context):
-        from . import session
+        from . import session, units
+        from .scene import elements
 
         layout = self.layout
         if session.native_status:
@@ -48,26 +184,27 @@ class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
                 box.label(text=line)
             return
         s = context.scene.vitrify
-        from . import units
-        from .scene import elements
-
         if elements(context.scene) and not units.shows_true_lengths(context.scene):
             # The element is in millimetres (units.py); this scene's units show other
             # numbers, so say so rather than change the user's settings unasked.
             box = layout.box()
-            box.label(text="Scene units: 1 unit ≠ 1 mm", icon="INFO")
-            box.label(text="Lengths read wrong here")
+            box.label(text="Scene unit is not 1 mm:", icon="INFO")
+            box.label(text="lengths read wrong here")
             box.operator("vitrify.use_micrometres")
-        layout.prop(s, "preset")
+        split = layout.split(factor=SPLIT, align=True)
+        left = split.row()
+        left.alignment = "RIGHT"
+        left.label(text="Preset")
+        split.popover(panel="VITRIFY_PT_presets", text=s.preset_name, icon="PRESET")
         row = layout.row(align=True)
-        row.prop(s, "spec_path", text="")
-        row.operator("vitrify.load_spec", text="", icon="FILE_FOLDER")
-        row.operator("vitrify.save_spec", text="", icon="FILE_TICK")
-        from .props import prop_name
-
-        layout.prop(s, prop_name("seed"))
+        row.operator("vitrify.load_spec", text="Load", icon="FILE_FOLDER")
+        row.operator("vitrify.save_spec", text="Save", icon="FILE_TICK")
+        draw_field(layout, s, "seed")
         layout.operator("vitrify.preview_grains", icon="MESH_ICOSPHERE")
-        layout.prop(s, "output_dir")
+        col = layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
+        col.prop(s, "output_dir")
         job = session.running_job()
         if job is not None and not job.done:
             col = layout.column()
@@ -78,15 +215,14 @@ class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
 
 
 def _section_panel(table: str, schema: dict):
-    keys = [(k, f) for k, f in fields() if k.startswith(table + ".")]
+    keys = [k for k in _FIELDS if k.startswith(table + ".")]
 
     def draw(self, context):
         s = context.scene.vitrify
-        from .props import prop_name
-
         col = self.layout.column()
-        for key, _ in keys:
-            col.prop(s, prop_name(key))
+        for key in keys:
+            if applies(key, s):
+                draw_field(col, s, key)
 
     return type(f"VITRIFY_PT_spec_{table}", (_SubPanel, bpy.types.Panel), {
         "bl_label": f"Spec: {table}", "bl_idname": f"VITRIFY_PT_spec_{table}",
@@ -124,17 +260,18 @@ class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.vitrify
         col = self.layout.column()
+        col.use_property_split = True
+        col.use_property_decorate = False
         row = col.row(align=True)
         row.prop(s, "section_axis", expand=True)
-        col.prop(s, "section_position_um")
+        col.prop(s, "section_position_um", text="Position µm")
         row = col.row(align=True)
         row.prop(s, "section_keep", expand=True)
         row = col.row(align=True)
         row.operator("vitrify.cut", icon="MOD_BOOLEAN")
         row.operator("vitrify.uncut")
-        row = col.row(align=True)
-        row.prop(s, "section_pixel_um")
-        row.operator("vitrify.section_image", icon="IMAGE_DATA")
+        col.prop(s, "section_pixel_um", text="Pixel µm")
+        col.operator("vitrify.section_image", icon="IMAGE_DATA")
         from .session import active_element
 
         coll = active_element(context)
@@ -144,19 +281,18 @@ class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
             st = json.loads(coll["vitrify_section_stats"])
             f = st["area_fractions"]
             box = col.box()
-            box.label(text=f"Section {st['axis']} = {st['position_um']:.1f} um (image 'Vitrify section')")
-            box.label(text=f"Area: grain {f['grain']:.3f}, bond {f['bond']:.3f}, pore {f['pore']:.3f}")
-            box.label(text=f"{st['grains_per_mm2']:.0f} grain sections/mm², "
-                           f"mean diameter {st['equivalent_diameter_um']['mean'] or 0:.1f} um")
-            box.label(text=f"Nearest neighbour {st['nearest_neighbour_um']['mean'] or 0:.1f} um, "
-                           f"gap {st['gap_um']['mean'] or 0:.1f} um")
+            box.label(text=f"Section {st['axis']} = {st['position_um']:.1f} µm")
+            box.label(text=f"Grain {f['grain']:.3f}, bond {f['bond']:.3f}, pore {f['pore']:.3f}")
+            box.label(text=f"{st['grains_per_mm2']:.0f} grain sections/mm²")
+            box.label(text=f"Mean diameter {st['equivalent_diameter_um']['mean'] or 0:.1f} µm")
+            box.label(text=f"Gap {st['gap_um']['mean'] or 0:.1f} µm, image 'Vitrify section'")
         col.separator()
         col.prop(s, "render_engine")
         col.prop(s, "render_size")
-        if s.render_engine == "cycles":
+        if s.render_engine != "workbench":
             col.prop(s, "render_samples")
         col.operator("vitrify.render", icon="RENDER_STILL")
 
 
 spec_panels = tuple(_section_panel(t, sub) for t, sub in SCHEMA.items() if isinstance(sub, dict))
-classes = (VITRIFY_PT_main, VITRIFY_PT_report, *spec_panels, VITRIFY_PT_cut)
+classes = (VITRIFY_PT_presets, VITRIFY_PT_main, VITRIFY_PT_report, *spec_panels, VITRIFY_PT_cut)

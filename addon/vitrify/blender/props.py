@@ -23,10 +23,64 @@ def prop_name(key: str) -> str:
     return PREFIX + key.replace(".", "__")
 
 
+# Units as the panel shows them, beside the value.
+UNIT_SYMBOLS = {"um": "µm", "um^3": "µm³", "um^2": "µm²", "deg": "°", "voxels": "vox"}
+# Labels that fit the label column of a sidebar at its default width (the full key and
+# its documentation are the tooltip); keys not listed use their last part.
+SHORT_LABELS = {
+    "element.size_um": "Size", "grains.size_spread": "Size spread", "grains.volume_fraction": "Fraction",
+    "grains.ct.volume": "CT volume", "grains.ct.voxel_size_um": "Voxel", "grains.ct.specimen_mask": "Specimen",
+    "grains.ct.split_h_voxels": "Split depth", "grains.ct.min_voxels": "Min voxels",
+    "grains.ct.library": "Library", "grains.randomization.vertex_jitter": "Jitter",
+    "grains.randomization.corner_cut_probability": "Corner cuts", "grains.randomization.corner_cut_depth": "Depth",
+    "grains.randomization.edge_cut_probability": "Edge cuts", "grains.randomization.edge_cut_depth": "Depth",
+    "grains.randomization.cut_tilt_deg": "Cut tilt", "packing.compact_toward": "Toward",
+    "packing.plane_axis": "Plane axis", "packing.relax_sweeps": "Relaxation", "packing.min_gap_um": "Min gap",
+    "packing.contact_range_um": "Range", "packing.max_sweeps": "Max sweeps",
+    "mesh.max_tet_volume_um3": "Tet volume", "mesh.max_grain_face_area_um2": "Face area",
+    "bond.volume_fraction": "Fraction", "bond.max_iterations": "Iterations", "bond.adjacency_factor": "R",
+    "bond.circle_positions": "Circles", "bond.skip_occluded": "Skip occluded",
+    "bond.skip_unspannable": "Skip far gaps", "bond.growth.alpha1_deg": "α₁ steps", "bond.growth.alpha2_deg": "α₂",
+    "bond.attachment.width": "Width", "bond.attachment.thickness": "Thickness",
+}
+
+
+def unit_symbol(unit: str) -> str:
+    return UNIT_SYMBOLS.get(unit, unit)
+
+
+def short_label(key: str) -> str:
+    """The panel's label of a spec key (its unit is drawn beside the value)."""
+    if key in SHORT_LABELS:
+        return SHORT_LABELS[key]
+    name = key.split(".")[-1]
+    for suffix in ("_um3", "_um2", "_um", "_deg"):
+        name = name.removesuffix(suffix)
+    return name.replace("_", " ").capitalize()
+
+
 def _label(key: str, unit: str) -> str:
-    name = key.split(".")[-1].replace("_um3", "").replace("_um2", "").replace("_um", "").replace("_deg", "")
-    name = name.replace("_", " ").capitalize()
-    return f"{name} ({unit})" if unit else name
+    """The property's name (tooltips, the Python console): the label with its unit."""
+    name = short_label(key)
+    return f"{name} ({unit_symbol(unit)})" if unit else name
+
+
+def _precision(default: float) -> int:
+    """Decimals shown: two, or as many as the default's first digit needs (a 0.001
+    tolerance reads 0.001, not 0.00); editing a field shows all of them."""
+    import math
+
+    d = abs(float(default))
+    return 2 if d == 0 or d >= 0.1 else min(6, max(2, math.ceil(-math.log10(d) - 1e-9)))
+
+
+_applying = False  # a preset or a spec file is filling the fields: not an edit
+
+
+def _edited(self, context):
+    """A field changed by hand: the fields no longer hold the preset they came from."""
+    if not _applying and self.preset_name != "Custom":
+        self.preset_name = "Custom"
 
 
 def _property(key: str, f):
@@ -35,32 +89,37 @@ def _property(key: str, f):
     hi = {} if f.maximum is None else {"max": f.maximum}
     label = _label(key, f.unit)
     if f.kind == "bool":
-        return bpy.props.BoolProperty(name=label, description=doc, default=f.default)
+        return bpy.props.BoolProperty(name=label, description=doc, default=f.default, update=_edited)
     if f.kind == "int":
         lim = {k: int(max(min(v, 2**31 - 1), -(2**31))) for k, v in {**lo, **hi}.items()}
-        return bpy.props.IntProperty(name=label, description=doc, default=int(f.default), **lim)
+        return bpy.props.IntProperty(name=label, description=doc, default=int(f.default), update=_edited, **lim)
     if f.kind == "float":
-        return bpy.props.FloatProperty(name=label, description=doc, default=float(f.default), precision=4,
-                                       **lo, **hi)
+        # Fractions as sliders with three decimals; lengths and others with two
+        # (Blender shows more where a value needs them, and all of them when edited).
+        fraction = f.minimum == 0.0 and f.maximum == 1.0
+        return bpy.props.FloatProperty(name=label, description=doc, default=float(f.default),
+                                       precision=3 if fraction else _precision(f.default),
+                                       subtype="FACTOR" if fraction else "NONE", update=_edited, **lo, **hi)
     if f.kind == "str":
         items = [(c, c, "") for c in f.choices]
-        return bpy.props.EnumProperty(name=label, description=doc, items=items, default=f.default)
+        return bpy.props.EnumProperty(name=label, description=doc, items=items, default=f.default, update=_edited)
     if f.kind == "range":
         return bpy.props.FloatVectorProperty(name=label, description=doc, size=2, default=tuple(f.default),
-                                             **lo, **hi)
+                                             precision=3, update=_edited, **lo, **hi)
     if f.kind == "size":
         d = f.default if isinstance(f.default, list) else [f.default] * 3
         return bpy.props.FloatVectorProperty(name=label, description=doc, size=3, default=tuple(d), min=0.0,
-                                             **hi)
+                                             precision=2, subtype="XYZ", update=_edited, **hi)
     if f.kind == "floats":
         return bpy.props.StringProperty(name=label, description=doc + " Comma-separated.",
-                                        default=", ".join(f"{x:g}" for x in f.default))
+                                        default=", ".join(f"{x:g}" for x in f.default), update=_edited)
     if f.kind in ("path", "paths"):
         more = " Several files: separate them with ';'." if f.kind == "paths" else ""
-        return bpy.props.StringProperty(name=label, description=doc + more, default=f.default, subtype="FILE_PATH")
+        return bpy.props.StringProperty(name=label, description=doc + more, default=f.default, subtype="FILE_PATH",
+                                        update=_edited)
     if f.kind == "auto_float":
         return bpy.props.StringProperty(name=label, description=doc + " Type 'otsu' or a number.",
-                                        default=str(f.default))
+                                        default=str(f.default), update=_edited)
     raise AssertionError(f.kind)
 
 
@@ -130,11 +189,14 @@ def spec_from_props(p) -> dict:
 SEED_MAX = 2**31 - 1  # an IntProperty is 32-bit
 
 
-def props_from_spec(p, spec: dict) -> None:
+def props_from_spec(p, spec: dict, name: str = "Custom") -> None:
+    """Fill the fields from a spec; ``name`` is what the preset button shows then."""
+    global _applying
     spec = validate(spec)
     if spec["seed"] > SEED_MAX:
         raise SpecError("seed", f"{spec['seed']} is above {SEED_MAX}, the largest the panel holds; run this spec "
                                 "with 'vitrify generate'")
+    values = []
     for key, f in fields():
         v = _get(spec, key)
         if f.kind == "size":
@@ -145,25 +207,49 @@ def props_from_spec(p, spec: dict) -> None:
             v = "; ".join(v) if isinstance(v, list) else v
         elif f.kind == "auto_float":
             v = v if v == "otsu" else f"{v:g}"
-        setattr(p, prop_name(key), v)
+        values.append((prop_name(key), v))
+    _applying = True
+    try:
+        for attr, v in values:
+            setattr(p, attr, v)
+    finally:
+        _applying = False
+    p.preset_name = name
+
+
+PRESET_DEFAULTS = ("defaults", "Defaults", "The schema's defaults: the paper's left element built by Vitrify's "
+                                          "methods (Monte Carlo packing, solid bond)")
+
+
+def preset_label(name: str) -> str:
+    return PRESET_DEFAULTS[1] if name == "defaults" else presets.PRESETS[name][0]
+
+
+def apply_preset(p, name: str, context=None) -> None:
+    """Fill the fields from a built-in preset (or the defaults)."""
+    from ..spec import default_spec
+    from . import prefs
+
+    spec = default_spec() if name == "defaults" else presets.preset(name, prefs.data_dir(prefs.get(context)))
+    props_from_spec(p, spec, preset_label(name))
 
 
 def _apply_preset(self, context):
     if self.preset != "custom":
-        from . import prefs
-
-        props_from_spec(self, presets.preset(self.preset, prefs.data_dir(prefs.get(context))))
+        apply_preset(self, self.preset, context)
 
 
 def _settings_class():
     ann = {prop_name(key): _property(key, f) for key, f in fields()}
     ann["preset"] = bpy.props.EnumProperty(
-        name="Preset", description="Fill every field from a preset",
-        items=[("custom", "Custom", "Keep the fields as they are")] +
+        name="Preset", description="Fill every field from a built-in preset (scripts; the panel uses its "
+                                   "preset button)",
+        items=[("custom", "Custom", "Keep the fields as they are"), PRESET_DEFAULTS] +
               [(k, label, "") for k, (label, _) in presets.PRESETS.items()],
-        default="custom", update=_apply_preset)
-    ann["spec_path"] = bpy.props.StringProperty(name="Spec file", subtype="FILE_PATH",
-                                                description="TOML spec to load into or save from the fields")
+        default="defaults", update=_apply_preset)
+    ann["preset_name"] = bpy.props.StringProperty(
+        name="Preset shown", default=PRESET_DEFAULTS[1],
+        description="What the fields hold: a preset's name, or Custom after an edit")
     ann["output_dir"] = bpy.props.StringProperty(
         name="Output", subtype="DIR_PATH", default="//vitrify",
         description="Directory for the run's files (element.vtu, PLY, report.json), as 'vitrify generate' "
