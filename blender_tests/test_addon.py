@@ -587,3 +587,25 @@ def test_the_documented_headless_script_runs(addon, tmp_path):
         api.property_name("grains.cont")
     with pytest.raises(FileExistsError, match="output_dir"):
         api.generate(SMALL_SPEC_PATH, output_dir=str(out))
+
+
+def test_the_scene_built_in_steps_leaves_nothing_when_abandoned(addon, small_dir):
+    """The interface builds the scene one object per event-loop turn; a cancel during
+    the build (the generator closed) removes what was made."""
+    from vitrify.pipeline import scene_data
+    from vitrify.blender import scene
+
+    data = scene_data.from_directory(small_dir)
+    before = counts()
+    steps = scene.build_steps(data)
+    next(steps)
+    next(steps)
+    assert counts() != before  # objects made, not linked yet
+    steps.close()
+    assert counts() == before
+    steps = scene.build_steps(data)
+    with pytest.raises(StopIteration) as done:
+        while True:
+            next(steps)
+    coll = done.value.value
+    assert coll is not None and sorted(o.name for o in coll.all_objects) == ["Bond", "Bond bridges", "Box", "Grains"]

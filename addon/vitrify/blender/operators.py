@@ -68,8 +68,18 @@ def _save_recovery_copy() -> str:
     path = os.path.join(tempfile.gettempdir(), f"vitrify-recover-{name}-{stamp}-{os.getpid()}.blend")
     from ..io.staging import atomic_path
 
-    with atomic_path(path) as tmp:
-        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
+    # Without the thumbnail: drawing it is most of the copy's time in the window (the
+    # main thread waits for it; 0.6 s of a 0.6 s stall under a software renderer).
+    fp = bpy.context.preferences.filepaths
+    preview = getattr(fp, "file_preview_type", None)
+    try:
+        if preview is not None:
+            fp.file_preview_type = "NONE"
+        with atomic_path(path) as tmp:
+            bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
+    finally:
+        if preview is not None:
+            fp.file_preview_type = preview
     session.replace_recovery_copy(path)
     return path
 
@@ -96,9 +106,10 @@ def frame_element(context, coll) -> None:
             area.tag_redraw()
 
 
-def finish_job(job, scene):
-    """The scene from a finished job (main thread): the element's collection,
-    remembered by the session, or the job's error raised (the scene unchanged)."""
+def finish_job(job, scene, coll=None):
+    """The scene from a finished job (main thread): the element's collection (built
+    here, or ``coll`` when the caller built it in steps), remembered by the session;
+    or the job's error raised (the scene unchanged)."""
     from . import prefs
     from .scene import build_element
     from .units import use_micrometres
@@ -109,7 +120,8 @@ def finish_job(job, scene):
     if job.error is not None:
         _discard(job.out_dir)
         raise job.error
-    coll = build_element(job.data, scene=scene)
+    if coll is None:
+        coll = build_element(job.data, scene=scene)
     if job.out_dir:
         coll["vitrify_output_dir"] = _stored_path(job.out_dir)
     session.remember(coll, job.data)
@@ -120,7 +132,7 @@ def finish_job(job, scene):
     return coll
 
 
-def _finish(operator, context, job) -> set:
+def _finish(operator, context, job, coll=None) -> set:
     """Turn a finished job into the scene (main thread), or a report."""
     if job.cancelled or isinstance(job.error, native.load().Cancelled):
         _discard(job.out_dir)
@@ -131,7 +143,7 @@ def _finish(operator, context, job) -> set:
         report_error(operator, "", job.error)
         return {"CANCELLED"}
     try:
-        coll = finish_job(job, context.scene)
+        coll = finish_job(job, context.scene, coll)
     except Exception as exc:
         report_error(operator, "building the scene failed", exc)
         return {"CANCELLED"}
@@ -152,6 +164,8 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     _timer = None
+    _shown = None  # the stage and percent last shown
+    _build = None  # the scene being built in steps (scene.build_steps)
 
 
     @classmethod
@@ -188,7 +202,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         except (OSError, RuntimeError) as exc:
             self.report({"ERROR"}, f"Vitrify: cannot start: {exc} (check the Output directory, or save first)")
             return None
-        return session.start_job(Job(spec, out_dir, threads=p.threads))
+        return session.start_job(Job(spec, out_dir, threads=prefs.run_threads(p)))
 
     def execute(self, context):
         job = self._start(context)
@@ -215,15 +229,52 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         job = session.running_job()
         if event.type == "ESC":
             job.cancel()
+            if self._build is not None:  # cancelled while the scene is built: what was made goes
+                self._build.close()
+                self._build = None
+                self._cleanup(context)
+                return _finish(self, context, job)
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
+        if self._build is not None:
+            # The scene is built one object per turn of the event loop (the largest,
+            # the bridges, takes 0.3 s), so that the interface is never held for the
+            # whole build.
+            try:
+                next(self._build)
+                return {"RUNNING_MODAL"}
+            except StopIteration as done:
+                coll = done.value
+            except Exception as exc:  # noqa: BLE001 - reported like a failed build
+                self._build = None
+                self._cleanup(context)
+                _discard(job.out_dir)
+                report_error(self, "building the scene failed", exc)
+                return {"CANCELLED"}
+            self._build = None
+            self._cleanup(context)
+            return _finish(self, context, job, coll)
         wm = context.window_manager
-        wm.progress_update(int(100 * job.fraction))
-        context.workspace.status_text_set(f"Vitrify: {job.stage} {100 * job.fraction:.0f} % (Esc to cancel)")
-        for area in context.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
+        shown = (job.stage, int(100 * job.fraction))
+        if shown != self._shown:
+            # Only what changed is redrawn: the status text and the sidebar (where the
+            # panel shows the stage), not the 3D viewport, whose redraw of a large
+            # scene can take longer than the timer's interval.
+            self._shown = shown
+            wm.progress_update(shown[1])
+            context.workspace.status_text_set(f"Vitrify: {job.stage} {shown[1]} % (Esc to cancel)")
+            for area in context.screen.areas:
+                if area.type == "VIEW_3D":
+                    for region in area.regions:
+                        if region.type == "UI":
+                            region.tag_redraw()
         if not job.done:
+            return {"RUNNING_MODAL"}
+        if not job.cancelled and job.error is None:
+            from .scene import build_steps
+
+            context.workspace.status_text_set("Vitrify: building the scene (Esc to cancel)")
+            self._build = build_steps(job.data, scene=context.scene)
             return {"RUNNING_MODAL"}
         self._cleanup(context)
         return _finish(self, context, job)
@@ -240,6 +291,9 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     def cancel(self, context):
         """Blender ends the modal operator (another file loaded, Blender quitting):
         stop the run and clear the timer, the progress and the status text."""
+        if self._build is not None:
+            self._build.close()
+            self._build = None
         session.stop_job(wait=False)
         self._cleanup(context)
 

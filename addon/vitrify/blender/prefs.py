@@ -32,8 +32,8 @@ class VitrifyPreferences(bpy.types.AddonPreferences):
     cleanup: bpy.props.EnumProperty(name="Clean-up", items=CLEANUP, default="unused",
                                     description="What happens to the runs of unsaved files")
     threads: bpy.props.IntProperty(name="Threads", default=0, min=0, max=256,
-                                   description="Threads a run uses (0: one per core); the results do not depend "
-                                               "on it")
+                                   description="Threads a run uses (0: one per core but one, which the interface "
+                                               "keeps); the results do not depend on it")
     set_scene_units: bpy.props.BoolProperty(
         name="Set scene units on Generate", default=False,
         description="Make the scene show micrometres (metric, 1 unit = 1 mm) when an element is generated; off: "
@@ -65,6 +65,16 @@ def runs_root(prefs) -> str:
     """The folder for runs of unsaved files."""
     root = bpy.path.abspath(prefs.output_root) if prefs.output_root else ""
     return root or os.path.join(os.path.expanduser("~"), "vitrify", "runs")
+
+
+def run_threads(prefs) -> int:
+    """The threads for a run started from the interface: the preference, or one per
+    core but one (at least one), so that the interface keeps a core of its own while a
+    run computes (with every core busy, a 2-core machine's window stalled 0.3-0.7 s
+    at a time)."""
+    if prefs.threads:
+        return int(prefs.threads)
+    return max(1, (os.cpu_count() or 2) - 1)
 
 
 def data_dir(prefs) -> str | None:

@@ -96,6 +96,19 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
     """Create the element's collection and objects and link them into the scene. All
     objects are made before anything is linked, so a failure leaves the scene as it
     was (the created data is removed again)."""
+    steps = build_steps(data, name, scene)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
+
+
+def build_steps(data, name: str = "Vitrify element", scene: bpy.types.Scene | None = None):
+    """``build_element`` in steps: a generator that yields after each object's mesh
+    (the interface runs one step per event-loop turn, so that it is not blocked for
+    the whole build) and returns the collection. Closed before its end (a cancel), it
+    removes what it made."""
     scene = scene or bpy.context.scene
     created: list = []
     try:
@@ -103,10 +116,8 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
         grains = mesh_object("Grains", data.grains.vertices, data.grains.triangles, {"grain_id": data.grains.ids},
                              float_attributes={"grain_volume_um3": gvol})
         created.append(grains)
+        yield
         bvol = data.bond_volume()
-        bridges = mesh_object("Bond bridges", data.bridges.vertices, data.bridges.triangles,
-                              {"bridge_id": data.bridges.ids}, float_attributes={"bond_volume_um3": bvol[data.bridges.ids]})
-        created.append(bridges)
         # The bond as shown: its boundary without the faces it shares with the grains,
         # which lie on the grain surfaces and would flicker against them (bond.ply
         # keeps the whole closed boundary).
@@ -114,6 +125,11 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
         bond = mesh_object("Bond", shown.vertices, shown.triangles, {"bridge_id": shown.label},
                            float_attributes={"bond_volume_um3": bvol[shown.label]})
         created.append(bond)
+        yield
+        bridges = mesh_object("Bond bridges", data.bridges.vertices, data.bridges.triangles,
+                              {"bridge_id": data.bridges.ids}, float_attributes={"bond_volume_um3": bvol[data.bridges.ids]})
+        created.append(bridges)
+        yield
         box = box_object(data.box)
         created.append(box)
         mats = materials.ensure()
@@ -124,7 +140,7 @@ def build_element(data, name: str = "Vitrify element", scene: bpy.types.Scene | 
         created.append(coll)
         bridge_coll = bpy.data.collections.new(BRIDGES)
         created.append(bridge_coll)
-    except Exception:
+    except BaseException:  # an error, or GeneratorExit when the build is abandoned
         remove_data(created)
         raise
     r = data.report

@@ -22,7 +22,12 @@ def _rows(values: np.ndarray, fmt: str) -> str:
         return ""
     values = np.asarray(values)
     row = " ".join([fmt] * values.shape[1]) + "\n"
-    return (row * len(values)) % tuple(values.ravel().tolist())
+    # In blocks: one formatting call holds Python's lock throughout (0.4 s for the
+    # solid bond's surface), which stalls Blender's interface while a run writes its
+    # files in a worker thread; between blocks other threads get their turn.
+    block = 8192
+    return "".join((row * len(part)) % tuple(part.ravel().tolist())
+                   for part in (values[i:i + block] for i in range(0, len(values), block)))
 
 
 def ply_bytes(vertices: np.ndarray, triangles: np.ndarray, face_attributes: dict[str, np.ndarray],
