@@ -55,6 +55,17 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     assert 0.02 < amber.mean() < 0.9, amber.mean()
     assert centre.std() > 0.05
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]
+    # Render figures in the background: returned at once, the event loop turned while
+    # it rendered, the figures written, the scene without any camera or light of it.
+    assert r["render_invoke"] == ["RUNNING_MODAL"] and r["render_error"] is None
+    assert r["render_polls"] >= 1
+    assert r["render_objects_after"] == r["render_objects_during"]
+    assert not any(n.startswith("Vitrify") for n in r["render_objects_after"])  # no rig (its names)
+    assert r["render_images"] == ["Vitrify cutaway", "Vitrify section"]
+    # Stopped while rendering: no half-written figure, nothing left behind.
+    assert r["render_cancel_error"] == "cancelled"
+    assert not [n for n in r["render_cancel_files"] if "partial" in n], r["render_cancel_files"]
+    assert "section.png" not in r["render_cancel_files"]
     # Every label fits its column in the sidebar at its default width. Blender draws a
     # label in the property split's first 40 % of the panel's width (the region less
     # a widget unit each side), less its text margin of 0.4 widget units; a boolean's

@@ -51,7 +51,9 @@ class Scenario:
     """generate: a modal run to the end; cancel: a modal run cancelled while it runs."""
 
     def __init__(self):
-        self.steps = [self.close_splash, self.open_sidebar, self.measure_labels, self.start_generate, self.wait_generate, self.screenshot, self.start_cancel, self.wait_running,
+        self.steps = [self.close_splash, self.open_sidebar, self.measure_labels, self.start_generate, self.wait_generate, self.screenshot,
+                      self.start_render, self.wait_render, self.start_render_cancel, self.cancel_render,
+                      self.wait_render_cancelled, self.start_cancel, self.wait_running,
                       self.wait_cancelled]
         self.i = 0
         self.seen = []
@@ -169,6 +171,63 @@ class Scenario:
         with bpy.context.temp_override(window=win, area=area):
             bpy.ops.screen.screenshot_area(filepath=path)
         results["screenshot"] = path
+        return True
+
+    def start_render(self):
+        """Render figures from the panel: a background Blender, the scene untouched."""
+        win, area = view3d()
+        s = bpy.context.scene.vitrify
+        s.render_engine, s.render_size = "workbench", (160, 120)
+        with bpy.context.temp_override(window=win, area=area):
+            bpy.ops.vitrify.cut()
+            results["render_invoke"] = sorted(bpy.ops.vitrify.render("INVOKE_DEFAULT"))
+        results["render_objects_during"] = sorted(o.name for o in bpy.data.objects)
+        return True
+
+    def wait_render(self):
+        from vitrify.blender.operators import VITRIFY_OT_render
+
+        job = VITRIFY_OT_render._job
+        if not job.done:
+            self.render_polls = getattr(self, "render_polls", 0) + 1
+            return False
+        if not hasattr(self, "render_turn"):  # one more turn for the modal handler to finish
+            self.render_turn = True
+            return False
+        results["render_polls"] = self.render_polls
+        results["render_error"] = job.error
+        results["render_folder"] = job.folder
+        results["render_objects_after"] = sorted(o.name for o in bpy.data.objects)
+        results["render_images"] = sorted(i.name for i in bpy.data.images if i.name.startswith("Vitrify"))
+        return True
+
+    def start_render_cancel(self):
+        win, area = view3d()
+        for name in ("cutaway.png", "section.png"):
+            os.unlink(os.path.join(results["render_folder"], name))
+        with bpy.context.temp_override(window=win, area=area):
+            bpy.ops.vitrify.render("INVOKE_DEFAULT")
+        return True
+
+    def cancel_render(self):
+        from vitrify.blender.operators import VITRIFY_OT_render
+
+        job = VITRIFY_OT_render._job
+        if job.done:
+            return True
+        if job.stage.startswith("rendering"):  # Blender is up and rendering: stop it now
+            job.cancel()
+            return True
+        return False
+
+    def wait_render_cancelled(self):
+        from vitrify.blender.operators import VITRIFY_OT_render
+
+        job = VITRIFY_OT_render._job
+        if not job.done:
+            return False
+        results["render_cancel_error"] = job.error
+        results["render_cancel_files"] = sorted(os.listdir(results["render_folder"]))
         return True
 
     def start_cancel(self):

@@ -30,6 +30,7 @@ BLENDER_MODULES = {"bpy", "bpy_extras", "bpy_types", "mathutils", "bmesh", "gpu"
 LAYERS = {
     "errors": set(),
     "faults": set(),
+    "processes": set(),
     "native": set(),
     "files": {"errors"},
     "spec": {"errors", "files"},
@@ -37,8 +38,8 @@ LAYERS = {
     "ct": {"errors", "files", "native", "io"},
     "pipeline": {"errors", "faults", "files", "native", "spec", "io", "ct"},
     "analysis": {"errors", "files", "native", "spec", "io", "ct", "pipeline"},
-    "cli": {"errors", "faults", "files", "native", "spec", "io", "ct", "pipeline", "analysis"},
-    "blender": {"errors", "faults", "files", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "cli": {"errors", "faults", "files", "processes", "native", "spec", "io", "ct", "pipeline", "analysis"},
+    "blender": {"errors", "faults", "files", "processes", "native", "spec", "io", "ct", "pipeline", "analysis"},
     "__main__": {"cli"},
 }
 

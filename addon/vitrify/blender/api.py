@@ -121,26 +121,31 @@ def uncut(coll) -> None:
 
 
 def render_cutaway(coll, path: str, engine: str = "workbench", resolution=(1280, 960), samples: int = 32,
-                   scene=None) -> float:
-    """Render the cut element in 3D to ``path`` (PNG); the scene's render settings are
-    put back afterwards. Returns the seconds the render took."""
+                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True) -> float:
+    """Render the cut element in 3D to ``path`` (PNG), with a legend and a scale bar
+    on the cut face unless turned off; the scene's render settings are put back and
+    the cameras and light removed afterwards. Returns the seconds the render took."""
     from .render import preserved_render_settings
     from .render import render_cutaway as _render
 
     scene = scene or bpy.context.scene
     with preserved_render_settings(scene):
-        return _render(coll, os.fspath(path), engine, tuple(resolution), samples, scene=scene)
+        return _render(coll, os.fspath(path), engine, tuple(resolution), samples, scene=scene,
+                       transparent=transparent, legend=legend, scale_bar=scale_bar)
 
 
-def render_section(coll, path: str, resolution=(1280, 960), scene=None) -> float:
+def render_section(coll, path: str, resolution=(1280, 960), scene=None, transparent: bool = False,
+                   frame: bool = True) -> float:
     """Render the 2D structure cut at the cutaway's plane to ``path`` (PNG, grains
-    grey, bond black, pores white, with a scale bar; always Workbench)."""
+    grey, bond black, pores white or transparent, with a scale bar and a frame on the
+    element's edge; always Workbench)."""
     from .render import preserved_render_settings
     from .render import render_section as _render
 
     scene = scene or bpy.context.scene
     with preserved_render_settings(scene):
-        return _render(coll, os.fspath(path), "workbench", tuple(resolution), 1, scene=scene)
+        return _render(coll, os.fspath(path), "workbench", tuple(resolution), 1, scene=scene,
+                       transparent=transparent, frame=frame)
 
 
 def property_name(key: str) -> str:

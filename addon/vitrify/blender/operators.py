@@ -468,12 +468,19 @@ class VITRIFY_OT_uncut(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def _figure_options(s) -> dict:
+    return {"transparent": s.render_transparent, "legend": s.render_legend, "scale_bar": s.render_scale_bar}
+
+
 class VITRIFY_OT_render(bpy.types.Operator):
-    """Render cutaway.png and section.png of the cut element into its output directory"""
+    """Render cutaway.png and section.png of the cut element into its output directory
+    (in a background Blender: the interface stays free, Esc stops it)"""
 
     bl_idname = "vitrify.render"
     bl_label = "Render figures"
 
+    _timer = None
+    _job = None
 
     @classmethod
     def poll(cls, context):
@@ -482,27 +489,117 @@ class VITRIFY_OT_render(bpy.types.Operator):
         if not any("vitrify_cutaway" in c for c in active_element(context).children):
             cls.poll_message_set("Cut the element open first")
             return False
+        if VITRIFY_OT_render._job is not None and not VITRIFY_OT_render._job.done:
+            cls.poll_message_set("Figures are being rendered (Esc stops it)")
+            return False
         return True
 
-    def execute(self, context):
-        from .render import preserved_render_settings, render_cutaway, render_section
-
+    def _target(self, context):
         coll = active_element(context)
         if coll is None or not any("vitrify_cutaway" in c for c in coll.children):
             self.report({"ERROR"}, "Vitrify: cut an element open first")
+            return None, None
+        out = bpy.path.abspath(coll.get("vitrify_output_dir", "")) or tempfile.mkdtemp(prefix="vitrify-render-")
+        return coll, out
+
+    def execute(self, context):
+        """In the foreground (``blender -b`` and scripts): the figures of the element in
+        this scene, its render settings put back and the rig removed after."""
+        from .render import preserved_render_settings, render_cutaway, render_section
+
+        coll, out = self._target(context)
+        if coll is None:
             return {"CANCELLED"}
         s = context.scene.vitrify
-        out = bpy.path.abspath(coll.get("vitrify_output_dir", "")) or tempfile.mkdtemp(prefix="vitrify-render-")
         size = tuple(s.render_size)
         try:
             with preserved_render_settings(context.scene):
-                t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples)
-                t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples)
+                t1 = render_cutaway(coll, os.path.join(out, "cutaway.png"), s.render_engine, size, s.render_samples,
+                                    **_figure_options(s))
+                t2 = render_section(coll, os.path.join(out, "section.png"), s.render_engine, size, s.render_samples,
+                                    transparent=s.render_transparent)
         except (OSError, RuntimeError, ValueError) as exc:
             report_error(self, "rendering failed", exc)
             return {"CANCELLED"}
         self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t1:.1f} s) and section.png ({t2:.1f} s) to {out}")
         return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background:  # no event loop: in the foreground
+            return self.execute(context)
+        import json
+
+        from .render_job import RenderJob
+
+        coll, out = self._target(context)
+        if coll is None:
+            return {"CANCELLED"}
+        from .cutaway import cutaway_of
+
+        info = json.loads(cutaway_of(coll)["vitrify_cutaway"])
+        s = context.scene.vitrify
+        try:
+            job = RenderJob(bpy.app.binary_path, out, s.render_engine, tuple(s.render_size), s.render_samples,
+                            info["axis"], info["position_um"], info["keep"], **_figure_options(s)).start()
+        except (InputError, OSError) as exc:
+            report_error(self, "cannot render", exc)
+            return {"CANCELLED"}
+        VITRIFY_OT_render._job = job
+        self._coll_name = coll.name
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.2, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = VITRIFY_OT_render._job
+        if event.type == "ESC":
+            job.cancel()
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        if not job.poll():
+            if job.stage != getattr(self, "_shown", None):
+                self._shown = job.stage
+                context.workspace.status_text_set(f"Vitrify: {job.stage} (Esc to cancel)")
+                for area in context.screen.areas:
+                    if area.type == "VIEW_3D":
+                        for region in area.regions:
+                            if region.type == "UI":
+                                region.tag_redraw()
+            return {"RUNNING_MODAL"}
+        self._end(context)
+        if job.cancelled:
+            self.report({"WARNING"}, "Vitrify: rendering cancelled")
+            return {"CANCELLED"}
+        if job.error:
+            self.report({"ERROR"}, f"Vitrify: rendering failed: {job.error}")
+            return {"CANCELLED"}
+        for name in ("cutaway.png", "section.png"):  # shown in the Image Editor as 'Vitrify cutaway', ...
+            label = "Vitrify " + name[:-4]
+            old = bpy.data.images.get(label)
+            if old is not None:
+                bpy.data.images.remove(old)
+            img = bpy.data.images.load(os.path.join(job.folder, name))
+            img.name = label
+        t = job.times
+        self.report({"INFO"}, f"Vitrify: wrote cutaway.png ({t.get('cutaway.png', 0):.1f} s) and section.png "
+                              f"({t.get('section.png', 0):.1f} s) to {job.folder}")
+        return {"FINISHED"}
+
+    def _end(self, context):
+        if self._timer is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def cancel(self, context):
+        """Blender ends the modal operator (another file, quitting): stop the render."""
+        job = VITRIFY_OT_render._job
+        if job is not None:
+            job.cancel()
+            job.poll()
+        self._end(context)
 
 
 class VITRIFY_OT_use_micrometres(bpy.types.Operator):

@@ -291,7 +291,17 @@ class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
         col.prop(s, "render_size")
         if s.render_engine != "workbench":
             col.prop(s, "render_samples")
-        col.operator("vitrify.render", icon="RENDER_STILL")
+        row = col.row(heading="Show")
+        row.prop(s, "render_legend")
+        row.prop(s, "render_scale_bar")
+        col.prop(s, "render_transparent")
+        from .operators import VITRIFY_OT_render
+
+        job = VITRIFY_OT_render._job
+        if job is not None and not job.done:
+            col.label(text=f"{job.stage} (Esc stops it)", icon="TIME")
+        else:
+            col.operator("vitrify.render", icon="RENDER_STILL")
 
 
 spec_panels = tuple(_section_panel(t, sub) for t, sub in SCHEMA.items() if isinstance(sub, dict))

@@ -272,7 +272,18 @@ def _settings_class():
                                                   default="workbench")
     ann["render_size"] = bpy.props.IntVectorProperty(name="Resolution", size=2, default=(1280, 960), min=16,
                                                      max=16384)
-    ann["render_samples"] = bpy.props.IntProperty(name="Samples", default=32, min=1, max=65536)
+    ann["render_samples"] = bpy.props.IntProperty(name="Samples", default=32, min=1, max=65536,
+                                                  description="Cycles samples (no denoiser in Debian's Blender: "
+                                                              "128 or more for a smooth bond); EEVEE's "
+                                                              "anti-aliasing passes")
+    ann["render_transparent"] = bpy.props.BoolProperty(
+        name="Transparent", default=False,
+        description="Transparent background: the cutaway without its world, the section's pores clear")
+    ann["render_legend"] = bpy.props.BoolProperty(name="Legend", default=True,
+                                                  description="The cut faces' colours on the cutaway")
+    ann["render_scale_bar"] = bpy.props.BoolProperty(name="Scale bar", default=True,
+                                                     description="A scale bar on the cutaway, valid on the cut face "
+                                                                 "(the section always has one)")
     return type("VitrifySettings", (bpy.types.PropertyGroup,), {"__annotations__": ann})
 
 

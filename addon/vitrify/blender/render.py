@@ -61,14 +61,16 @@ def _only(scene, coll):
             lc.exclude = False
 
 
-def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], samples: int) -> None:
+def configure(scene: bpy.types.Scene, engine: str, resolution: tuple[int, int], samples: int,
+              transparent: bool = False) -> None:
     if engine not in ENGINES:
         raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
     scene.render.resolution_x, scene.render.resolution_y = resolution
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_mode = "RGB"
-    scene.render.film_transparent = False
+    # A transparent background: the world is not drawn, the PNG has alpha.
+    scene.render.image_settings.color_mode = "RGBA" if transparent else "RGB"
+    scene.render.film_transparent = bool(transparent)
     if engine == "cycles":
         scene.render.engine = "CYCLES"
         scene.cycles.device = "CPU"
@@ -182,21 +184,27 @@ def remove_rig(scene) -> None:
         bpy.data.worlds.remove(world)
 
 
-def _render(scene, coll, path):
+def _render(scene, coll, path, post=None):
+    """Render to ``path`` (written whole or not at all); ``post(tmp)`` may draw onto
+    the image before it takes the final name."""
     try:
         with atomic_path(path) as tmp, _only(scene, coll):
             scene.render.filepath = tmp
             bpy.ops.render.render(write_still=True)
+            if post is not None:
+                post(tmp)
     finally:
         remove_rig(scene)
 
 
 def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
-                   scene=None) -> float:
-    """Render the cut-open element in 3D; returns the seconds taken."""
+                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True) -> float:
+    """Render the cut-open element in 3D, framed to fill the image; with a legend of
+    the cut faces' colours and a scale bar valid on the cut face (drawn onto the
+    image), optionally on a transparent background. Returns the seconds taken."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
-    configure(scene, engine, resolution, samples)
+    configure(scene, engine, resolution, samples, transparent)
     scene.view_settings.view_transform = "Filmic"
     lo, hi = _element_box(coll)
     kept_lo, kept_hi = lo.copy(), hi.copy()
@@ -213,9 +221,11 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     cam_data.lens = 50
     cam_data.clip_start, cam_data.clip_end = 0.01 * diag, 10 * diag
     cam = _replace(rc, "Vitrify cutaway camera", cam_data)
-    cam.location = centre + view_from * (1.75 * diag)
     up = Vector(w) if abs(float(np.dot(w, n))) < 0.9 else Vector(u)
-    _look(cam, -view_from, Vector((0, 0, 1)) if abs(view_from.z) < 0.95 else up)
+    up = Vector((0, 0, 1)) if abs(view_from.z) < 0.95 else up
+    corners = [Vector((kept_hi[0] if i & 1 else kept_lo[0], kept_hi[1] if i & 2 else kept_lo[1],
+                       kept_hi[2] if i & 4 else kept_lo[2])) for i in range(8)]
+    _fit(scene, cam, centre, view_from, up, corners, diag, margin=0.05)
     sun_data = bpy.data.lights.new("Vitrify sun", "SUN")
     sun_data.energy = 2.2
     sun_data.angle = math.radians(8)
@@ -233,9 +243,90 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     for o in rc.objects:
         if o.name.startswith("Vitrify scale"):
             o.hide_render = True
+    # The scale on the cut face: pixels per micrometre at its centre, along u.
+    face_centre = Vector((lo + hi) / 2)
+    face_centre[axis] = plane
+    um = um_per_unit(coll)
+    width_um = float(abs(np.dot(hi - lo, u))) * um
+    bar_um = _nice_length(width_um)
+    a = _pixel(scene, cam, face_centre - Vector(u) * (bar_um / um / 2))
+    b = _pixel(scene, cam, face_centre + Vector(u) * (bar_um / um / 2))
+    bar_px = float(np.hypot(b[0] - a[0], b[1] - a[1]))
+
+    def annotate(tmp):
+        from ..io.annotate import annotate_png
+
+        annotate_png(tmp, legend=_legend() if legend else None,
+                     scale_bar=(bar_um, bar_px, "on the cut face") if scale_bar else None)
+
     t0 = time.perf_counter()
-    _render(scene, coll, path)
+    _render(scene, coll, path, annotate if (legend or scale_bar) else None)
     return time.perf_counter() - t0
+
+
+def _pixel(scene, cam, point: Vector) -> tuple[float, float]:
+    """A point's position in the rendered image (pixels from the top left)."""
+    from bpy_extras.object_utils import world_to_camera_view
+
+    p = world_to_camera_view(scene, cam, point)
+    return p.x * scene.render.resolution_x, (1.0 - p.y) * scene.render.resolution_y
+
+
+def _fit(scene, cam, centre, direction, up, corners, diag, margin):
+    """Place the camera on the ray centre + t * direction, looking back at the centre,
+    as close as it can be with every corner inside the image less ``margin``
+    (bisection on t; the view's angle is the camera's)."""
+    from bpy_extras.object_utils import world_to_camera_view
+
+    def inside(t):
+        cam.location = centre + direction * t
+        _look(cam, -direction, up)
+        for c in corners:
+            p = world_to_camera_view(scene, cam, c)
+            if not (margin <= p.x <= 1 - margin and margin <= p.y <= 1 - margin and p.z > 0):
+                return False
+        return True
+
+    near, far = 0.2 * diag, 8.0 * diag
+    if not inside(far):
+        return inside(far)
+    for _ in range(30):
+        mid = 0.5 * (near + far)
+        if inside(mid):
+            far = mid
+        else:
+            near = mid
+    inside(far)
+
+
+def _legend():
+    """The cutaway's legend: the cut faces' colours (their viewport colours, which the
+    cap materials render as) in sRGB."""
+    def srgb(c):
+        return tuple(int(round(255 * (12.92 * x if x <= 0.0031308 else 1.055 * x ** (1 / 2.4) - 0.055)))
+                     for x in c[:3])
+
+    return [("CBN grain", srgb(materials.GRAIN_CAP_VIEW)), ("Bond", srgb(materials.BOND_CAP_VIEW)),
+            ("Pore", None)]
+
+
+def _frame_object(rc, centre: Vector, right: Vector, up: Vector, lift: Vector, width: float, height: float,
+                  line: float):
+    """A black frame of ``line`` width just outside the section's rectangle."""
+    mats = materials.ensure()
+    hw, hh = width / 2, height / 2
+    verts, faces = [], []
+    for (x0, y0, x1, y1) in ((-hw - line, -hh - line, hw + line, -hh), (-hw - line, hh, hw + line, hh + line),
+                             (-hw - line, -hh, -hw, hh), (hw, -hh, hw + line, hh)):
+        k = len(verts)
+        verts += [tuple(centre + lift + right * x + up * y) for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+        faces.append((k, k + 1, k + 2, k + 3))
+    mesh = bpy.data.meshes.new("Vitrify section frame")
+    mesh.from_pydata(verts, [], faces)
+    mesh.materials.append(mats.scale_bar)
+    obj = _replace(rc, "Vitrify section frame", mesh)
+    obj.hide_viewport = True
+    return obj
 
 
 def _nice_length(span: float) -> float:
@@ -271,16 +362,18 @@ def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, le
 
 
 def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
-                   scene=None) -> float:
+                   scene=None, transparent: bool = False, frame: bool = True) -> float:
     """Render the 2D structure cut: the caps alone, orthographic, flat colours (grains
-    grey, bond black, pores white), with a scale bar below the element."""
+    grey, bond black, pores white), with a scale bar below the element and a frame on
+    the element's edge (where pores meet it, the edge would vanish into the white);
+    optionally with the pores transparent."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
     # Always by Workbench, whatever ``engine`` (checked, for the same errors): flat
     # colours need no light transport, and the image is the same (Cycles took 26 s
     # for what Workbench draws in 1.5 s).
     configure(scene, engine, resolution, samples)
-    configure(scene, "workbench", resolution, samples)
+    configure(scene, "workbench", resolution, samples, transparent)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
     scene.display.shading.light = "FLAT"
@@ -312,13 +405,18 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     bar_origin = centre - u * (width / 2) - w * (height / 2 + margin + 0.55 * bar_band) + n * (0.01 * diag)
     bar, label = _scale_bar(rc, Vector(bar_origin), Vector(u), Vector(w), Vector(n), length, 0.12 * bar_band,
                             0.45 * bar_band, length_um)
+    shown = [bar, label]
+    if frame:
+        line = max(width, height) / min(W, H) * 2.0  # two pixels wide, outside the element
+        shown.append(_frame_object(rc, Vector(centre), Vector(u), Vector(w), Vector(n) * (0.01 * diag),
+                                   width, height, line))
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
     scene.camera = cam
     section = [o for o in sub.objects if o.name.startswith("Section")]
     hidden = []
     rig = set(rc.objects)  # removed after the render: not hidden, not restored
     for obj in scene.objects:
-        if obj in (bar, label) or obj in section:
+        if obj in shown or obj in section:
             obj.hide_render = False
         elif obj not in rig and not obj.hide_render:
             obj.hide_render = True

@@ -2,10 +2,12 @@
 directory, cut it open, render cutaway.png and section.png and save element.blend.
 
     blender -b --factory-startup --python-exit-code 1 --python render_main.py -- \
-        DIR --engine cycles --resolution 1280 960 --samples 32 --axis y --position P --keep below
+        DIR --engine cycles --resolution 1280 960 --samples 32 --axis y --position P --keep below \
+        [--transparent] [--no-legend] [--no-scale-bar] [--no-frame] [--no-blend]
 
-Prints one ``vitrify-render: {json}`` line with the timings; any failure raises, so
-Blender exits 1 (--python-exit-code 1).
+Prints ``vitrify-render-progress: NAME`` before each figure and one ``vitrify-render:
+{json}`` line with the timings at the end; any failure raises, so Blender exits 1
+(--python-exit-code 1).
 """
 
 import argparse
@@ -32,6 +34,11 @@ def main(argv):
     ap.add_argument("--axis", default="y")
     ap.add_argument("--position", type=float, default=None)
     ap.add_argument("--keep", default="below")
+    ap.add_argument("--transparent", action="store_true")
+    ap.add_argument("--no-legend", dest="legend", action="store_false")
+    ap.add_argument("--no-scale-bar", dest="scale_bar", action="store_false")
+    ap.add_argument("--no-frame", dest="frame", action="store_false")
+    ap.add_argument("--no-blend", dest="blend", action="store_false")
     a = ap.parse_args(argv)
     times = {}
     t = time.perf_counter()
@@ -48,10 +55,17 @@ def main(argv):
     t = time.perf_counter()
     cutaway.make_cutaway(coll, data, a.axis, position, a.keep)
     times["cut"] = time.perf_counter() - t
+    print("vitrify-render-progress: cutaway.png", flush=True)
     times["cutaway.png"] = render.render_cutaway(coll, os.path.join(a.dir, "cutaway.png"), a.engine,
-                                                 tuple(a.resolution), a.samples)
+                                                 tuple(a.resolution), a.samples, transparent=a.transparent,
+                                                 legend=a.legend, scale_bar=a.scale_bar)
+    print("vitrify-render-progress: section.png", flush=True)
     times["section.png"] = render.render_section(coll, os.path.join(a.dir, "section.png"), a.engine,
-                                                 tuple(a.resolution), a.samples)
+                                                 tuple(a.resolution), a.samples, transparent=a.transparent,
+                                                 frame=a.frame)
+    if not a.blend:
+        print("vitrify-render: " + json.dumps(times), flush=True)
+        return
     t = time.perf_counter()
     # element.blend lies in DIR: the folder it reads the tetrahedra from is its own,
     # stored relative so that DIR can be moved or copied whole.

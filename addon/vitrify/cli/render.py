@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 from ..errors import InputError
+from ..processes import dies_with_parent
 from .common import EXIT_OK
 
 NAME = "render"
@@ -33,6 +34,14 @@ def add_arguments(r) -> None:
                    help="position of the section plane along the axis, um (default: the middle)")
     r.add_argument("--keep", choices=("below", "above"), default="below",
                    help="which side of the plane to keep (default: below)")
+    r.add_argument("--transparent", action="store_true",
+                   help="transparent background (PNG with alpha): the cutaway without its world, the section's "
+                        "pores clear")
+    r.add_argument("--no-legend", dest="legend", action="store_false", help="no legend on the cutaway")
+    r.add_argument("--no-scale-bar", dest="scale_bar", action="store_false",
+                   help="no scale bar on the cutaway (the section keeps its own)")
+    r.add_argument("--no-frame", dest="frame", action="store_false", help="no frame around the section")
+    r.add_argument("--no-blend", dest="blend", action="store_false", help="do not write element.blend")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
@@ -64,6 +73,9 @@ def run(args) -> int:
            "--samples", str(args.samples), "--axis", args.axis, "--keep", args.keep]
     if args.position is not None:
         cmd += ["--position", repr(args.position)]
+    cmd += [flag for flag, on in (("--transparent", args.transparent), ("--no-legend", not args.legend),
+                                  ("--no-scale-bar", not args.scale_bar), ("--no-frame", not args.frame),
+                                  ("--no-blend", not args.blend)) if on]
     if not args.quiet:
         print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
     # The folder's lock while Blender renders into it: a generate meanwhile is refused,
@@ -74,7 +86,7 @@ def run(args) -> int:
     try:
         with RunFolder(args.dir, REPORT, option="DIR").lock_only():
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600,
-                                  preexec_fn=_die_with_parent(os.getpid()))
+                                  preexec_fn=dies_with_parent(os.getpid()))
     except subprocess.TimeoutExpired:
         raise RuntimeError("Blender did not finish rendering within 4 hours (killed)") from None
     result = [ln for ln in proc.stdout.splitlines() if ln.startswith("vitrify-render: ")]
@@ -84,20 +96,6 @@ def run(args) -> int:
     if not args.quiet:
         times = json.loads(result[-1][len("vitrify-render: "):])
         print("vitrify: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), file=sys.stderr)
-        print(f"wrote {', '.join(os.path.join(args.dir, f) for f in ('cutaway.png', 'section.png', 'element.blend'))}",
-              file=sys.stderr)
+        names = ("cutaway.png", "section.png") + (("element.blend",) if args.blend else ())
+        print(f"wrote {', '.join(os.path.join(args.dir, f) for f in names)}", file=sys.stderr)
     return EXIT_OK
-
-
-def _die_with_parent(parent: int):
-    """For the Blender child: SIGKILL when this process goes (a ``kill -9`` of
-    ``vitrify render`` leaves no Blender rendering on), as the TetGen worker does."""
-    def setup():
-        import ctypes
-        import signal
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-        if os.getppid() != parent:  # gone before the request took effect
-            os._exit(1)
-    return setup
