@@ -609,3 +609,46 @@ def test_the_scene_built_in_steps_leaves_nothing_when_abandoned(addon, small_dir
             next(steps)
     coll = done.value.value
     assert coll is not None and sorted(o.name for o in coll.all_objects) == ["Bond", "Bond bridges", "Box", "Grains"]
+
+
+def test_figures_legend_scale_bar_frame_and_transparency(addon, small_dir, tmp_path):
+    """The cutaway's legend (its swatches in the cut faces' colours) and scale bar, the
+    section's frame on the element's edge, and transparent backgrounds."""
+    from PIL import Image
+
+    from vitrify.blender import api, materials
+    from vitrify.blender.render import _legend
+
+    coll = build_from(small_dir)
+    api.cut(coll, axis="y")
+    plain, marked = str(tmp_path / "plain.png"), str(tmp_path / "marked.png")
+    api.render_cutaway(coll, plain, resolution=(320, 240), legend=False, scale_bar=False)
+    api.render_cutaway(coll, marked, resolution=(320, 240))
+    a = np.asarray(Image.open(plain).convert("RGB"), dtype=int)
+    b = np.asarray(Image.open(marked).convert("RGB"), dtype=int)
+    changed = np.abs(a - b).sum(axis=-1) > 30
+    assert changed[:60, :120].mean() > 0.2  # the legend, top left
+    assert changed[-50:, :140].mean() > 0.1  # the scale bar, bottom left
+    assert changed[60:-50, 140:].mean() < 0.01  # the element itself untouched
+    grain = np.array(_legend()[0][1])
+    assert (np.abs(b[:60, :120] - grain).sum(axis=-1) < 6).sum() > 20  # a swatch of the grain caps' colour
+    assert materials.GRAIN_CAP_VIEW  # the swatch is that colour, in sRGB
+    # The section's frame: the rows just outside the element are black along its width.
+    dark = {}
+    for frame in (True, False):
+        sec = str(tmp_path / f"section_{frame}.png")
+        api.render_section(coll, sec, resolution=(320, 240), frame=frame)
+        dark[frame] = (np.asarray(Image.open(sec).convert("L"), dtype=int) < 40).mean(axis=1)
+    gained = dark[True] - dark[False]  # per row: the share of pixels the frame made dark
+    top = gained[: len(gained) // 2]
+    assert top.max() > 0.4  # the frame's top edge: a dark line across the element's width
+    assert (top > 0.4).sum() <= 4  # a line, not a band
+    # Transparent: PNGs with alpha, clear where there is no element (the pores and the
+    # world), opaque on the element.
+    for fn, name in ((api.render_cutaway, "t_cut.png"), (api.render_section, "t_sec.png")):
+        path = str(tmp_path / name)
+        fn(coll, path, resolution=(160, 120), transparent=True)
+        with Image.open(path) as im:
+            assert im.mode == "RGBA", name
+            alpha = np.asarray(im)[..., 3]
+        assert (alpha == 0).mean() > 0.05 and (alpha == 255).mean() > 0.05, name

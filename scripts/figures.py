@@ -5,7 +5,7 @@
 
 grains.png   randomized grains of each solid with the default randomization
 element.png  the paper's first element after the box cut, and its octant fractions
-cutaway.png  the paper's first element cut open (vitrify render, Cycles, 32 samples)
+cutaway.png  the paper's first element cut open (vitrify render, Cycles, 128 samples)
 section.png  its 2D structure cut (grains grey, bond black, pores white)
 cutaway_workbench.png  the same cutaway rendered with Workbench
 
@@ -124,7 +124,7 @@ def rendered_figures():
         shutil.copytree(run, wb)
         subprocess.run(cmd + ["render", wb, "--engine", "workbench", "--resolution", "960", "720", "-q"],
                        check=True, env=env)
-        subprocess.run(cmd + ["render", run, "--engine", "cycles", "--samples", "32", "--resolution", "960", "720",
+        subprocess.run(cmd + ["render", run, "--engine", "cycles", "--samples", "128", "--resolution", "960", "720",
                               "-q"], check=True, env=env)
         shutil.copy(os.path.join(run, "cutaway.png"), os.path.join(OUT, "cutaway.png"))
         shutil.copy(os.path.join(run, "section.png"), os.path.join(OUT, "section.png"))

@@ -407,7 +407,7 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
                             0.45 * bar_band, length_um)
     shown = [bar, label]
     if frame:
-        line = max(width, height) / min(W, H) * 2.0  # two pixels wide, outside the element
+        line = 2.0 * scale / max(W, H)  # two pixels wide (the ortho scale spans the longer side), outside
         shown.append(_frame_object(rc, Vector(centre), Vector(u), Vector(w), Vector(n) * (0.01 * diag),
                                    width, height, line))
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
