@@ -307,7 +307,7 @@ def _legend():
                      for x in c[:3])
 
     return [("CBN grain", srgb(materials.GRAIN_CAP_VIEW)), ("Bond", srgb(materials.BOND_CAP_VIEW)),
-            ("Pore", None)]
+            ("Pore (open space)", None)]
 
 
 def _frame_object(rc, centre: Vector, right: Vector, up: Vector, lift: Vector, width: float, height: float,
