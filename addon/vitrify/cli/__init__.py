@@ -15,11 +15,12 @@ import sys
 
 from .. import __version__
 from ..errors import InputError
-from . import analyze_image, check_mesh, compare, generate, render, section, spec, twin
+from . import analyze_image, check_mesh, compare, generate, properties, render, section, spec, twin
 from .common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_INVALID, Parser
 
 # In the order of `vitrify --help`.
-COMMANDS = {m.NAME: m for m in (generate, render, section, analyze_image, compare, twin, check_mesh, spec)}
+COMMANDS = {m.NAME: m for m in (generate, render, section, properties, analyze_image, compare, twin, check_mesh,
+                                 spec)}
 
 
 def parser() -> argparse.ArgumentParser:

@@ -1,0 +1,329 @@
+"""Effective elasticity of an element by finite elements (FEniCSx): the 6x6 stiffness
+of the element's tetrahedral mesh from six load cases, with kinematic or static
+uniform boundary conditions, and its isotropic estimates.
+
+The solid is the grain and bond cells (pores are void: they carry nothing); each
+phase is isotropic linear elastic (E, nu). Linear Lagrange elements on the element's
+own tetrahedra; conjugate gradients with algebraic multigrid (PETSc GAMG, the rigid
+body modes as its near null space).
+
+- **Kinematic** (KUBC): u = eps . x on the box faces, one case per unit strain;
+  ``C[:, k]`` is the volume average of the stress over the box (pores count as zero
+  stress). An upper bound of the element's stiffness (Huet, J. Mech. Phys. Solids 38,
+  813, 1990; Hazanov & Huet, J. Mech. Phys. Solids 42, 1995, 1994).
+- **Static** (SUBC): traction sigma . n on the solid's part of the box faces, one
+  case per unit stress; ``C`` maps the box's mean strain (from the faces'
+  displacements) to its mean stress (the volume average, pores at zero): a lower
+  bound where the faces are all solid. On a porous box the prescribed tractions need
+  not balance (more solid on one face than on the opposite one); their unbalanced
+  part (a rigid-body load) is removed, which is the same as applying it back as a
+  uniform body force, and a face's pore parts are taken to move as its solid parts do
+  on average.
+
+Cells of solid that no load reaches (a grain held by nothing, or, with static
+conditions, any piece but the one that touches the box faces most) are left out and
+reported: they would make the problem singular and carry no load.
+
+Voigt notation throughout: (11, 22, 33, 23, 13, 12), engineering shear strains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+VOIGT = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
+
+
+@dataclass
+class Stiffness:
+    """An element's effective stiffness by one kind of boundary conditions."""
+
+    boundary: str                  # "kinematic" or "static"
+    C: np.ndarray                  # (6, 6), the moduli's unit (GPa when E is in GPa)
+    solid_cells: int               # cells in the problem
+    dropped_cells: int             # solid cells left out (no load reaches them)
+    iterations: list = field(default_factory=list)  # CG iterations per load case
+
+    def isotropic(self) -> dict:
+        return isotropic_estimates(self.C)
+
+
+def isotropic_estimates(C: np.ndarray) -> dict:
+    """Voigt, Reuss and Hill averages of a stiffness (bulk K, shear G) and the Hill E
+    and nu, with the universal anisotropy index A^U = 5 G_V/G_R + K_V/K_R - 6 (0 for an
+    isotropic stiffness; Ranganathan & Ostoja-Starzewski, Phys. Rev. Lett. 101,
+    055504, 2008)."""
+    C = np.asarray(C, dtype=float)
+    S = np.linalg.inv(C)
+    kv = (C[0, 0] + C[1, 1] + C[2, 2] + 2 * (C[0, 1] + C[0, 2] + C[1, 2])) / 9
+    gv = (C[0, 0] + C[1, 1] + C[2, 2] - (C[0, 1] + C[0, 2] + C[1, 2]) + 3 * (C[3, 3] + C[4, 4] + C[5, 5])) / 15
+    kr = 1 / (S[0, 0] + S[1, 1] + S[2, 2] + 2 * (S[0, 1] + S[0, 2] + S[1, 2]))
+    gr = 15 / (4 * (S[0, 0] + S[1, 1] + S[2, 2]) - 4 * (S[0, 1] + S[0, 2] + S[1, 2]) + 3 * (S[3, 3] + S[4, 4] + S[5, 5]))
+    k, g = (kv + kr) / 2, (gv + gr) / 2
+    return {"K_voigt": kv, "G_voigt": gv, "K_reuss": kr, "G_reuss": gr, "K": k, "G": g,
+            "E": 9 * k * g / (3 * k + g), "nu": (3 * k - 2 * g) / (2 * (3 * k + g)),
+            "anisotropy_index": 5 * gv / gr + kv / kr - 6}
+
+
+def isotropic_stiffness(E: float, nu: float) -> np.ndarray:
+    """The 6x6 stiffness of an isotropic material."""
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    C = np.zeros((6, 6))
+    C[:3, :3] = lam
+    C[range(3), range(3)] += 2 * mu
+    C[range(3, 6), range(3, 6)] = mu
+    return C
+
+
+def hashin_shtrikman(fractions, moduli) -> dict:
+    """Hashin-Shtrikman bounds on the bulk and shear moduli of an isotropic mixture of
+    isotropic phases (fractions summing to 1; moduli (E, nu), void as (0, 0)), in
+    Walpole's form (J. Mech. Phys. Solids 14, 151, 1966; Berryman, Rock Physics
+    Handbook, 1995): K = Lambda(G_ext), G = Gamma(zeta(K_ext, G_ext)), with
+    Lambda(z) = [sum f_i / (K_i + 4z/3)]^-1 - 4z/3, Gamma(z) = [sum f_i / (G_i + z)]^-1 - z,
+    zeta(K, G) = G (9K + 8G) / (6 (K + 2G)); upper with the stiffest phase's moduli,
+    lower with the softest's (0 with a void)."""
+    f = np.asarray(fractions, dtype=float)
+    K = np.array([E / (3 * (1 - 2 * nu)) if E else 0.0 for E, nu in moduli])
+    G = np.array([E / (2 * (1 + nu)) if E else 0.0 for E, nu in moduli])
+
+    def lam(z):
+        with np.errstate(divide="ignore"):
+            terms = np.where(f > 0, f / (K + 4 * z / 3), 0.0)
+        return 1 / terms.sum() - 4 * z / 3 if np.all(np.isfinite(terms)) else 0.0
+
+    def gam(z):
+        with np.errstate(divide="ignore"):
+            terms = np.where(f > 0, f / (G + z), 0.0)
+        return 1 / terms.sum() - z if np.all(np.isfinite(terms)) else 0.0
+
+    def zeta(k, g):
+        return g * (9 * k + 8 * g) / (6 * (k + 2 * g)) if k + 2 * g > 0 else 0.0
+
+    present = f > 0
+    kmax, gmax, kmin, gmin = K[present].max(), G[present].max(), K[present].min(), G[present].min()
+    out = {"K_upper": lam(gmax), "G_upper": gam(zeta(kmax, gmax)),
+           "K_lower": lam(gmin) if gmin > 0 else 0.0, "G_lower": gam(zeta(kmin, gmin)) if gmin > 0 else 0.0}
+    for side in ("upper", "lower"):
+        k, g = out[f"K_{side}"], out[f"G_{side}"]
+        out[f"E_{side}"] = 9 * k * g / (3 * k + g) if 3 * k + g > 0 else 0.0
+    return out
+
+
+def _components(tets: np.ndarray) -> np.ndarray:
+    """Connected pieces of a tetrahedral mesh through shared faces (a piece joined to
+    another by an edge or a vertex only is a mechanism, not a load path)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(tets)
+    faces = np.sort(tets[:, [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]].reshape(-1, 3), axis=1)
+    owner = np.repeat(np.arange(m), 4)
+    order = np.lexsort(faces.T[::-1])
+    fs, ow = faces[order], owner[order]
+    same = np.all(fs[1:] == fs[:-1], axis=1)
+    a, b = ow[:-1][same], ow[1:][same]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
+    return connected_components(graph, directed=False)[1]
+
+
+def _on_box(x: np.ndarray, lo, hi, tol: float) -> np.ndarray:
+    """Points (3, n) on a face of the box [lo, hi]."""
+    near = np.zeros(x.shape[1], dtype=bool)
+    for k in range(3):
+        near |= (np.abs(x[k] - lo[k]) < tol) | (np.abs(x[k] - hi[k]) < tol)
+    return near
+
+
+def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinematic", rtol: float = 1e-9,
+                        progress=None) -> Stiffness:
+    """The stiffness of the box ``box`` = (lo, hi) filled by the mesh (``points`` (N, 3),
+    ``tets`` (M, 4)), each cell of phase ``phase[i]`` (an index into ``moduli``, a
+    list of (E, nu); negative for void). ``progress(case, of)`` after each load case."""
+    import logging
+
+    # FEniCSx compiles its forms through setuptools, which turns the root logger to
+    # INFO and prints every compiler command: quiet while we run, as it was after.
+    level, disabled = logging.getLogger().level, logging.root.manager.disable
+    logging.disable(logging.INFO)
+    try:
+        return _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progress)
+    finally:
+        logging.getLogger().setLevel(level)
+        logging.disable(disabled)
+
+
+def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progress) -> Stiffness:
+    if boundary not in ("kinematic", "static"):
+        raise ValueError(f"boundary: must be 'kinematic' or 'static', got {boundary!r}")
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    import dolfinx
+    import ufl
+    from dolfinx import fem
+    from dolfinx.fem import petsc as fem_petsc
+
+    points = np.asarray(points, dtype=np.float64)
+    tets = np.asarray(tets, dtype=np.int64)
+    phase = np.asarray(phase, dtype=np.int64)
+    lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
+    size = float(np.max(hi - lo))
+    tol = 1e-9 * size
+    volume = float(np.prod(hi - lo))
+
+    # The solid, without the pieces no load reaches.
+    solid = np.flatnonzero(phase >= 0)
+    comp = _components(tets[solid])
+    touches = np.zeros(comp.max() + 1 if len(comp) else 0, dtype=np.int64)
+    on_face = _on_box(points.T, lo, hi, tol)
+    for c, cell in zip(comp, tets[solid]):
+        if on_face[cell].sum() >= 3:
+            touches[c] += 1
+    if not touches.any():
+        raise ValueError("no solid reaches the box faces: the element carries no load")
+    keep_comp = touches > 0 if boundary == "kinematic" else (np.arange(len(touches)) == int(np.argmax(touches)))
+    kept = solid[keep_comp[comp]]
+    used, local = np.unique(tets[kept], return_inverse=True)
+    cells = local.reshape(-1, 4)
+    x = points[used]
+
+    domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.tetrahedron, 1))
+    msh = dolfinx.mesh.create_mesh(MPI.COMM_SELF, cells, x, domain)
+    original = np.asarray(msh.topology.original_cell_index)
+    cell_phase = phase[kept][original]
+    Q = fem.FunctionSpace(msh, ("DG", 0))
+    lam, mu = fem.Function(Q), fem.Function(Q)
+    E = np.array([m[0] for m in moduli], dtype=float)
+    nu = np.array([m[1] for m in moduli], dtype=float)
+    lam.x.array[:] = (E * nu / ((1 + nu) * (1 - 2 * nu)))[cell_phase]
+    mu.x.array[:] = (E / (2 * (1 + nu)))[cell_phase]
+
+    V = fem.VectorFunctionSpace(msh, ("Lagrange", 1))
+    u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+
+    def eps(w):
+        return ufl.sym(ufl.grad(w))
+
+    def sigma(w):
+        return 2 * mu * eps(w) + lam * ufl.tr(eps(w)) * ufl.Identity(3)
+
+    a = fem.form(ufl.inner(sigma(u), eps(v)) * ufl.dx)
+    zero_form = fem.form(ufl.inner(fem.Constant(msh, np.zeros(3)), v) * ufl.dx)
+
+    # Rigid-body modes: GAMG's near null space, and with static conditions the null
+    # space itself.
+    def rigid_modes():
+        coords = V.tabulate_dof_coordinates()[:, :3]
+        n = V.dofmap.index_map.size_local
+        basis = []
+        c = coords[:n] - coords[:n].mean(axis=0)
+        for k in range(6):
+            vec = np.zeros((n, 3))
+            if k < 3:
+                vec[:, k] = 1.0
+            else:
+                i, j = [(1, 2), (0, 2), (0, 1)][k - 3]
+                vec[:, i], vec[:, j] = -c[:, j], c[:, i]
+            pv = fem_petsc.create_vector(zero_form)
+            pv.array[:] = vec.ravel()
+            basis.append(pv)
+        dolfinx.la.orthonormalize(basis)
+        return PETSc.NullSpace().create(vectors=basis)
+
+    modes = rigid_modes()
+    boundary_dofs = None
+    if boundary == "kinematic":
+        boundary_dofs = fem.locate_dofs_geometrical(V, lambda p: _on_box(p, lo, hi, tol))
+        ud = fem.Function(V)
+        bcs = [fem.dirichletbc(ud, boundary_dofs)]
+    else:
+        # The six box faces, tagged 1-6 (x lo, x hi, y lo, ...).
+        found, values = [], []
+        for k in range(3):
+            for side, plane in enumerate((lo[k], hi[k])):
+                f = dolfinx.mesh.locate_entities_boundary(msh, 2, lambda p, k=k, c=plane: np.abs(p[k] - c) < tol)
+                found.append(f)
+                values.append(np.full(len(f), 2 * k + side + 1, dtype=np.int32))
+        facets = np.concatenate(found)
+        order = np.argsort(facets)
+        tags = dolfinx.mesh.meshtags(msh, 2, facets[order], np.concatenate(values)[order])
+        ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
+        load = fem.Constant(msh, np.zeros((3, 3)))
+        n_out = ufl.FacetNormal(msh)
+        L_form = fem.form(sum(ufl.inner(ufl.dot(load, n_out), v) * ds(t) for t in range(1, 7)))
+        face_area = [float(np.prod(np.delete(hi - lo, k))) for k in range(3) for _ in (0, 1)]
+        solid_area = [fem.assemble_scalar(fem.form(fem.Constant(msh, 1.0) * ds(t))) for t in range(1, 7)]
+        if min(solid_area) <= 0:
+            raise ValueError("static boundary conditions: a box face has no solid on it")
+        bcs = []
+    A = fem_petsc.assemble_matrix(a, bcs=bcs)
+    A.assemble()
+    A.setNearNullSpace(modes)
+    if boundary == "static":
+        A.setNullSpace(modes)
+    solver = PETSc.KSP().create(MPI.COMM_SELF)
+    solver.setOperators(A)
+    solver.setType("cg")
+    solver.getPC().setType("gamg")
+    solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
+
+    solutions, iterations = [], []
+    for k, (i, j) in enumerate(VOIGT):
+        unit = np.zeros((3, 3))
+        if boundary == "kinematic":
+            unit[i, j] = unit[j, i] = 1.0 if i == j else 0.5  # engineering shear strain 1
+            ud.interpolate(lambda p, e=unit: e @ p[:3])
+            b = fem_petsc.create_vector(zero_form)
+            with b.localForm() as bl:
+                bl.set(0.0)
+            fem_petsc.apply_lifting(b, [a], bcs=[bcs])
+            b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            fem_petsc.set_bc(b, bcs)
+        else:
+            unit[i, j] = unit[j, i] = 1.0
+            load.value[:] = unit
+            b = fem_petsc.assemble_vector(L_form)
+            b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            modes.remove(b)  # the unbalanced part of the tractions (see the module docstring)
+        w = fem.Function(V)
+        solver.solve(b, w.vector)
+        w.x.scatter_forward()
+        if solver.getConvergedReason() <= 0:
+            raise RuntimeError(f"elasticity: the solver did not converge in load case {k + 1} "
+                               f"(reason {solver.getConvergedReason()})")
+        iterations.append(int(solver.getIterationNumber()))
+        solutions.append(w)
+        if progress is not None:
+            progress(k + 1, 6)
+
+    # The averages' forms compiled once, on one function the solutions are copied into.
+    w_all = fem.Function(V)
+    sw = sigma(w_all)
+    stress_forms = [fem.form(sw[i, j] * ufl.dx) for i, j in VOIGT]
+
+    def mean_stress(w):
+        w_all.x.array[:] = w.x.array
+        return np.array([fem.assemble_scalar(f) for f in stress_forms]) / volume
+
+    if boundary == "kinematic":
+        C = np.column_stack([mean_stress(w) for w in solutions])
+    else:
+        # The box's mean stress (pores at zero) and mean strain per load case; the
+        # strain from the faces' displacements, (1/V) sum_faces int sym(u n) dA, where
+        # a face's pore parts are taken to move as its solid parts do on average (each
+        # face's integral scaled by its area over its solid area: exact where the face
+        # is all solid).
+        strain_forms = [[fem.form((w_all[i] * n_out[j] + w_all[j] * n_out[i]) / 2 * ds(t)) for t in range(1, 7)]
+                        for i, j in VOIGT]
+        stress, strain = np.zeros((6, 6)), np.zeros((6, 6))
+        for k, w in enumerate(solutions):
+            stress[:, k] = mean_stress(w)  # copies w into w_all
+            for r, (i, j) in enumerate(VOIGT):
+                total = sum(fem.assemble_scalar(strain_forms[r][t]) * face_area[t] / solid_area[t] for t in range(6))
+                strain[r, k] = total / volume * (1.0 if i == j else 2.0)  # engineering shear
+        C = stress @ np.linalg.inv(strain)
+    C = 0.5 * (C + C.T)
+    return Stiffness(boundary, C, len(kept), len(solid) - len(kept), iterations)

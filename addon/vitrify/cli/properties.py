@@ -1,0 +1,112 @@
+"""``vitrify properties``: the element's effective elastic stiffness by finite
+elements (FEniCSx), written to DIR/properties.json."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+from ..errors import InputError
+from .common import EXIT_OK
+
+NAME = "properties"
+HELP = "effective elastic stiffness of a generated element by finite elements"
+DESCRIPTION = ("Solve linear elasticity on the element of DIR (the output of 'vitrify generate'): grain and bond "
+               "isotropic, pores void, six load cases with kinematic (upper) and static (lower) uniform boundary "
+               "conditions. Writes DIR/properties.json: the 6x6 stiffness of each (GPa, Voigt notation), their "
+               "isotropic estimates E, nu, K, G and anisotropy index, and the Hashin-Shtrikman bounds of the "
+               "element's fractions (docs/properties.md).")
+
+# Defaults (docs/properties.md): CBN from the single-crystal moduli of Zhang et al.
+# (J. Appl. Phys. 109, 063521, 2011), K = 381.1 GPa, G = 398.8 GPa (Hill): E = 887 GPa,
+# nu = 0.112; the bond as a vitreous (borosilicate to soda-lime) glass, 70 GPa, 0.22.
+DEFAULTS = {"grain_E_gpa": 887.0, "grain_nu": 0.112, "bond_E_gpa": 70.0, "bond_nu": 0.22}
+PROPERTIES = "properties.json"
+
+
+def add_arguments(x) -> None:
+    x.add_argument("dir", metavar="DIR", help="a 'vitrify generate' output directory")
+    x.add_argument("--boundary", choices=("kinematic", "static", "both"), default="both",
+                   help="uniform boundary conditions: kinematic (an upper bound), static (a lower bound) or both "
+                        "(default)")
+    for key, value in DEFAULTS.items():
+        phase, what = key.split("_", 1)
+        label = "Young's modulus, GPa" if what.startswith("E") else "Poisson's ratio"
+        x.add_argument(f"--{phase}-{what.split('_')[0]}", dest=key, type=float, default=value, metavar="X",
+                       help=f"{phase} {label} (default: {value:g})")
+    x.add_argument("--rtol", type=float, default=1e-8, metavar="R",
+                   help="relative residual of the conjugate gradients (default: 1e-8)")
+
+
+def _check(args) -> None:
+    for phase in ("grain", "bond"):
+        E, nu = getattr(args, f"{phase}_E_gpa"), getattr(args, f"{phase}_nu")
+        if not (E == E and 0 < E < 1e5):
+            raise InputError(f"--{phase}-E: must be in (0, 100000) GPa, got {E:g}")
+        if not (nu == nu and -1 < nu < 0.5):
+            raise InputError(f"--{phase}-nu: must be in (-1, 0.5), got {nu:g}")
+    if not (args.rtol == args.rtol and 1e-14 <= args.rtol <= 1e-2):
+        raise InputError(f"--rtol: must be in [1e-14, 1e-2], got {args.rtol:g}")
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ..analysis import elasticity as el
+    from ..files import sha256_file
+    from ..io.outputs import REPORT
+    from ..io.regions import REGION_BOND, REGION_GRAIN, tet_regions
+    from ..io.run_folder import RunFolder
+    from ..io.staging import write_atomic
+    from ..io.vtu import read_vtu
+
+    _check(args)
+    vtu = os.path.join(args.dir, "element.vtu")
+    report_path = os.path.join(args.dir, REPORT)
+    if not os.path.isfile(report_path) or not os.path.isfile(vtu):
+        raise InputError(f"{args.dir}: not a complete 'vitrify generate' output (report.json and element.vtu needed)")
+    try:
+        import dolfinx  # noqa: F401
+    except ImportError:
+        raise RuntimeError("FEniCSx is not installed: run ./setup (it installs python3-dolfinx)") from None
+    with RunFolder(args.dir, REPORT, option="DIR").lock_only():
+        with open(report_path, encoding="utf-8") as fh:
+            report = json.load(fh)
+        points, tets, cells = read_vtu(vtu)
+        region = tet_regions(cells["grain_id"], cells["bridge_id"])
+        phase = np.full(len(tets), -1, dtype=np.int64)
+        phase[region == REGION_GRAIN] = 0
+        phase[region == REGION_BOND] = 1
+        moduli = [(args.grain_E_gpa, args.grain_nu), (args.bond_E_gpa, args.bond_nu)]
+        box = (points.min(axis=0), points.max(axis=0))
+        kinds = ("kinematic", "static") if args.boundary == "both" else (args.boundary,)
+        out = {"element_sha256": sha256_file(vtu), "tetrahedra": int(len(tets)),
+               "materials": {"grain": {"E_gpa": moduli[0][0], "nu": moduli[0][1]},
+                             "bond": {"E_gpa": moduli[1][0], "nu": moduli[1][1]}},
+               "units": "GPa; Voigt order 11, 22, 33, 23, 13, 12 with engineering shear strains",
+               "elasticity": {}, "timings_s": {}}
+        for kind in kinds:
+            t0 = time.perf_counter()
+
+            def progress(case, of, kind=kind):
+                print(f"\rvitrify: {kind} load case {case}/{of}", end="", file=sys.stderr, flush=True)
+
+            s = el.effective_stiffness(points, tets, phase, moduli, box, kind, rtol=args.rtol, progress=progress)
+            print(file=sys.stderr)
+            out["elasticity"][kind] = {"C": [[round(float(x), 9) for x in row] for row in s.C],
+                                       "isotropic": {k: float(v) for k, v in s.isotropic().items()},
+                                       "solid_cells": s.solid_cells, "dropped_cells": s.dropped_cells,
+                                       "cg_iterations": s.iterations}
+            out["timings_s"][kind] = time.perf_counter() - t0
+        fractions = [report["grain_volume_fraction"], report["bond_volume_fraction"], report["pore_volume_fraction"]]
+        out["hashin_shtrikman"] = {k: float(v) for k, v in
+                                   el.hashin_shtrikman(fractions, moduli + [(0.0, 0.0)]).items()}
+        write_atomic(os.path.join(args.dir, PROPERTIES), json.dumps(out, indent=1, sort_keys=True) + "\n")
+    for kind in kinds:
+        iso = out["elasticity"][kind]["isotropic"]
+        print(f"vitrify: {kind}: E {iso['E']:.2f} GPa, nu {iso['nu']:.3f}, anisotropy index "
+              f"{iso['anisotropy_index']:.3f} ({out['timings_s'][kind]:.1f} s)", file=sys.stderr)
+    print(f"wrote {os.path.join(args.dir, PROPERTIES)}", file=sys.stderr)
+    return EXIT_OK
