@@ -19,11 +19,10 @@ DESCRIPTION = ("Solve linear elasticity on the element of DIR (the output of 'vi
                "isotropic estimates E, nu, K, G and anisotropy index, and the Hashin-Shtrikman bounds of the "
                "element's fractions (docs/properties.md).")
 
-# Defaults (docs/properties.md): CBN from the single-crystal moduli of Zhang et al.
-# (J. Appl. Phys. 109, 063521, 2011), K = 381.1 GPa, G = 398.8 GPa (Hill): E = 887 GPa,
-# nu = 0.112; the bond as a vitreous (borosilicate to soda-lime) glass, 70 GPa, 0.22.
-DEFAULTS = {"grain_E_gpa": 887.0, "grain_nu": 0.112, "bond_E_gpa": 70.0, "bond_nu": 0.22}
 PROPERTIES = "properties.json"
+# The options that override the element's [materials] (spec keys materials.<phase>.<key>).
+OVERRIDES = (("grain", "E_gpa", "--grain-E", "Young's modulus, GPa"), ("grain", "nu", "--grain-nu", "Poisson's ratio"),
+             ("bond", "E_gpa", "--bond-E", "Young's modulus, GPa"), ("bond", "nu", "--bond-nu", "Poisson's ratio"))
 
 
 def add_arguments(x) -> None:
@@ -31,22 +30,35 @@ def add_arguments(x) -> None:
     x.add_argument("--boundary", choices=("kinematic", "static", "both"), default="both",
                    help="uniform boundary conditions: kinematic (an upper bound), static (a lower bound) or both "
                         "(default)")
-    for key, value in DEFAULTS.items():
-        phase, what = key.split("_", 1)
-        label = "Young's modulus, GPa" if what.startswith("E") else "Poisson's ratio"
-        x.add_argument(f"--{phase}-{what.split('_')[0]}", dest=key, type=float, default=value, metavar="X",
-                       help=f"{phase} {label} (default: {value:g})")
+    for phase, key, flag, label in OVERRIDES:
+        x.add_argument(flag, dest=f"{phase}_{key}", type=float, default=None, metavar="X",
+                       help=f"{phase} {label} (default: the element's spec, materials.{phase}.{key})")
     x.add_argument("--rtol", type=float, default=1e-8, metavar="R",
                    help="relative residual of the conjugate gradients (default: 1e-8)")
 
 
+def materials(args, spec: dict) -> list[tuple[float, float]]:
+    """(E, nu) of grain and bond: the element's [materials] (the defaults for an element
+    made before there was one), each overridden by its option; checked as the spec
+    checks them."""
+    from ..spec import validate
+
+    given = {phase: dict(values) for phase, values in spec.get("materials", {}).items()}
+    for phase, key, _, _ in OVERRIDES:
+        value = getattr(args, f"{phase}_{key}")
+        if value is not None:
+            given.setdefault(phase, {})[key] = value
+    try:
+        m = validate({"materials": given})["materials"]
+    except InputError as exc:  # name the option, where one was given
+        for phase, key, flag, _ in OVERRIDES:
+            if f"materials.{phase}.{key}" in str(exc) and getattr(args, f"{phase}_{key}") is not None:
+                raise InputError(f"{flag}: {str(exc).split(': ', 1)[-1]}") from None
+        raise
+    return [(m["grain"]["E_gpa"], m["grain"]["nu"]), (m["bond"]["E_gpa"], m["bond"]["nu"])]
+
+
 def _check(args) -> None:
-    for phase in ("grain", "bond"):
-        E, nu = getattr(args, f"{phase}_E_gpa"), getattr(args, f"{phase}_nu")
-        if not (E == E and 0 < E < 1e5):
-            raise InputError(f"--{phase}-E: must be in (0, 100000) GPa, got {E:g}")
-        if not (nu == nu and -1 < nu < 0.5):
-            raise InputError(f"--{phase}-nu: must be in (-1, 0.5), got {nu:g}")
     if not (args.rtol == args.rtol and 1e-14 <= args.rtol <= 1e-2):
         raise InputError(f"--rtol: must be in [1e-14, 1e-2], got {args.rtol:g}")
 
@@ -79,7 +91,7 @@ def run(args) -> int:
         phase = np.full(len(tets), -1, dtype=np.int64)
         phase[region == REGION_GRAIN] = 0
         phase[region == REGION_BOND] = 1
-        moduli = [(args.grain_E_gpa, args.grain_nu), (args.bond_E_gpa, args.bond_nu)]
+        moduli = materials(args, report.get("spec", {}))
         box = (points.min(axis=0), points.max(axis=0))
         kinds = ("kinematic", "static") if args.boundary == "both" else (args.boundary,)
         out = {"element_sha256": sha256_file(vtu), "tetrahedra": int(len(tets)),

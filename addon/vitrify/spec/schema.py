@@ -186,6 +186,20 @@ SCHEMA: dict[str, Any] = {
                             "step with alpha1 <= alpha2), in units of the neck radius.", "", 0.0, 10.0),
         },
     },
+    # Read by 'vitrify properties' only: the element does not depend on them.
+    "materials": {
+        "grain": {
+            "E_gpa": _f(887.0, "Young's modulus of the grains (isotropic). Default: CBN from its single-crystal "
+                        "moduli (Zhang et al., J. Appl. Phys. 109, 063521, 2011: Hill K = 381.1 GPa, "
+                        "G = 398.8 GPa).", "GPa", 0.0, 1e5, True),
+            "nu": _f(0.112, "Poisson's ratio of the grains (CBN, the same source).", "", -1.0, 0.5, True, True),
+        },
+        "bond": {
+            "E_gpa": _f(70.0, "Young's modulus of the bond. Default: a vitreous bond as a borosilicate to "
+                        "soda-lime glass (64-73 GPa); set your bond's measured value.", "GPa", 0.0, 1e5, True),
+            "nu": _f(0.22, "Poisson's ratio of the bond (glass: 0.20-0.23).", "", -1.0, 0.5, True, True),
+        },
+    },
 }
 
 
