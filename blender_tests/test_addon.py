@@ -547,6 +547,20 @@ def test_preferences_threads_data_folder_and_clean_up(addon, tmp_path, monkeypat
         third = bpy.path.abspath(bpy.data.collections[bpy.context.scene.vitrify_active]["vitrify_output_dir"])
         bpy.ops.wm.read_homefile(use_empty=True)
         assert os.path.isdir(third)
+        # 'Keep' still holds at Blender's exit after the add-on was disabled (the
+        # preferences gone): the exit clean-up uses the policy last read.
+        s = bpy.context.scene.vitrify
+        s.preset = "quick"
+        assert bpy.ops.vitrify.generate() == {"FINISHED"}
+        fourth = bpy.path.abspath(bpy.data.collections[bpy.context.scene.vitrify_active]["vitrify_output_dir"])
+        import addon_utils
+        import vitrify.blender as vb
+
+        addon_utils.disable("vitrify", default_set=True)
+        vb._at_exit()
+        assert os.path.isdir(fourth)
+        addon_utils.enable("vitrify", default_set=True, handle_error=None)
+        p = prefs.get()
         # The data folder: the CT preset's stack is looked for there.
         p.data_dir = str(tmp_path / "data")
         bpy.context.scene.vitrify.preset = "paper_right_ct"

@@ -55,7 +55,9 @@ def _on_load_pre(*_args):
     the cached element data and apply the clean-up policy to unsaved runs."""
     session.stop_job()
     session.forget_all()
-    session.remove_unused_runs(prefs.get().cleanup)
+    policy = prefs.get().cleanup
+    session.note_policy(policy)
+    session.remove_unused_runs(policy)
 
 
 @persistent
@@ -71,7 +73,10 @@ def _at_exit():
     needed (after a crash this does not run, and the copy stays)."""
     try:
         session.stop_job()
-        session.remove_unused_runs(prefs.get().cleanup)
+        # The preferences if they can still be read, else the policy last read from them
+        # (the add-on disabled before quitting): a 'Keep' is never lost.
+        registered = prefs.ADDON in bpy.context.preferences.addons
+        session.remove_unused_runs(prefs.get().cleanup if registered else session.last_policy())
         session.remove_recovery_copy()
     except Exception:  # noqa: BLE001 - Python is finalizing; nothing to report to
         pass
@@ -99,6 +104,10 @@ def register():
 
 def unregister():
     session.stop_job()  # a modal run must not outlive its operator class
+    try:
+        session.note_policy(prefs.get().cleanup)  # what the exit clean-up applies after this
+    except Exception:  # noqa: BLE001 - preferences already gone
+        pass
     for handlers, fn in ((bpy.app.handlers.load_pre, _on_load_pre), (bpy.app.handlers.save_post, _on_save_post)):
         if fn in handlers:
             handlers.remove(fn)

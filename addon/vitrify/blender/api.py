@@ -64,7 +64,7 @@ def generate(source=None, *, preset: str | None = None, output_dir: str | None =
         root = prefs.runs_root(p)
         os.makedirs(root, exist_ok=True)
         out = tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
-        session.track_unsaved_run(out)
+        session.track_unsaved_run(out, p.cleanup)
     else:
         out = os.path.abspath(os.fspath(output_dir))
         if os.path.lexists(out):

@@ -24,7 +24,7 @@ from . import session
 from .session import active_element, element_data, report_error
 
 
-def _output_dir(settings, root_for_unsaved: str) -> str:
+def _output_dir(settings, root_for_unsaved: str, policy: str = "unused") -> str:
     """A new directory for this run's files: under the Output setting (relative to the
     saved .blend), or under the preferences' folder for unsaved files while the file
     is unsaved (those are removed again by the clean-up policy, ``session``)."""
@@ -34,7 +34,7 @@ def _output_dir(settings, root_for_unsaved: str) -> str:
     os.makedirs(root, exist_ok=True)
     out = tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
     if unsaved:
-        session.track_unsaved_run(out)
+        session.track_unsaved_run(out, policy)
     return out
 
 
@@ -198,7 +198,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
             if not bpy.app.background and bpy.data.is_dirty:
                 self.report({"INFO"}, f"Vitrify: unsaved work copied to {_save_recovery_copy()}")
             p = prefs.get(context)
-            out_dir = _output_dir(context.scene.vitrify, prefs.runs_root(p))
+            out_dir = _output_dir(context.scene.vitrify, prefs.runs_root(p), p.cleanup)
         except (OSError, RuntimeError) as exc:
             self.report({"ERROR"}, f"Vitrify: cannot start: {exc} (check the Output directory, or save first)")
             return None

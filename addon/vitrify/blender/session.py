@@ -57,8 +57,24 @@ _unsaved_runs: set[str] = set()
 _recovery_copy = ""
 
 
-def track_unsaved_run(path: str) -> None:
+# The clean-up policy last read from the preferences: what applies at exit when the
+# preferences can no longer be read (the add-on disabled first).
+_policy = "unused"
+
+
+def track_unsaved_run(path: str, policy: str = "unused") -> None:
+    global _policy
     _unsaved_runs.add(os.path.abspath(path))
+    _policy = policy
+
+
+def note_policy(policy: str) -> None:
+    global _policy
+    _policy = policy
+
+
+def last_policy() -> str:
+    return _policy
 
 
 def keep_runs_used_by_file() -> None:
