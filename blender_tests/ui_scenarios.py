@@ -185,9 +185,9 @@ class Scenario:
         return True
 
     def wait_render(self):
-        from vitrify.blender.operators import VITRIFY_OT_render
+        from vitrify.blender.session import render_job
 
-        job = VITRIFY_OT_render._job
+        job = render_job()
         if not job.done:
             self.render_polls = getattr(self, "render_polls", 0) + 1
             return False
@@ -210,9 +210,9 @@ class Scenario:
         return True
 
     def cancel_render(self):
-        from vitrify.blender.operators import VITRIFY_OT_render
+        from vitrify.blender.session import render_job
 
-        job = VITRIFY_OT_render._job
+        job = render_job()
         if job.done:
             return True
         if job.stage.startswith("rendering"):  # Blender is up and rendering: stop it now
@@ -221,9 +221,9 @@ class Scenario:
         return False
 
     def wait_render_cancelled(self):
-        from vitrify.blender.operators import VITRIFY_OT_render
+        from vitrify.blender.session import render_job
 
-        job = VITRIFY_OT_render._job
+        job = render_job()
         if not job.done:
             return False
         results["render_cancel_error"] = job.error

@@ -480,7 +480,6 @@ class VITRIFY_OT_render(bpy.types.Operator):
     bl_label = "Render figures"
 
     _timer = None
-    _job = None
 
     @classmethod
     def poll(cls, context):
@@ -489,7 +488,8 @@ class VITRIFY_OT_render(bpy.types.Operator):
         if not any("vitrify_cutaway" in c for c in active_element(context).children):
             cls.poll_message_set("Cut the element open first")
             return False
-        if VITRIFY_OT_render._job is not None and not VITRIFY_OT_render._job.done:
+        job = session.render_job()
+        if job is not None and not job.done:
             cls.poll_message_set("Figures are being rendered (Esc stops it)")
             return False
         return True
@@ -544,7 +544,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
         except (InputError, OSError) as exc:
             report_error(self, "cannot render", exc)
             return {"CANCELLED"}
-        VITRIFY_OT_render._job = job
+        session.start_render_job(job)
         self._coll_name = coll.name
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.2, window=context.window)
@@ -552,7 +552,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
-        job = VITRIFY_OT_render._job
+        job = session.render_job()
         if event.type == "ESC":
             job.cancel()
         if event.type != "TIMER":
@@ -595,10 +595,9 @@ class VITRIFY_OT_render(bpy.types.Operator):
 
     def cancel(self, context):
         """Blender ends the modal operator (another file, quitting): stop the render."""
-        job = VITRIFY_OT_render._job
+        job = session.render_job()
         if job is not None:
-            job.cancel()
-            job.poll()
+            job.cancel(wait=True)
         self._end(context)
 
 

@@ -295,9 +295,9 @@ class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):
         row.prop(s, "render_legend")
         row.prop(s, "render_scale_bar")
         col.prop(s, "render_transparent")
-        from .operators import VITRIFY_OT_render
+        from .session import render_job
 
-        job = VITRIFY_OT_render._job
+        job = render_job()
         if job is not None and not job.done:
             col.label(text=f"{job.stage} (Esc stops it)", icon="TIME")
         else:

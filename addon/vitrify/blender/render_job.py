@@ -90,12 +90,16 @@ class RenderJob:
         self.done = True
         return True
 
-    def cancel(self) -> None:
+    def cancel(self, wait: bool = False) -> None:
         """Stop the background Blender (its half-written figure is removed; a figure
-        finished before stays, whole)."""
+        finished before stays, whole); with ``wait``, until it has ended and the job
+        is done."""
         if self._proc is not None and self._proc.poll() is None:
             self.cancelled = True
             self._proc.kill()
+        if wait and self._proc is not None:
+            self._proc.wait(timeout=30)
+            self.poll()
 
     def _remove_partials(self) -> None:
         # Killed while writing: its temporary file (named with its process id) stays.

@@ -1,7 +1,8 @@
 """The state of a Blender session, in one place: the running job (at most one), the
 scene data of the elements built in this session (the cutaway and the section image
 need the tetrahedra) and which element is active. The operators change it, the panel
-reads it, the load handler clears it; nothing else holds state. It also keeps whether the native core loaded.
+reads it, the load handler clears it; nothing else holds state. The figures'
+background render is kept here too. It also keeps whether the native core loaded.
 
 Also the one place where an operator turns an exception into what the user reads:
 invalid input (``errors.InputError``) as such, anything else as a failure.
@@ -26,6 +27,23 @@ _job = None
 _data: dict[str, object] = {}
 
 
+_render_job = None  # the figures' background render (render_job.RenderJob), the last one
+
+
+def render_job():
+    """The background render started last (running or ended), or None."""
+    return _render_job
+
+
+def start_render_job(job):
+    """Make ``job`` the session's render; refused (None) while another one renders."""
+    global _render_job
+    if _render_job is not None and not _render_job.done:
+        return None
+    _render_job = job
+    return job
+
+
 def running_job():
     """The job started last (running or finished), or None."""
     return _job
@@ -41,7 +59,10 @@ def start_job(job):
 
 
 def stop_job(wait: bool = True) -> None:
-    """Cancel the running job (add-on disabled, another file loaded) and wait for it."""
+    """Cancel the running job and background render (add-on disabled, another file
+    loaded) and wait for the job."""
+    if _render_job is not None and not _render_job.done:
+        _render_job.cancel(wait=True)
     if _job is not None and not _job.done:
         _job.cancel()
         if wait:
