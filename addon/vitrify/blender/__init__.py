@@ -73,10 +73,10 @@ def _at_exit():
     needed (after a crash this does not run, and the copy stays)."""
     try:
         session.stop_job()
-        # The preferences if they can still be read, else the policy last read from them
-        # (the add-on disabled before quitting): a 'Keep' is never lost.
-        registered = prefs.ADDON in bpy.context.preferences.addons
-        session.remove_unused_runs(prefs.get().cleanup if registered else session.last_policy())
+        # Nothing of bpy here: Blender has freed its data when Python finalizes (reading
+        # the preferences then crashed Blender). The policy is the one last read from
+        # them (on each run, file change, change of the preference and at disabling).
+        session.remove_unused_runs(session.last_policy())
         session.remove_recovery_copy()
     except Exception:  # noqa: BLE001 - Python is finalizing; nothing to report to
         pass

@@ -18,6 +18,12 @@ CLEANUP = (("unused", "Remove unused",
            ("keep", "Keep", "Keep every run's files"))
 
 
+def _note_policy(policy: str) -> None:
+    from . import session
+
+    session.note_policy(policy)
+
+
 class VitrifyPreferences(bpy.types.AddonPreferences):
     bl_idname = ADDON
 
@@ -30,7 +36,8 @@ class VitrifyPreferences(bpy.types.AddonPreferences):
         description="Where Generate writes a run's files while the .blend is unsaved (a saved file's runs go to "
                     "the panel's Output, next to it); empty: ~/vitrify/runs")
     cleanup: bpy.props.EnumProperty(name="Clean-up", items=CLEANUP, default="unused",
-                                    description="What happens to the runs of unsaved files")
+                                    description="What happens to the runs of unsaved files",
+                                    update=lambda self, _context: _note_policy(self.cleanup))
     threads: bpy.props.IntProperty(name="Threads", default=0, min=0, max=256,
                                    description="Threads a run uses (0: one per core but one, which the interface "
                                                "keeps); the results do not depend on it")
