@@ -163,7 +163,14 @@ def test_panel_shows_the_fields_that_apply(addon):
     s.s_packing__compact_toward = "plane"
     assert "packing.plane_axis" in shown()
     s.s_packing__method = "monte_carlo"
+    # Moot but set: still shown (the spec check may refuse it), until back to its default.
+    assert "packing.compact_toward" in shown()
+    s.s_packing__compact_toward = "center"
     assert "packing.compact_toward" not in shown() and "packing.contacts" in shown()
+    s.s_packing__contacts = "jammed"
+    s.s_packing__method = "paper"
+    assert "packing.contacts" in shown()  # refused with the paper's method: in sight
+    s.s_packing__contacts, s.s_packing__method = "none", "monte_carlo"
     s.s_bond__model = "paper"
     assert "bond.attachment.width" not in shown()
     # Vectors by component, ranges by end.

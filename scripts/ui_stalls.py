@@ -104,7 +104,10 @@ def driver():
             state["phase"] = "running"
             return 0.1
         j = job()
-        if state["phase"] == "running" and j is not None and j.done:
+        if state["phase"] == "running" and j is not None and j.done and (
+                j.error is not None or any("vitrify_element" in c for c in bpy.data.collections)):
+            # Built: the element is in the scene (the build runs in steps after the job
+            # is done, and its stalls count as the run's).
             state["phase"] = "built"
             state["built_at"] = time.perf_counter()
             return 0.1

@@ -16,9 +16,11 @@ body modes as its near null space).
   displacements) to its mean stress (the volume average, pores at zero): a lower
   bound where the faces are all solid. On a porous box the prescribed tractions need
   not balance (more solid on one face than on the opposite one); their unbalanced
-  part (a rigid-body load) is removed, which is the same as applying it back as a
-  uniform body force, and a face's pore parts are taken to move as its solid parts do
-  on average.
+  part is projected out of the load vector along the rigid-body modes (a
+  self-equilibrated load is left; the projection is in the nodal inner product, so
+  the removed part is spread by node, not as a uniform body force), and a face's
+  pore parts are taken to move as its solid parts do on average, after the
+  solution's mean rotation is removed.
 
 Cells of solid that no load reaches (a grain held by nothing, or, with static
 conditions, any piece but the one that touches the box faces most) are left out and
@@ -318,9 +320,21 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
         # is all solid).
         strain_forms = [[fem.form((w_all[i] * n_out[j] + w_all[j] * n_out[i]) / 2 * ds(t)) for t in range(1, 7)]
                         for i, j in VOIGT]
+        # The solution's mean rotation, removed before the face integrals: with the
+        # faces' pore parts filled in by the solid parts' mean (the scaling below), a
+        # rigid rotation would otherwise contribute strain, and which rotation the
+        # solver returns is arbitrary.
+        grad = ufl.grad(w_all)
+        rot_forms = [fem.form((grad[j, i] - grad[i, j]) / 2 * ufl.dx) for i, j in ((1, 2), (2, 0), (0, 1))]
+        solid_volume = fem.assemble_scalar(fem.form(fem.Constant(msh, 1.0) * ufl.dx))
+        centre = (lo + hi) / 2
+        rigid = fem.Function(V)
         stress, strain = np.zeros((6, 6)), np.zeros((6, 6))
         for k, w in enumerate(solutions):
             stress[:, k] = mean_stress(w)  # copies w into w_all
+            omega = np.array([fem.assemble_scalar(f) for f in rot_forms]) / solid_volume
+            rigid.interpolate(lambda p, om=omega: np.cross(om, (p[:3].T - centre)).T)
+            w_all.x.array[:] = w.x.array - rigid.x.array
             for r, (i, j) in enumerate(VOIGT):
                 total = sum(fem.assemble_scalar(strain_forms[r][t]) * face_area[t] / solid_area[t] for t in range(6))
                 strain[r, k] = total / volume * (1.0 if i == j else 2.0)  # engineering shear

@@ -46,8 +46,10 @@ def generate(source=None, *, preset: str | None = None, output_dir: str | None =
              threads: int | None = None, progress=None) -> bpy.types.Collection:
     """Run the pipeline for a spec (see ``load_spec``) and build its element in
     ``scene`` (the current one). The run's files go to ``output_dir`` (a folder that
-    does not exist yet; made with its parents), or to a new folder under the preferences' folder
-    for runs. ``progress(stage, fraction)`` is called from the worker thread; return
+    does not exist yet; made with its parents, and kept), or else, as the panel's
+    runs, to a new folder in ``//vitrify`` next to a saved .blend, or while the file is
+    unsaved in the preferences' folder for runs (removed at quit by the clean-up
+    policy unless a saved file uses it). ``progress(stage, fraction)`` is called from the worker thread; return
     False to cancel. Returns the element's collection; raises the run's error, the
     scene unchanged."""
     from ..pipeline.jobs import Job
@@ -57,14 +59,21 @@ def generate(source=None, *, preset: str | None = None, output_dir: str | None =
     scene = scene or bpy.context.scene
     spec = load_spec(source, preset)
     p = prefs.get()
+    job = session.running_job()
+    if job is not None and not job.done:  # before any folder is made for this run
+        raise RuntimeError("a run is in progress in this Blender session; wait for it or cancel it")
     if output_dir is None:
         import tempfile
         import time
 
-        root = prefs.runs_root(p)
+        # As the panel does: next to a saved .blend (kept), else in the folder for runs
+        # of unsaved files (removed by the clean-up policy unless a saved file uses it).
+        saved = bool(bpy.data.filepath)
+        root = bpy.path.abspath("//vitrify") if saved else prefs.runs_root(p)
         os.makedirs(root, exist_ok=True)
         out = tempfile.mkdtemp(prefix=time.strftime("element-%Y%m%d-%H%M%S-"), dir=root)
-        session.track_unsaved_run(out, p.cleanup)
+        if not saved:
+            session.track_unsaved_run(out, p.cleanup)
     else:
         out = os.path.abspath(os.fspath(output_dir))
         if os.path.lexists(out):

@@ -16,7 +16,10 @@ from .scene import mesh_object, remove_data
 from .units import um_per_unit
 
 CUTAWAY = "vitrify_cutaway"
-UNCUT = ("Grains", "Bond")  # the uncut bridges keep whatever visibility the user gave them
+# The uncut objects the cut replaces. Bond bridges are in the element's own objects only
+# in elements built before they had a sub-collection of their own (whose visibility the
+# user sets, so the cut leaves it alone).
+UNCUT = ("Grains", "Bond", "Bond bridges")
 
 
 def _uncut(coll):

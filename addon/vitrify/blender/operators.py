@@ -75,9 +75,11 @@ def _save_recovery_copy() -> str:
     try:
         if preview is not None:
             fp.file_preview_type = "NONE"
+        session.writing_recovery_copy = True
         with atomic_path(path) as tmp:
             bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
     finally:
+        session.writing_recovery_copy = False
         if preview is not None:
             fp.file_preview_type = preview
     session.replace_recovery_copy(path)
@@ -228,12 +230,16 @@ class VITRIFY_OT_generate(bpy.types.Operator):
     def modal(self, context, event):
         job = session.running_job()
         if event.type == "ESC":
-            job.cancel()
-            if self._build is not None:  # cancelled while the scene is built: what was made goes
+            if self._build is not None:
+                # The run is complete and its files are written: Esc during the scene's
+                # build stops the build (what was made goes) and keeps the files.
                 self._build.close()
                 self._build = None
                 self._cleanup(context)
-                return _finish(self, context, job)
+                self.report({"WARNING"}, f"Vitrify: scene not built (cancelled); the run's files are in "
+                                         f"{job.out_dir}")
+                return {"CANCELLED"}
+            job.cancel()
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         if self._build is not None:
@@ -248,8 +254,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
             except Exception as exc:  # noqa: BLE001 - reported like a failed build
                 self._build = None
                 self._cleanup(context)
-                _discard(job.out_dir)
-                report_error(self, "building the scene failed", exc)
+                report_error(self, "building the scene failed", exc)  # the run's files stay, complete
                 return {"CANCELLED"}
             self._build = None
             self._cleanup(context)

@@ -33,8 +33,24 @@ def _wrap(text: str, width: int) -> list[str]:
 
 
 def applies(key: str, s) -> bool:
-    """Whether a spec field takes part in a run with the other fields' values (the
-    panel shows only those; the spec file keeps them all)."""
+    """Whether the panel shows a spec field: when it takes part in a run with the
+    other fields' values, or when it holds a value other than its default (a field set
+    and then made moot can still be what the spec check refuses, so it stays in
+    sight). The spec file keeps them all."""
+    from .props import prop_name
+
+    if _takes_part(key, s):
+        return True
+    f = _FIELDS[key]
+    if f.kind not in ("bool", "int", "float", "str"):
+        return False
+    value = getattr(s, prop_name(key))
+    if f.kind == "float":  # Blender's single precision: the decimal the field holds
+        value = float(f"{value:.7g}")
+    return value != f.default
+
+
+def _takes_part(key: str, s) -> bool:
     from .props import prop_name
 
     source = getattr(s, prop_name("grains.source"))
@@ -184,7 +200,8 @@ class VITRIFY_PT_main(_Sidebar, bpy.types.Panel):
                 box.label(text=line)
             return
         s = context.scene.vitrify
-        if elements(context.scene) and not units.shows_true_lengths(context.scene):
+        in_mm = [c for c in elements(context.scene) if units.um_per_unit(c) == units.UM_PER_BU]
+        if in_mm and not units.shows_true_lengths(context.scene):
             # The element is in millimetres (units.py); this scene's units show other
             # numbers, so say so rather than change the user's settings unasked.
             box = layout.box()

@@ -68,12 +68,16 @@ def _label(key: str, unit: str) -> str:
 
 
 def _precision(default: float) -> int:
-    """Decimals shown: two, or as many as the default's first digit needs (a 0.001
-    tolerance reads 0.001, not 0.00); editing a field shows all of them."""
+    """Decimals shown: two, or as many as the default has (a 0.001 tolerance reads
+    0.001, not 0.00; a Poisson's ratio of 0.112 reads 0.112); editing a field shows all
+    of them."""
     import math
 
     d = abs(float(default))
-    return 2 if d == 0 or d >= 0.1 else min(6, max(2, math.ceil(-math.log10(d) - 1e-9)))
+    if d == 0:
+        return 2
+    decimals = len(f"{d:.6g}".partition(".")[2]) if "e" not in f"{d:.6g}" else 6
+    return min(6, max(2, decimals, math.ceil(-math.log10(d) - 1e-9) if d < 0.1 else 0))
 
 
 _applying = False  # a preset or a spec file is filling the fields: not an edit

@@ -55,7 +55,8 @@ class RenderJob:
         except BaseException:
             self._release()
             raise
-        threading.Thread(target=self._read, name="vitrify-render-output", daemon=True).start()
+        self._reader = threading.Thread(target=self._read, name="vitrify-render-output", daemon=True)
+        self._reader.start()
         return self
 
     def _read(self) -> None:
@@ -74,6 +75,7 @@ class RenderJob:
         if code is None:
             return False
         self._proc.wait()
+        self._reader.join(timeout=10)  # every line read, the last one included
         import json
 
         result = [ln for ln in self._lines if ln.startswith("vitrify-render: ")]

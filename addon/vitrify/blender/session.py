@@ -98,8 +98,15 @@ def last_policy() -> str:
     return _policy
 
 
+# Set while the recovery copy is written: Blender runs the save handlers for a copy
+# too, and a copy does not make the runs it references the user's.
+writing_recovery_copy = False
+
+
 def keep_runs_used_by_file() -> None:
     """After a save: the run folders the saved file's elements use are kept."""
+    if writing_recovery_copy:
+        return
     used = {os.path.abspath(bpy.path.abspath(c.get("vitrify_output_dir", ""))) for c in bpy.data.collections
             if "vitrify_output_dir" in c}
     _unsaved_runs.difference_update(used)

@@ -37,6 +37,21 @@ def add_arguments(x) -> None:
                    help="relative residual of the conjugate gradients (default: 1e-8)")
 
 
+def check_options(args) -> None:
+    """The material options checked as the spec checks its keys, before any work;
+    an error names the option."""
+    from ..spec import SpecError, validate
+
+    for phase, key, flag, _ in OVERRIDES:
+        value = getattr(args, f"{phase}_{key}")
+        if value is None:
+            continue
+        try:
+            validate({"materials": {phase: {key: value}}})
+        except SpecError as exc:
+            raise InputError(f"{flag}: {str(exc).split(': ', 1)[-1]}") from None
+
+
 def materials(args, spec: dict) -> list[tuple[float, float]]:
     """(E, nu) of grain and bond: the element's [materials] (the defaults for an element
     made before there was one), each overridden by its option; checked as the spec
@@ -48,13 +63,7 @@ def materials(args, spec: dict) -> list[tuple[float, float]]:
         value = getattr(args, f"{phase}_{key}")
         if value is not None:
             given.setdefault(phase, {})[key] = value
-    try:
-        m = validate({"materials": given})["materials"]
-    except InputError as exc:  # name the option, where one was given
-        for phase, key, flag, _ in OVERRIDES:
-            if f"materials.{phase}.{key}" in str(exc) and getattr(args, f"{phase}_{key}") is not None:
-                raise InputError(f"{flag}: {str(exc).split(': ', 1)[-1]}") from None
-        raise
+    m = validate({"materials": given})["materials"]  # the options were checked (check_options)
     return [(m["grain"]["E_gpa"], m["grain"]["nu"]), (m["bond"]["E_gpa"], m["bond"]["nu"])]
 
 
@@ -75,6 +84,7 @@ def run(args) -> int:
     from ..io.vtu import read_vtu
 
     _check(args)
+    check_options(args)
     vtu = os.path.join(args.dir, "element.vtu")
     report_path = os.path.join(args.dir, REPORT)
     if not os.path.isfile(report_path) or not os.path.isfile(vtu):

@@ -1,6 +1,6 @@
 """Draw a legend and a scale bar onto a rendered PNG (the cutaway): text and boxes in
 image space, where a perspective render cannot place them itself, in DejaVu Sans
-(matplotlib's font, always installed with it). No ``bpy``."""
+(matplotlib's font, or the system's). No ``bpy``."""
 
 from __future__ import annotations
 
@@ -8,10 +8,23 @@ from PIL import Image, ImageDraw, ImageFont
 
 
 def _font(size: int):
-    from matplotlib import font_manager
+    """DejaVu Sans at ``size`` pixels: matplotlib's copy, else the system's, else
+    Pillow's built-in font (small, but the figure is still annotated)."""
+    paths = []
+    try:
+        from matplotlib import font_manager
 
-    path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"), fallback_to_default=True)
-    return ImageFont.truetype(path, size)
+        paths.append(font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"),
+                                           fallback_to_default=True))
+    except ImportError:
+        pass
+    paths.append("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf")
+    for path in paths:
+        try:
+            return ImageFont.truetype(path, size)
+        except OSError:
+            continue
+    return ImageFont.load_default()
 
 
 def annotate_png(path: str, legend=None, scale_bar=None) -> None:
