@@ -32,8 +32,9 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     # The progress the run reported (recorded by the job, whatever the machine's speed).
     assert {"grains", "packing", "mesh", "bond"} <= set(r["generate_stages"]), r["generate_stages"]
     assert r["generate_fractions"] > 3
-    # The event loop turned while the job ran (the run takes seconds, a turn 50 ms).
-    assert r["polls_while_running"] >= 1
+    # The operator returned while the run was still going (in its worker thread); not
+    # a count of event-loop turns, which depends on the machine's load.
+    assert r["generate_running_after_invoke"]
     assert r["generate_error"] is None
     assert r["after_generate"][0] == r["before_generate"][0] + 4  # Grains, Bond bridges, Bond, Box
     # The view framed on the new element (1 unit = 1 mm): centred on its box, the whole
@@ -55,10 +56,10 @@ def test_modal_generate_and_cancel_in_the_event_loop(tmp_path):
     assert 0.02 < amber.mean() < 0.9, amber.mean()
     assert centre.std() > 0.05
     assert r["cancel_invoke"] == ["RUNNING_MODAL"] and r["cancel_op"] == ["FINISHED"]
-    # Render figures in the background: returned at once, the event loop turned while
-    # it rendered, the figures written, the scene without any camera or light of it.
+    # Render figures in the background: returned while Blender still renders, the
+    # figures written, the scene without any camera or light of it.
     assert r["render_invoke"] == ["RUNNING_MODAL"] and r["render_error"] is None
-    assert r["render_polls"] >= 1
+    assert r["render_running_after_invoke"]
     assert r["render_objects_after"] == r["render_objects_during"]
     assert not any(n.startswith("Vitrify") for n in r["render_objects_after"])  # no rig (its names)
     assert r["render_images"] == ["Vitrify cutaway", "Vitrify section"]

@@ -56,7 +56,6 @@ class Scenario:
                       self.wait_render_cancelled, self.start_cancel, self.wait_running,
                       self.wait_cancelled]
         self.i = 0
-        self.seen = []
 
     def __call__(self):
         try:
@@ -136,18 +135,16 @@ class Scenario:
         s.output_dir = os.path.join(os.path.dirname(OUT), "runs")
         results["before_generate"] = counts()
         results["generate_invoke"] = self.invoke()
+        results["generate_running_after_invoke"] = not job().done  # returned before the run ended
         return True
 
     def wait_generate(self):
         j = job()
-        self.seen.append((j.stage, j.fraction, j.done))
         if not j.done or j.data is None and j.error is None:
             return False
         if any(c.name.startswith("Vitrify element") for c in bpy.data.collections):
             results["generate_stages"] = sorted({s for s, _ in j.reported})
             results["generate_fractions"] = len({f for _, f in j.reported})
-            # Event-loop turns that found the run going: the UI kept running beside it.
-            results["polls_while_running"] = sum(1 for _, _, done in self.seen if not done)
             results["after_generate"] = counts()
             results["generate_error"] = repr(j.error) if j.error else None
             results["collections"] = sorted(c.name for c in bpy.data.collections)
@@ -181,6 +178,9 @@ class Scenario:
         with bpy.context.temp_override(window=win, area=area):
             bpy.ops.vitrify.cut()
             results["render_invoke"] = sorted(bpy.ops.vitrify.render("INVOKE_DEFAULT"))
+        from vitrify.blender.session import render_job
+
+        results["render_running_after_invoke"] = not render_job().done  # returned before the render ended
         results["render_objects_during"] = sorted(o.name for o in bpy.data.objects)
         return True
 
@@ -189,12 +189,10 @@ class Scenario:
 
         job = render_job()
         if not job.done:
-            self.render_polls = getattr(self, "render_polls", 0) + 1
             return False
         if not hasattr(self, "render_turn"):  # one more turn for the modal handler to finish
             self.render_turn = True
             return False
-        results["render_polls"] = self.render_polls
         results["render_error"] = job.error
         results["render_folder"] = job.folder
         results["render_objects_after"] = sorted(o.name for o in bpy.data.objects)

@@ -59,8 +59,7 @@ def generate(source=None, *, preset: str | None = None, output_dir: str | None =
     scene = scene or bpy.context.scene
     spec = load_spec(source, preset)
     p = prefs.get()
-    job = session.running_job()
-    if job is not None and not job.done:  # before any folder is made for this run
+    if session.job_running():  # before any folder is made for this run
         raise RuntimeError("a run is in progress in this Blender session; wait for it or cancel it")
     if output_dir is None:
         import tempfile

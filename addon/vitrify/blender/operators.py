@@ -108,6 +108,16 @@ def frame_element(context, coll) -> None:
             area.tag_redraw()
 
 
+def _redraw_sidebars(context) -> None:
+    """Redraw the 3D views' sidebars (where the panel shows a run's progress), not the
+    views themselves: redrawing a large scene can take longer than a timer's turn."""
+    for area in context.screen.areas:
+        if area.type == "VIEW_3D":
+            for region in area.regions:
+                if region.type == "UI":
+                    region.tag_redraw()
+
+
 def finish_job(job, scene, coll=None):
     """The scene from a finished job (main thread): the element's collection (built
     here, or ``coll`` when the caller built it in steps), remembered by the session;
@@ -172,8 +182,7 @@ class VITRIFY_OT_generate(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        job = session.running_job()
-        if job is not None and not job.done:
+        if session.job_running():
             cls.poll_message_set("A run is in progress (Cancel stops it)")
             return False
         return True
@@ -262,17 +271,11 @@ class VITRIFY_OT_generate(bpy.types.Operator):
         wm = context.window_manager
         shown = (job.stage, int(100 * job.fraction))
         if shown != self._shown:
-            # Only what changed is redrawn: the status text and the sidebar (where the
-            # panel shows the stage), not the 3D viewport, whose redraw of a large
-            # scene can take longer than the timer's interval.
+            # Only what changed is redrawn: the status text and the sidebar.
             self._shown = shown
             wm.progress_update(shown[1])
             context.workspace.status_text_set(f"Vitrify: {job.stage} {shown[1]} % (Esc to cancel)")
-            for area in context.screen.areas:
-                if area.type == "VIEW_3D":
-                    for region in area.regions:
-                        if region.type == "UI":
-                            region.tag_redraw()
+            _redraw_sidebars(context)
         if not job.done:
             return {"RUNNING_MODAL"}
         if not job.cancelled and job.error is None:
@@ -493,8 +496,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
         if not any("vitrify_cutaway" in c for c in active_element(context).children):
             cls.poll_message_set("Cut the element open first")
             return False
-        job = session.render_job()
-        if job is not None and not job.done:
+        if session.render_running():
             cls.poll_message_set("Figures are being rendered (Esc stops it)")
             return False
         return True
@@ -566,11 +568,7 @@ class VITRIFY_OT_render(bpy.types.Operator):
             if job.stage != getattr(self, "_shown", None):
                 self._shown = job.stage
                 context.workspace.status_text_set(f"Vitrify: {job.stage} (Esc to cancel)")
-                for area in context.screen.areas:
-                    if area.type == "VIEW_3D":
-                        for region in area.regions:
-                            if region.type == "UI":
-                                region.tag_redraw()
+                _redraw_sidebars(context)
             return {"RUNNING_MODAL"}
         self._end(context)
         if job.cancelled:

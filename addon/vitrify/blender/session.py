@@ -30,15 +30,23 @@ _data: dict[str, object] = {}
 _render_job = None  # the figures' background render (render_job.RenderJob), the last one
 
 
+def _running(job) -> bool:
+    return job is not None and not job.done
+
+
 def render_job():
     """The background render started last (running or ended), or None."""
     return _render_job
 
 
+def render_running() -> bool:
+    return _running(_render_job)
+
+
 def start_render_job(job):
     """Make ``job`` the session's render; refused (None) while another one renders."""
     global _render_job
-    if _render_job is not None and not _render_job.done:
+    if _running(_render_job):
         return None
     _render_job = job
     return job
@@ -49,10 +57,14 @@ def running_job():
     return _job
 
 
+def job_running() -> bool:
+    return _running(_job)
+
+
 def start_job(job):
     """Make ``job`` the session's job; refused (None) while another one runs."""
     global _job
-    if _job is not None and not _job.done:
+    if _running(_job):
         return None
     _job = job
     return job
@@ -61,9 +73,9 @@ def start_job(job):
 def stop_job(wait: bool = True) -> None:
     """Cancel the running job and background render (add-on disabled, another file
     loaded) and wait for the job."""
-    if _render_job is not None and not _render_job.done:
+    if _running(_render_job):
         _render_job.cancel(wait=True)
-    if _job is not None and not _job.done:
+    if _running(_job):
         _job.cancel()
         if wait:
             _job.wait(10.0)
