@@ -280,6 +280,26 @@ def _kill_mid_run_leaves_nothing_running(out):
     assert (out / "properties.json").read_bytes() == before
 
 
+def _render_stress_field(out):
+    """'vitrify render --field stress': both figures of the asked size, the cut faces
+    in the diverging scale's reds or blues, a colour bar in the strip at the right."""
+    from PIL import Image
+
+    proc = run_cli("render", str(out), "--field", "stress", "--engine", "workbench", "--resolution", "320", "240",
+                   "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert not (out / "cutaway.png").exists()  # the stress figures only
+    for name in ("cutaway_stress.png", "section_stress.png"):
+        with Image.open(out / name) as im:
+            assert im.size == (320, 240)
+            rgb = np.asarray(im.convert("RGB"), dtype=int)
+        r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+        tinted = ((r - b > 60) & (r - g > 40)) | ((b - r > 60) & (b - g > 10))
+        body, strip = tinted[:, :200], tinted[:, 240:]
+        assert body.mean() > 0.01, name     # the element coloured by the field
+        assert strip.sum() > 100, name      # the colour bar
+
+
 def test_properties_command_writes_properties_json(tmp_path):
     meshio = pytest.importorskip("meshio")
     spec = tmp_path / "coarse.toml"
@@ -288,7 +308,7 @@ def test_properties_command_writes_properties_json(tmp_path):
                     "[mesh]\nmax_tet_volume_um3 = 400.0\n")
     out = tmp_path / "run"
     assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
-    proc = run_cli("properties", str(out), "--boundary", "both")
+    proc = run_cli("properties", str(out), "--boundary", "both", "--flow-rtol", "1e-10")
     assert proc.returncode == 0, proc.stderr
     assert "INFO" not in proc.stderr  # the compiler's log stays quiet
     doc = json.loads((out / "properties.json").read_text())
@@ -314,6 +334,12 @@ def test_properties_command_writes_properties_json(tmp_path):
         assert tr["thermal_conductivity_bounds_w_mk"]["hashin_shtrikman_lower"] <= k
         assert k <= tr["thermal_conductivity_bounds_w_mk"]["hashin_shtrikman_upper"]
     assert all(p and tau >= 1.0 for p, tau in zip(tr["pores_percolate"], tr["tortuosity"]))
+    # The permeability: positive along each axis, the main flow along the pressure
+    # gradient, in the tensor's diagonal.
+    K = np.array(tr["permeability_um2"], dtype=float)
+    assert np.all(np.diag(K) > 0) and tr["permeability_diagonal_um2"] == list(np.diag(K))
+    assert np.all(np.abs(K - np.diag(np.diag(K))).max(axis=0) < np.diag(K))
+    _render_stress_field(out)
     # The same on two MPI ranks, to the solver's tolerance; a staging folder a killed
     # run left is cleared.
     serial = doc
@@ -326,6 +352,8 @@ def test_properties_command_writes_properties_json(tmp_path):
         C1, C2 = np.array(serial["elasticity"][kind]["C"]), np.array(doc["elasticity"][kind]["C"])
         assert np.abs(C1 - C2).max() <= 1e-6 * np.abs(C1).max()
     assert np.allclose(serial["transport"]["formation_factor"], doc["transport"]["formation_factor"], rtol=1e-6)
+    assert doc["transport"]["stokes"]["rtol"] == 1e-5  # the default on the second run
+    assert np.allclose(serial["transport"]["permeability_um2"], doc["transport"]["permeability_um2"], rtol=1e-3)
     assert not list(out.glob(".vitrify-partial-*"))
     bad = run_cli("properties", str(out), "--bond-E", "-5")
     assert bad.returncode == 2 and "--bond-E" in bad.stderr

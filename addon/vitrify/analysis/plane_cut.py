@@ -32,7 +32,8 @@ class SectionError(InputError):
 class Surface:
     """Triangles with per-face data: ``region``, ``label`` (grain or bridge id),
     ``cap`` (True on the section plane) and ``other``, the region on the other side
-    (-1 outside the box, -2 on a cap)."""
+    (-1 outside the box, -2 on a cap); ``tet``, the tetrahedron each face comes from
+    (a cap's, or the one inside a boundary face), for colouring by a cell field."""
 
     vertices: np.ndarray   # (N, 3) float64
     triangles: np.ndarray  # (M, 3) int64
@@ -40,13 +41,14 @@ class Surface:
     label: np.ndarray      # (M,) int32
     cap: np.ndarray        # (M,) bool
     other: np.ndarray      # (M,) int32
+    tet: np.ndarray        # (M,) int64
 
     def select(self, mask: np.ndarray) -> "Surface":
         """The faces where mask holds, with only the vertices they use."""
         tri = self.triangles[mask]
         used, inverse = np.unique(tri.ravel(), return_inverse=True)
         return Surface(self.vertices[used], inverse.reshape(-1, 3).astype(np.int64), self.region[mask],
-                       self.label[mask], self.cap[mask], self.other[mask])
+                       self.label[mask], self.cap[mask], self.other[mask], self.tet[mask])
 
 
 @dataclass
@@ -226,7 +228,7 @@ def cut(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, region: np
         tri_all[ci[flip]] = tri_all[ci[flip]][:, [0, 2, 1]]
     used, inverse = np.unique(tri_all.ravel(), return_inverse=True)
     surface = Surface(allv[used], inverse.reshape(-1, 3).astype(np.int64), region[tet_all], label[tet_all], cap_all,
-                      other_all)
+                      other_all, tet_all.astype(np.int64))
     return Section(surface, axis, c, float(position), keep_positive)
 
 
@@ -242,4 +244,4 @@ def boundary(points: np.ndarray, tets: np.ndarray, neighbours: np.ndarray, regio
     tri, tt, other = _boundary_faces(points, tets, neighbours, region, np.nonzero(region == of_region)[0])
     used, inverse = np.unique(tri.ravel(), return_inverse=True)
     return Surface(points[used], inverse.reshape(-1, 3).astype(np.int64), region[tt], label[tt],
-                   np.zeros(len(tt), bool), other.astype(np.int32))
+                   np.zeros(len(tt), bool), other.astype(np.int32), np.asarray(tt, dtype=np.int64))

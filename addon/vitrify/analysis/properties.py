@@ -13,6 +13,7 @@ import numpy as np
 from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE
 from . import bridge_stress as bs
 from . import elasticity as el
+from . import permeability as pm
 from . import transport as tr
 
 AXES = "xyz"
@@ -26,11 +27,13 @@ def _round(x: float, digits: int = 9) -> float:
 
 def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
-            comm=None):
+            comm=None, permeability: bool = True, flow_rtol: float = 1e-5, flow_refine: int = 0):
     """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
     from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond); ``fractions`` grain,
     bond, pore; ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
-    bond, pore (W/(m K)); ``progress(message)``."""
+    bond, pore (W/(m K)); ``progress(message)``; ``permeability``: the Stokes flow
+    too (``flow_rtol``: its MINRES tolerance; ``flow_refine``: uniform refinements of
+    the pore mesh for it)."""
     say = progress or (lambda message: None)
     phase = np.full(len(tets), -1, dtype=np.int64)
     phase[region == REGION_GRAIN] = 0
@@ -73,6 +76,10 @@ def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, 
         t0 = time.perf_counter()
         doc["transport"] = _transport(points, tets, region, conductivities, box, rtol, say, comm)
         timings["transport"] = time.perf_counter() - t0
+        if permeability:
+            t0 = time.perf_counter()
+            doc["transport"].update(_permeability(points, tets, region, box, flow_rtol, flow_refine, say, comm))
+            timings["permeability"] = time.perf_counter() - t0
     return doc, stress, stress_from, timings
 
 
@@ -108,3 +115,22 @@ def _transport(points, tets, region, conductivities, box, rtol, say, comm) -> di
     out["thermal_conductivity_bounds_w_mk"] = {"hashin_shtrikman_lower": _round(lower),
                                                "hashin_shtrikman_upper": _round(upper)}
     return out
+
+
+def _permeability(points, tets, region, box, rtol, refine, say, comm) -> dict:
+    """The Darcy permeability tensor (um^2): column j from the flow under a pressure
+    drop along j, null where the pores do not span the element along j."""
+    columns, unknowns, iterations = [], [], []
+    flows = pm.permeability(points, tets, region == REGION_PORE, box, (0, 1, 2), rtol, comm, refine,
+                            progress=lambda axis: say(f"Stokes flow along {AXES[axis]}"))
+    for f in flows:
+        columns.append([_round(k) for k in f.k] if f.cells else None)
+        unknowns.append(f.unknowns)
+        iterations.append(f.iterations)
+    tensor = [[None if c is None else c[i] for c in columns] for i in range(3)]
+    return {"permeability_um2": tensor,
+            "permeability_diagonal_um2": [None if c is None else c[i] for i, c in enumerate(columns)],
+            "stokes": {"elements": "Taylor-Hood P2-P1", "refinements": refine, "rtol": rtol,
+                       "unknowns": unknowns, "minres_iterations": iterations,
+                       "boundary": "pressure drop between the faces normal to the axis, free slip on the "
+                                   "other four, no slip on grain and bond"}}

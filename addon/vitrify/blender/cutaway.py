@@ -57,7 +57,8 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
             # The bond's faces against grains coincide with the grains' own: shown once.
             shown = (s.region == reg) & ~((s.region == REGION_BOND) & (s.other == REGION_GRAIN))
             part = s.select(shown)
-            obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32)},
+            obj = mesh_object(name, part.vertices, part.triangles, {attr: part.label, "cap": part.cap.astype(np.int32),
+                                                                    "tet": part.tet},
                               material_index=part.cap.astype(np.int32), units_per_um=scale)
             created.append(obj)
             obj.data.materials.append(surface_mat)
@@ -65,7 +66,7 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
             objs.append(obj)
         # The 2D section: the caps alone, grains grey and bond black (pores stay empty).
         caps = s.select(s.cap)
-        flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region},
+        flat = mesh_object("Section", caps.vertices, caps.triangles, {"region": caps.region, "tet": caps.tet},
                            material_index=(caps.region == REGION_BOND).astype(np.int32), units_per_um=scale)
         created.append(flat)
         flat.data.materials.append(mats.section_grain)
@@ -86,6 +87,34 @@ def make_cutaway(coll: bpy.types.Collection, data, axis: str, position: float, k
     for obj in _uncut(coll):
         obj.hide_viewport = obj.hide_render = True
     return sub
+
+
+def colour_by_cells(coll: bpy.types.Collection, values: np.ndarray, scale) -> None:
+    """Colour the element's cutaway by a field per tetrahedron (``values``, in the
+    element's cell order) on the colour scale ``scale`` (io.colour_scale): each face
+    takes the colour of the tetrahedron it comes from (its face attribute "tet"), the
+    surfaces shaded, the cut faces flat."""
+    sub = cutaway_of(coll)
+    if sub is None:
+        raise RuntimeError("no cutaway: cut the element first (vitrify.cut)")
+    values = np.asarray(values, dtype=float)
+    surface, flat = materials.field_materials()
+    for obj in sub.objects:
+        mesh = obj.data
+        if "tet" not in mesh.attributes:
+            raise RuntimeError(f"{obj.name}: a cutaway made before faces kept their tetrahedron; cut again")
+        tet = np.empty(len(mesh.polygons), dtype=np.int32)
+        mesh.attributes["tet"].data.foreach_get("value", tet)
+        rgba = scale.linear_rgba(values[tet]).astype(np.float32)
+        attr = mesh.color_attributes.get(materials.FIELD_ATTRIBUTE) or mesh.color_attributes.new(
+            materials.FIELD_ATTRIBUTE, "FLOAT_COLOR", "CORNER")
+        attr.data.foreach_set("color", np.repeat(rgba, 3, axis=0).ravel())  # three corners per triangle
+        mesh.color_attributes.active_color = attr
+        # Material slot 0 holds the surfaces, 1 the cut faces (the section: both flat).
+        section = obj.name.startswith("Section")
+        mesh.materials.clear()
+        mesh.materials.append(flat if section else surface)
+        mesh.materials.append(flat)
 
 
 def cutaway_of(coll: bpy.types.Collection):

@@ -79,7 +79,7 @@ def _glass(name: str, view, colour, transmission: float) -> bpy.types.Material:
     return mat
 
 
-def _flat(name: str, colour) -> bpy.types.Material:
+def flat(name: str, colour) -> bpy.types.Material:
     """An emission-only material: exactly its colour in Cycles under the Standard view
     transform, and its viewport colour in Workbench with flat lighting."""
     mat = bpy.data.materials.new(name)
@@ -113,7 +113,37 @@ def ensure() -> Materials:
         bond_cap=get("Vitrify bond cap", lambda: _principled(
             "Vitrify bond cap", BOND_CAP_VIEW, values={"Base Color": (0.12, 0.40, 0.50, 1.0),
                                                        "Roughness": 0.6})[0]),
-        section_grain=get("Vitrify section grain", lambda: _flat("Vitrify section grain", SECTION_GRAIN)),
-        section_bond=get("Vitrify section bond", lambda: _flat("Vitrify section bond", SECTION_BOND)),
-        scale_bar=get("Vitrify scale bar", lambda: _flat("Vitrify scale bar", (0.0, 0.0, 0.0, 1.0))),
+        section_grain=get("Vitrify section grain", lambda: flat("Vitrify section grain", SECTION_GRAIN)),
+        section_bond=get("Vitrify section bond", lambda: flat("Vitrify section bond", SECTION_BOND)),
+        scale_bar=get("Vitrify scale bar", lambda: flat("Vitrify scale bar", (0.0, 0.0, 0.0, 1.0))),
     )
+
+
+FIELD_ATTRIBUTE = "vitrify_field"
+
+
+def _field_surface() -> bpy.types.Material:
+    mat, bsdf = _principled("Vitrify field surface", (0.8, 0.8, 0.8, 1.0), values={"Roughness": 0.6})
+    nt = mat.node_tree
+    attr = nt.nodes.new("ShaderNodeAttribute")
+    attr.attribute_name = FIELD_ATTRIBUTE
+    nt.links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
+    return mat
+
+
+def _field_flat() -> bpy.types.Material:
+    mat = flat("Vitrify field flat", (0.8, 0.8, 0.8, 1.0))
+    nt = mat.node_tree
+    attr = nt.nodes.new("ShaderNodeAttribute")
+    attr.attribute_name = FIELD_ATTRIBUTE
+    nt.links.new(attr.outputs["Color"], nt.nodes["Emission"].inputs["Color"])
+    return mat
+
+
+def field_materials() -> tuple[bpy.types.Material, bpy.types.Material]:
+    """The materials of a field drawn as colours (the colour attribute
+    FIELD_ATTRIBUTE): shaded for the element's surfaces (they show its shape), flat
+    for cut faces (exactly the colour bar's colours under the Standard view transform,
+    as Workbench shows them with flat light)."""
+    return (bpy.data.materials.get("Vitrify field surface") or _field_surface(),
+            bpy.data.materials.get("Vitrify field flat") or _field_flat())

@@ -198,14 +198,18 @@ def _render(scene, coll, path, post=None):
 
 
 def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
-                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True) -> float:
+                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True,
+                   colour_bar=None) -> float:
     """Render the cut-open element in 3D, framed to fill the image; with a legend of
     the cut faces' colours and a scale bar valid on the cut face (drawn onto the
-    image), optionally on a transparent background. Returns the seconds taken."""
+    image), optionally on a transparent background. With ``colour_bar`` (an
+    io.colour_scale.ColourScale; the cutaway coloured by cutaway.colour_by_cells) the
+    colour bar takes the legend's place. Returns the seconds taken."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
+    resolution = _beside_colour_bar(resolution, colour_bar)
     configure(scene, engine, resolution, samples, transparent)
-    scene.view_settings.view_transform = "Filmic"
+    _field_look(scene, colour_bar)
     lo, hi = _element_box(coll)
     kept_lo, kept_hi = lo.copy(), hi.copy()
     if keep == "below":
@@ -256,12 +260,34 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     def annotate(tmp):
         from ..io.annotate import annotate_png
 
-        annotate_png(tmp, legend=_legend() if legend else None,
-                     scale_bar=(bar_um, bar_px, "on the cut face") if scale_bar else None)
+        annotate_png(tmp, legend=_legend() if legend and colour_bar is None else None,
+                     scale_bar=(bar_um, bar_px, "on the cut face") if scale_bar else None, colour_bar=colour_bar)
 
     t0 = time.perf_counter()
-    _render(scene, coll, path, annotate if (legend or scale_bar) else None)
+    _render(scene, coll, path, annotate if (legend or scale_bar or colour_bar is not None) else None)
     return time.perf_counter() - t0
+
+
+def _beside_colour_bar(resolution, colour_bar):
+    """The render's size: narrower by the strip the colour bar adds, so the figure
+    keeps the requested size."""
+    if colour_bar is None:
+        return tuple(resolution)
+    from ..io.annotate import colour_bar_width
+
+    w, h = resolution
+    return max(16, w - colour_bar_width(w, h)), h
+
+
+def _field_look(scene, colour_bar) -> None:
+    """Filmic for the structure's look; for a field, the Standard view transform (the
+    colours as the colour bar shows them) and Workbench drawing the colour attribute."""
+    if colour_bar is None:
+        scene.view_settings.view_transform = "Filmic"
+        return
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.display.shading.color_type = "VERTEX"
 
 
 def _pixel(scene, cam, point: Vector) -> tuple[float, float]:
@@ -329,6 +355,23 @@ def _frame_object(rc, centre: Vector, right: Vector, up: Vector, lift: Vector, w
     return obj
 
 
+PORE_GREY = (0.35, 0.35, 0.35, 1.0)  # linear; sRGB 160
+
+
+def _backing(rc, centre: Vector, right: Vector, up: Vector, lift: Vector, width: float, height: float):
+    """A flat grey rectangle of the section's size just behind it: the pores' colour."""
+    name = "Vitrify section pores"
+    mat = bpy.data.materials.get(name) or materials.flat(name, PORE_GREY)
+    hw, hh = width / 2, height / 2
+    verts = [tuple(centre + lift + right * x + up * y) for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], [(0, 1, 2, 3)])
+    mesh.materials.append(mat)
+    obj = _replace(rc, name, mesh)
+    obj.hide_viewport = True
+    return obj
+
+
 def _nice_length(span: float) -> float:
     """The largest 1, 2 or 5 x 10^k not above a quarter of the span."""
     target = span / 4
@@ -362,18 +405,26 @@ def _scale_bar(rc, origin: Vector, right: Vector, up: Vector, toward: Vector, le
 
 
 def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 960), samples: int = 32,
-                   scene=None, transparent: bool = False, frame: bool = True) -> float:
+                   scene=None, transparent: bool = False, frame: bool = True, colour_bar=None) -> float:
     """Render the 2D structure cut: the caps alone, orthographic, flat colours (grains
     grey, bond black, pores white), with a scale bar below the element and a frame on
     the element's edge (where pores meet it, the edge would vanish into the white);
-    optionally with the pores transparent."""
+    optionally with the pores transparent. With ``colour_bar`` (the cutaway coloured
+    by cutaway.colour_by_cells) the caps show the field, with its colour bar."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
     # Always by Workbench, whatever ``engine`` (checked, for the same errors): flat
     # colours need no light transport, and the image is the same (Cycles took 26 s
     # for what Workbench draws in 1.5 s).
+    resolution = _beside_colour_bar(resolution, colour_bar)
     configure(scene, engine, resolution, samples)
-    configure(scene, "workbench", resolution, samples, transparent)
+    if colour_bar is None:
+        configure(scene, "workbench", resolution, samples, transparent)
+    else:
+        # A field's colours come from a colour attribute, which Workbench draws only
+        # for every object at once (the scale bar and frame would lose their black):
+        # EEVEE draws the same flat emission colours, each object its own.
+        configure(scene, "eevee", resolution, 16, transparent)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.look = "None"
     scene.display.shading.light = "FLAT"
@@ -410,6 +461,10 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
         line = 2.0 * scale / max(W, H)  # two pixels wide (the ortho scale spans the longer side), outside
         shown.append(_frame_object(rc, Vector(centre), Vector(u), Vector(w), Vector(n) * (0.01 * diag),
                                    width, height, line))
+    if colour_bar is not None:
+        # A field's colour scale is white at zero: the pores are grey behind the cut
+        # (white would read as unstressed solid).
+        shown.append(_backing(rc, Vector(centre), Vector(u), Vector(w), -Vector(n) * (0.01 * diag), width, height))
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
     scene.camera = cam
     section = [o for o in sub.objects if o.name.startswith("Section")]
@@ -421,9 +476,14 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
         elif obj not in rig and not obj.hide_render:
             obj.hide_render = True
             hidden.append(obj)
+    def annotate(tmp):
+        from ..io.annotate import annotate_png
+
+        annotate_png(tmp, colour_bar=colour_bar)
+
     t0 = time.perf_counter()
     try:
-        _render(scene, coll, path)
+        _render(scene, coll, path, annotate if colour_bar is not None else None)
     finally:
         for obj in hidden:
             obj.hide_render = False

@@ -3,7 +3,7 @@ directory, cut it open, render cutaway.png and section.png and save element.blen
 
     blender -b --factory-startup --python-exit-code 1 --python render_main.py -- \
         DIR --engine cycles --resolution 1280 960 --samples 32 --axis y --position P --keep below \
-        [--transparent] [--no-legend] [--no-scale-bar] [--no-frame] [--no-blend]
+        [--transparent] [--no-legend] [--no-scale-bar] [--no-frame] [--no-blend] [--field stress]
 
 Prints ``vitrify-render-progress: NAME`` before each figure and one ``vitrify-render:
 {json}`` line with the timings at the end; any failure raises, so Blender exits 1
@@ -39,6 +39,7 @@ def main(argv):
     ap.add_argument("--no-scale-bar", dest="scale_bar", action="store_false")
     ap.add_argument("--no-frame", dest="frame", action="store_false")
     ap.add_argument("--no-blend", dest="blend", action="store_false")
+    ap.add_argument("--field", default="regions")
     a = ap.parse_args(argv)
     times = {}
     t = time.perf_counter()
@@ -55,6 +56,10 @@ def main(argv):
     t = time.perf_counter()
     cutaway.make_cutaway(coll, data, a.axis, position, a.keep)
     times["cut"] = time.perf_counter() - t
+    if a.field == "stress":
+        _stress_figures(a, coll, times)
+        print("vitrify-render: " + json.dumps(times), flush=True)
+        return
     print("vitrify-render-progress: cutaway.png", flush=True)
     times["cutaway.png"] = render.render_cutaway(coll, os.path.join(a.dir, "cutaway.png"), a.engine,
                                                  tuple(a.resolution), a.samples, transparent=a.transparent,
@@ -74,6 +79,33 @@ def main(argv):
         bpy.ops.wm.save_as_mainfile(filepath=tmp, check_existing=False, compress=True, copy=True)
     times["save"] = time.perf_counter() - t
     print("vitrify-render: " + json.dumps(times), flush=True)
+
+
+def _stress_figures(a, coll, times) -> None:
+    """cutaway_stress.png and section_stress.png: the cutaway coloured by the largest
+    principal stress of each tetrahedron (stress.vtu, from 'vitrify properties')."""
+    from vitrify.io import colour_scale
+    from vitrify.io.vtu import read_vtu
+
+    t = time.perf_counter()
+    from vitrify.analysis.bridge_stress import tet_volumes
+
+    points, tets, cells = read_vtu(os.path.join(a.dir, "stress.vtu"))
+    with open(os.path.join(a.dir, "properties.json"), encoding="utf-8") as fh:
+        load = json.load(fh)["bridge_stress"]
+    sigma1 = cells["max_principal"]
+    scale = colour_scale.symmetric(sigma1, ["largest principal", "stress per unit", f"stress along {load['axis']}",
+                                            f"({load['boundary']} boundary)"], weights=tet_volumes(points, tets))
+    cutaway.colour_by_cells(coll, sigma1, scale)
+    times["colour"] = time.perf_counter() - t
+    print("vitrify-render-progress: cutaway_stress.png", flush=True)
+    times["cutaway_stress.png"] = render.render_cutaway(coll, os.path.join(a.dir, "cutaway_stress.png"), a.engine,
+                                                        tuple(a.resolution), a.samples, transparent=a.transparent,
+                                                        scale_bar=a.scale_bar, colour_bar=scale)
+    print("vitrify-render-progress: section_stress.png", flush=True)
+    times["section_stress.png"] = render.render_section(coll, os.path.join(a.dir, "section_stress.png"), a.engine,
+                                                        tuple(a.resolution), a.samples, transparent=a.transparent,
+                                                        frame=a.frame, colour_bar=scale)
 
 
 main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])

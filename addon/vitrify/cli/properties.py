@@ -22,8 +22,9 @@ DESCRIPTION = ("Solve linear elasticity and steady conduction on the element of 
                "(upper) and static (lower) uniform boundary conditions, and periodic ones on a periodic element, "
                "give the 6x6 stiffness (GPa, Voigt notation), its isotropic estimates E, nu, K, G and anisotropy index, beside the Hashin-Shtrikman "
                "bounds; the stress in every bond bridge under a uniaxial load (stress.vtu, bridge_stress.png); "
-               "whether the pores percolate, their formation factor and tortuosity, and the thermal "
-               "conductivity, along x, y and z. Writes DIR/properties.json last (docs/properties.md).")
+               "whether the pores percolate, their formation factor and tortuosity, the thermal "
+               "conductivity along x, y and z, and the Darcy permeability tensor from Stokes flow through the "
+               "pores. Writes DIR/properties.json last (docs/properties.md).")
 
 PROPERTIES = "properties.json"
 # The options that override the element's [materials] (spec keys materials.<phase>.<key>).
@@ -54,6 +55,14 @@ def add_arguments(x) -> None:
                    help="polynomial degree of the elasticity's finite elements: 1 (default) or 2 (quadratic, "
                         "about seven times the unknowns: a check of the mesh's convergence)")
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
+    x.add_argument("--no-permeability", action="store_true",
+                   help="transport without the Stokes flow (the permeability is the costliest part)")
+    x.add_argument("--flow-rtol", type=float, default=1e-5, metavar="R",
+                   help="relative residual of the Stokes solver, MINRES (default: 1e-5, K to about 1e-4)")
+    x.add_argument("--flow-refine", type=int, choices=(0, 1, 2), default=0,
+                   help="uniform refinements of the pore mesh for the Stokes flow, each splitting every "
+                        "tetrahedron into eight (default: 0; 1 checks the discretization at about 8 times "
+                        "the cost)")
     x.add_argument("--mpi", type=int, default=1, metavar="N",
                    help="solve on N MPI processes (default: 1); 'mpiexec -n N vitrify properties DIR' does the same")
     # The staging folder a launching 'vitrify properties --mpi N' holds for its ranks.
@@ -95,8 +104,9 @@ def materials(args, spec: dict) -> dict:
 
 
 def _check(args) -> None:
-    if not (args.rtol == args.rtol and 1e-14 <= args.rtol <= 1e-2):
-        raise InputError(f"--rtol: must be in [1e-14, 1e-2], got {args.rtol:g}")
+    for flag, value in (("--rtol", args.rtol), ("--flow-rtol", args.flow_rtol)):
+        if not (value == value and 1e-14 <= value <= 1e-2):
+            raise InputError(f"{flag}: must be in [1e-14, 1e-2], got {value:g}")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
     if args.degree != 1 and args.boundary in ("periodic", "all"):
@@ -256,7 +266,9 @@ def _compute(args, files, comm) -> None:
 
     doc, stress, stress_from, timings = props.compute(points, tets, region, cells["bridge_id"], fractions, moduli,
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
-                                             say if files is not None else None, comm)
+                                             say if files is not None else None, comm,
+                                             permeability=not args.no_permeability, flow_rtol=args.flow_rtol,
+                                             flow_refine=args.flow_refine)
     if files is None:
         return
     if tty:
@@ -286,6 +298,9 @@ def _compute(args, files, comm) -> None:
         kk = ", ".join(f"{k:.3g}" for k in t["thermal_conductivity_w_mk"])
         print(f"vitrify: pores percolate {t['pores_percolate']}; formation factor x, y, z {ff}; "
               f"thermal conductivity {kk} W/(m K)", file=sys.stderr)
+        if "permeability_diagonal_um2" in t:
+            kd = ", ".join("none" if k is None else f"{k:.3g}" for k in t["permeability_diagonal_um2"])
+            print(f"vitrify: permeability K_xx, K_yy, K_zz {kd} um^2", file=sys.stderr)
     stages = ", ".join(f"{k} {v:.1f} s" for k, v in timings.items())
     print(f"vitrify: properties in {time.perf_counter() - t0:.1f} s ({stages}; {comm.size if comm else 1} "
           f"process{'es' if comm and comm.size > 1 else ''})", file=sys.stderr)

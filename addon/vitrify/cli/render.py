@@ -18,7 +18,9 @@ HELP = "render figures of a generated element with Blender"
 DESCRIPTION = ("Build the element of DIR (the output of 'vitrify generate') in Blender "
                "(blender -b), cut it open and write DIR/cutaway.png (3D), DIR/section.png "
                "(2D cut: grains grey, bond black, pores white, scale bar in um) and "
-               "DIR/element.blend. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
+               "DIR/element.blend; with --field stress, DIR/cutaway_stress.png and DIR/section_stress.png "
+               "coloured by the largest principal stress from 'vitrify properties' (stress.vtu), with a colour "
+               "bar. Blender is 'blender' on PATH or $VITRIFY_BLENDER.")
 
 
 def add_arguments(r) -> None:
@@ -42,6 +44,10 @@ def add_arguments(r) -> None:
                    help="no scale bar on the cutaway (the section keeps its own)")
     r.add_argument("--no-frame", dest="frame", action="store_false", help="no frame around the section")
     r.add_argument("--no-blend", dest="blend", action="store_false", help="do not write element.blend")
+    r.add_argument("--field", choices=("regions", "stress"), default="regions",
+                   help="what colours the figures: regions (grain, bond; default) or stress, the largest principal "
+                        "stress per tetrahedron under the uniaxial load of 'vitrify properties' (writes "
+                        "cutaway_stress.png and section_stress.png only)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress output")
 
 
@@ -63,6 +69,8 @@ def run(args) -> int:
         if not 0 < args.position < extent:
             raise InputError(f"--position: must lie inside the element along {args.axis} (0 < position < "
                              f"{extent:g} um), got {args.position:g}")
+    if args.field == "stress":
+        _check_stress(args.dir)
     blender = os.environ.get("VITRIFY_BLENDER") or shutil.which("blender")
     if not blender:
         raise RuntimeError("Blender not found: install it (./setup does) or set VITRIFY_BLENDER")
@@ -73,6 +81,8 @@ def run(args) -> int:
            "--samples", str(args.samples), "--axis", args.axis, "--keep", args.keep]
     if args.position is not None:
         cmd += ["--position", repr(args.position)]
+    if args.field != "regions":
+        cmd += ["--field", args.field]
     cmd += [flag for flag, on in (("--transparent", args.transparent), ("--no-legend", not args.legend),
                                   ("--no-scale-bar", not args.scale_bar), ("--no-frame", not args.frame),
                                   ("--no-blend", not args.blend)) if on]
@@ -96,6 +106,28 @@ def run(args) -> int:
     if not args.quiet:
         times = json.loads(result[-1][len("vitrify-render: "):])
         print("vitrify: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), file=sys.stderr)
-        names = ("cutaway.png", "section.png") + (("element.blend",) if args.blend else ())
+        names = (("cutaway_stress.png", "section_stress.png") if args.field == "stress" else
+                 ("cutaway.png", "section.png") + (("element.blend",) if args.blend else ()))
         print(f"wrote {', '.join(os.path.join(args.dir, f) for f in names)}", file=sys.stderr)
     return EXIT_OK
+
+
+def _check_stress(folder: str) -> None:
+    """The stress field is there and is of this element (refused by name otherwise)."""
+    from ..files import sha256_file
+
+    props, vtu = os.path.join(folder, "properties.json"), os.path.join(folder, "stress.vtu")
+    if not (os.path.isfile(props) and os.path.isfile(vtu)):
+        raise InputError(f"--field stress: {folder} has no stress field (properties.json and stress.vtu): "
+                         f"run 'vitrify properties {folder}' first")
+    try:
+        with open(props, encoding="utf-8") as fh:
+            doc = json.load(fh)
+        element = doc["element_sha256"]
+        doc["bridge_stress"]["axis"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise InputError(f"--field stress: {props}: not a 'vitrify properties' document; run "
+                         f"'vitrify properties {folder}' again") from None
+    if element != sha256_file(os.path.join(folder, "element.vtu")):
+        raise InputError(f"--field stress: {props} is of another element (element.vtu changed since): run "
+                         f"'vitrify properties {folder}' again")

@@ -118,14 +118,18 @@ def _parse_vtu(path: str, data: bytes, required: tuple[str, ...]):
     arrays = {}
     for m in re.finditer(r'<DataArray type="(\w+)"(?: Name="(\w+)")?(?: NumberOfComponents="(\d+)")? '
                          r'format="appended" offset="(\d+)"/>', xml):
-        vtype, name, _, off = m.group(1), m.group(2) or "Points", m.group(3), int(m.group(4))
+        vtype, name, off = m.group(1), m.group(2) or "Points", int(m.group(4))
+        components = int(m.group(3) or 1)
         dtype = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}.get(vtype)
         if dtype is None:
             raise InputError(f"{path}: unsupported data type {vtype} of {name}")
         at = payload + off
         try:
             size = int(np.frombuffer(data, "<u8", 1, at)[0])
-            arrays[name] = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
+            values = np.frombuffer(data, dtype, size // np.dtype(dtype).itemsize, at + 8).copy()
+            # Multi-component cell data (a stress tensor) as rows; Points and
+            # connectivity are shaped below.
+            arrays[name] = values.reshape(-1, components) if components > 1 and m.group(2) else values
         except ValueError:
             raise InputError(f"{path}: array {name} runs past the end of the file (truncated?)") from None
     try:

@@ -1,0 +1,53 @@
+"""The Darcy permeability by Stokes flow (vitrify.analysis.permeability, FEniCSx
+Taylor-Hood elements) against closed forms:
+
+- plane Poiseuille flow in a slot between two plates: the profile is a parabola,
+  which quadratic velocities hold exactly, so K = h^3 / (12 H) (superficial, over the
+  box of height H) to the solver's tolerance, along both directions in the slot's
+  plane; nothing across it;
+- a square duct: the series solution of Poiseuille flow in a rectangle
+  (Boussinesq; e.g. White, Viscous Fluid Flow, 3rd ed., eq. 3-48), approached at
+  a rate of at least h^3 under uniform refinement of the mesh."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fe_meshes import BOX, cube_mesh
+
+pm = pytest.importorskip("vitrify.analysis.permeability")
+pytest.importorskip("dolfinx", reason="FEniCSx (python3-dolfinx) is installed by ./setup")
+
+
+def square_duct_flow(a: float) -> float:
+    """Volume flow per unit pressure gradient and viscosity through a square duct of
+    side a: Q = a^4 / 12 [1 - 192 / pi^5 sum_odd tanh(n pi / 2) / n^5]."""
+    s = sum(math.tanh(n * math.pi / 2) / n ** 5 for n in range(1, 400, 2))
+    return a ** 4 / 12 * (1 - 192 / math.pi ** 5 * s)
+
+
+def test_a_slot_between_plates_carries_plane_poiseuille_flow_exactly():
+    pts, tets, centres = cube_mesh(6)
+    slot = np.abs(centres[:, 0] - 0.5) < 0.2  # 1/3 < x < 2/3: a slot of width h = 1/3
+    h = slot.mean()
+    flows = pm.permeability(pts, tets, slot, BOX, (0, 1, 2), rtol=1e-12)
+    across, along_y, along_z = flows
+    assert across.cells == 0 and np.all(across.k == 0)
+    for f, j in ((along_y, 1), (along_z, 2)):
+        assert f.k[j] == pytest.approx(h ** 3 / 12, rel=1e-8)
+        assert np.all(np.abs(np.delete(f.k, j)) < 1e-10 * f.k[j])
+
+
+def test_a_square_duct_converges_to_the_series_solution():
+    pts, tets, centres = cube_mesh(6)
+    duct = (np.abs(centres[:, 0] - 0.5) < 0.2) & (np.abs(centres[:, 1] - 0.5) < 0.2)  # side 1/3, along z
+    exact = square_duct_flow(1 / 3)  # per unit box area: the box's section is 1
+    errors = []
+    for refine in (0, 1, 2):
+        f = pm.permeability(pts, tets, duct, BOX, (2,), rtol=1e-12, refine=refine)[0]
+        errors.append(abs(f.k[2] / exact - 1))
+    assert errors[0] < 0.06 and errors[2] < 1e-3
+    assert errors[1] < errors[0] / 8 and errors[2] < errors[1] / 8
+    # No duct across: no flow along x or y.
+    assert all(f.cells == 0 for f in pm.permeability(pts, tets, duct, BOX, (0, 1)))
