@@ -20,10 +20,17 @@ unit (um^2 here; 1 um^2 = 1e-12 m^2, about one darcy).
 
 Discretization: Taylor-Hood elements (quadratic velocity, linear pressure), stable for
 Stokes and exact for a Poiseuille profile between plates. Solver: MINRES with a
-block-diagonal preconditioner, algebraic multigrid on the velocity block and Jacobi on
-the pressure mass matrix scaled by 1/mu, whose iteration count does not grow with the
-mesh (Elman, Silvester & Wathen, Finite Elements and Fast Iterative Solvers, 2nd ed.,
-2014, ch. 4).
+block-diagonal preconditioner (Elman, Silvester & Wathen, Finite Elements and Fast
+Iterative Solvers, 2nd ed., 2014, ch. 4): on the velocity block an incomplete Cholesky
+factorization per process (block Jacobi; MINRES needs a symmetric positive definite
+preconditioner), on the pressure block Jacobi on the mass matrix scaled by 1/mu.
+Measured on a 100 um element's pores (319 000 unknowns, one process, rtol 1e-5) with
+the velocity block preconditioned by ILU(0): 1118 iterations in 64 s; by PETSc's GAMG:
+492 in 91 s; by hypre's BoomerAMG: 215 in 234 s. Multigrid cuts the iterations but not
+the time at these sizes. The count is set by the pressure mass matrix, a poor stand-in
+for the Schur complement in the pores' narrow throats: a sphere in a box of
+well-shaped tetrahedra takes 200.
+PETSc options with the prefix ``vitrify_stokes_`` override the choices.
 """
 
 from __future__ import annotations
@@ -146,8 +153,7 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     npr = Q.dofmap.index_map.size_local
     start = A.getOwnershipRange()[0]
     is_u = PETSc.IS().createStride(nu, start, 1, comm=sub.comm)
-    is_u.setBlockSize(3)  # the velocity block as 3x3 nodal blocks: GAMG aggregates nodes, with
-    #                       one constant per component as its near null space
+    is_u.setBlockSize(3)  # nodal 3x3 blocks, for a multigrid chosen through the options
     is_p = PETSc.IS().createStride(npr, start + nu, 1, comm=sub.comm)
     pc.setFieldSplitIS(("u", is_u), ("p", is_p))
     # Defaults for the splits, each overridable through PETSc's options database
@@ -155,12 +161,14 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     solver.setType("minres")
     pc.setFieldSplitType(PETSc.PC.CompositeType.ADDITIVE)
     opts = PETSc.Options()
-    defaults = {"fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "gamg",
+    defaults = {"fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "bjacobi",
+                "fieldsplit_u_sub_pc_type": "icc",
                 "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "jacobi"}
     added = [k for k in defaults if not opts.hasName(PREFIX + k)]
     for k in added:
         opts[PREFIX + k] = defaults[k]
     solver.setFromOptions()
+    solver.setUp()  # the splits' solvers are made, and read their options, here
     for k in added:
         opts.delValue(PREFIX + k)
 

@@ -632,6 +632,8 @@ def properties_summary(doc: dict) -> dict:
         out["formation_factor"] = t["formation_factor"]
         out["thermal_conductivity_w_mk"] = t["thermal_conductivity_w_mk"]
         out["pores_percolate"] = t["pores_percolate"]
+        if "permeability_diagonal_um2" in t:
+            out["permeability_um2"] = t["permeability_diagonal_um2"]
     return out
 
 

@@ -292,6 +292,9 @@ def _draw_properties(layout, coll) -> None:
             col.label(text="k x y z: " + " ".join(f"{v:.2f}" for v in k) + " W/mK")
             f = ["–" if v is None else f"{v:.2f}" for v in p["formation_factor"]]
             col.label(text="F x y z: " + " ".join(f))
+        if p.get("permeability_um2"):
+            kd = ["–" if v is None else f"{v:.3g}" for v in p["permeability_um2"]]
+            col.label(text="K x y z: " + " ".join(kd) + " µm²")
     job = properties_job()
     if job is not None and not job.done and job.folder == bpy.path.abspath(coll.get("vitrify_output_dir", "")):
         col.label(text=f"{job.stage} (Esc stops it)", icon="TIME")

@@ -171,7 +171,8 @@ class PropertiesJob(BackgroundJob):
     what = "vitrify properties"
     grace = 10.0
     # Steps in the command's progress: six load cases per kind of conditions, three axes.
-    STEPS = {"kinematic": 0, "static": 6, "periodic": 12, "transport": 18}
+    STEPS = {"kinematic": 0, "static": 6, "periodic": 12, "transport": 18, "stokes": 20}
+    TOTAL = 23
 
     def __init__(self, folder: str, ranks: int = 1, python: str | None = None):
         package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -192,11 +193,15 @@ class PropertiesJob(BackgroundJob):
         m = re.search(r"\] (kinematic|static|periodic) load case (\d)/6", line)
         if m:
             self.stage = f"{m.group(1)} load case {m.group(2)}/6"
-            self.fraction = min(0.95, (self.STEPS[m.group(1)] + int(m.group(2))) / 20)
+            self.fraction = min(0.95, (self.STEPS[m.group(1)] + int(m.group(2))) / self.TOTAL)
         m = re.search(r"\] (formation factor|thermal conductivity)", line)
         if m:
             self.stage = m.group(1)
-            self.fraction = min(0.95, (self.STEPS["transport"] + (m.group(1) == "thermal conductivity")) / 20)
+            self.fraction = min(0.95, (self.STEPS["transport"] + (m.group(1) == "thermal conductivity")) / self.TOTAL)
+        m = re.search(r"\] Stokes flow along ([xyz])", line)
+        if m:
+            self.stage = f"Stokes flow along {m.group(1)}"
+            self.fraction = min(0.95, (self.STEPS["stokes"] + "xyz".index(m.group(1))) / self.TOTAL)
 
     def finish(self, lines: list[str]) -> None:
         try:
