@@ -285,6 +285,8 @@ def _render_stress_field(out):
     in the diverging scale's reds or blues, a colour bar in the strip at the right."""
     from PIL import Image
 
+    from vitrify.io.annotate import colour_bar_width
+
     proc = run_cli("render", str(out), "--field", "stress", "--engine", "workbench", "--resolution", "320", "240",
                    "-q")
     assert proc.returncode == 0, proc.stderr
@@ -295,7 +297,8 @@ def _render_stress_field(out):
             rgb = np.asarray(im.convert("RGB"), dtype=int)
         r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
         tinted = ((r - b > 60) & (r - g > 40)) | ((b - r > 60) & (b - g > 10))
-        body, strip = tinted[:, :200], tinted[:, 240:]
+        split = 320 - colour_bar_width(320, 240)
+        body, strip = tinted[:, :split], tinted[:, split:]
         assert body.mean() > 0.01, name     # the element coloured by the field
         assert strip.sum() > 100, name      # the colour bar
 
