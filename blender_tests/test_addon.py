@@ -471,6 +471,35 @@ def test_operators_poll_what_they_need(addon, small_dir):
     assert not ops.cancel.poll()  # no run
 
 
+def _colour_by_stress_through_the_api(coll, tmp_path):
+    """api.colour_by_stress colours every face of the cutaway by its tetrahedron's
+    largest principal stress (stress.vtu), and the renders take its colour bar; the
+    render settings it changes (EEVEE for the section) are put back."""
+    from vitrify.blender import api
+    from vitrify.io.annotate import colour_bar_width
+    from vitrify.io.vtu import read_vtu
+    from PIL import Image
+
+    sub = api.cut(coll, axis="y")
+    scale = api.colour_by_stress(coll)
+    _, _, cells = read_vtu(os.path.join(api.output_dir(coll), "stress.vtu"))
+    obj = next(o for o in sub.objects if o.name.startswith("Bond (cut)"))
+    tet = face_ids(obj, "tet")
+    colours = np.zeros(4 * len(obj.data.loops), dtype=np.float32)
+    obj.data.color_attributes["vitrify_field"].data.foreach_get("color", colours)
+    expected = scale.linear_rgba(cells["max_principal"][tet])
+    assert np.allclose(colours.reshape(-1, 3, 4)[:, 0], expected, atol=1e-6)
+    scene = bpy.context.scene
+    engine = scene.render.engine
+    for fn, name in ((api.render_cutaway, "stress_cut.png"), (api.render_section, "stress_sec.png")):
+        fn(coll, str(tmp_path / name), resolution=(320, 240), colour_bar=scale)
+        with Image.open(tmp_path / name) as im:
+            assert im.size == (320, 240)
+            strip = np.asarray(im.convert("RGB"), dtype=int)[:, 320 - colour_bar_width(320, 240):]
+        assert (np.abs(strip - scale.colour_at(1.0)).sum(axis=2) < 40).sum() > 10, name  # the colour bar
+    assert scene.render.engine == engine
+
+
 def test_properties_button_computes_and_shows_the_moduli(addon, small_dir, tmp_path):
     """The Properties button runs 'vitrify properties' on the element's folder (here in
     the foreground, as blender -b runs it) and keeps what the panel shows on the
@@ -481,6 +510,7 @@ def test_properties_button_computes_and_shows_the_moduli(addon, small_dir, tmp_p
     folder = str(tmp_path / "element")
     shutil.copytree(small_dir, folder)
     coll = build_from(folder)
+    bpy.context.scene.vitrify.properties_permeability = True
     assert bpy.ops.vitrify.properties.poll()
     assert bpy.ops.vitrify.properties() == {"FINISHED"}
     with open(os.path.join(folder, "properties.json"), encoding="utf-8") as fh:
@@ -489,7 +519,10 @@ def test_properties_button_computes_and_shows_the_moduli(addon, small_dir, tmp_p
     assert shown["E"]["kinematic"] == doc["elasticity"]["kinematic"]["isotropic"]["E"]
     assert 0 < shown["E"]["static"] < shown["E"]["kinematic"]
     assert len(shown["thermal_conductivity_w_mk"]) == 3
+    assert shown["permeability_um2"] == doc["transport"]["permeability_diagonal_um2"]
+    assert all(k is None or k > 0 for k in shown["permeability_um2"])
     assert os.path.isfile(os.path.join(folder, "stress.vtu"))
+    _colour_by_stress_through_the_api(coll, tmp_path)
     # The button is greyed out where the element's folder has gone.
     shutil.rmtree(folder)
     assert not bpy.ops.vitrify.properties.poll()

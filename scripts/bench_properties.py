@@ -10,8 +10,13 @@
   of it.
 - ``compositions``: E for a few grain/bond fractions on periodic elements (all three
   kinds of boundary conditions), each checked against its Hashin-Shtrikman bounds.
+- ``permeability``: the Stokes flow on the paper's left element at the default
+  tetrahedron volume and at half of it, on 2 processes: its time, unknowns and MINRES
+  iterations, the permeability and how much it changes (the other sections leave the
+  flow out, as 'vitrify properties' does without --permeability: it costs several times
+  the rest together).
 
-    /usr/bin/python3 scripts/bench_properties.py [bench] [convergence] [compositions] [--work DIR]
+    /usr/bin/python3 scripts/bench_properties.py [bench] [convergence] [compositions] [permeability] [--work DIR]
 
 Elements are generated into --work (kept and reused when they exist: delete the
 folder to start again). A benchmark prints; it asserts nothing (the tests do that).
@@ -160,15 +165,34 @@ def compositions(work: str) -> None:
               f"{el['periodic']['isotropic']['anisotropy_index']:.3f}")
 
 
+def permeability(work: str) -> None:
+    print("== permeability: Stokes flow, the paper's left element, 2 processes (rtol 1e-5)")
+    docs = []
+    for vol in (20.0, 10.0):
+        folder = element(work, f"paper_tet{vol:g}", {"mesh": {"max_tet_volume_um3": vol}})
+        m = properties(folder, "--mpi", "2", "--permeability")
+        t = m["doc"]["transport"]
+        docs.append(t)
+        k = ", ".join(f"{x:.4g}" for x in t["permeability_diagonal_um2"])
+        print(f"  {vol:>4g} um^3 {tets(folder):>8} tets: permeability stage {m['stages']['permeability']:.0f} s "
+              f"(total {m['wall']:.0f} s, peak {m['peak_mb']:.0f} MB per process); unknowns "
+              f"{t['stokes']['unknowns'][0]}, MINRES iterations {t['stokes']['minres_iterations']}; "
+              f"K_xx, K_yy, K_zz {k} um^2")
+    ch = [100 * (b - a) / a for a, b in zip(docs[0]["permeability_diagonal_um2"], docs[1]["permeability_diagonal_um2"])]
+    print(f"    permeability changes {', '.join(f'{c:+.2f} %' for c in ch)}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="*", default=["bench"], choices=("bench", "convergence", "compositions"))
+    ap.add_argument("what", nargs="*", default=["bench"],
+                    choices=("bench", "convergence", "compositions", "permeability"))
     ap.add_argument("--work", default=None, help="folder for the generated elements (default: a temporary one)")
     args = ap.parse_args()
     work = args.work or tempfile.mkdtemp(prefix="vitrify-bench-properties-")
     os.makedirs(work, exist_ok=True)
     for what in args.what:
-        {"bench": bench, "convergence": convergence, "compositions": compositions}[what](work)
+        {"bench": bench, "convergence": convergence, "compositions": compositions,
+         "permeability": permeability}[what](work)
     return 0
 
 

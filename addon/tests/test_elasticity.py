@@ -311,7 +311,7 @@ def test_properties_command_writes_properties_json(tmp_path):
                     "[mesh]\nmax_tet_volume_um3 = 400.0\n")
     out = tmp_path / "run"
     assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
-    proc = run_cli("properties", str(out), "--boundary", "both", "--flow-rtol", "1e-10")
+    proc = run_cli("properties", str(out), "--boundary", "both", "--permeability", "--flow-rtol", "1e-10")
     assert proc.returncode == 0, proc.stderr
     assert "INFO" not in proc.stderr  # the compiler's log stays quiet
     doc = json.loads((out / "properties.json").read_text())
@@ -347,7 +347,7 @@ def test_properties_command_writes_properties_json(tmp_path):
     # run left is cleared.
     serial = doc
     (out / ".vitrify-partial-killed").mkdir()
-    proc = run_cli("properties", str(out), "--mpi", "2", "--rtol", "1e-10")
+    proc = run_cli("properties", str(out), "--mpi", "2", "--rtol", "1e-10", "--permeability")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "properties.json").read_text())
     assert doc["mpi_ranks"] == 2

@@ -133,19 +133,22 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
 
     a = [[fem.form(mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx), fem.form(-p * ufl.div(v) * ufl.dx)],
          [fem.form(-q * ufl.div(u) * ufl.dx), None]]
-    pre = [[a[0][0], None], [None, fem.form(p * q / mu * ufl.dx)]]
+    mass = fem.form(p * q / mu * ufl.dx)
     L = [fem.form(-fem.Constant(msh, dp) * ufl.inner(n, v) * ds(1)),
          fem.form(fem.Constant(msh, 0.0) * q * ufl.dx)]
 
     A = fem_petsc.assemble_matrix_block(a, bcs=bcs)
     A.assemble()
-    P = fem_petsc.assemble_matrix_block(pre, bcs=bcs)
-    P.assemble()
+    # The preconditioner's blocks are A's velocity block and the pressure mass matrix,
+    # which takes the empty pressure block's place after setup: no second copy of the
+    # velocity block (the largest part of the memory).
+    M = fem_petsc.assemble_matrix(mass)
+    M.assemble()
     b = fem_petsc.assemble_vector_block(L, a, bcs=bcs)
 
     solver = PETSc.KSP().create(sub.comm)
     solver.setOptionsPrefix(PREFIX)
-    solver.setOperators(A, P)
+    solver.setOperators(A, A)
     solver.setTolerances(rtol=rtol, atol=1e-30, max_it=20000)
     pc = solver.getPC()
     pc.setType("fieldsplit")
@@ -171,6 +174,8 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     solver.setUp()  # the splits' solvers are made, and read their options, here
     for k in added:
         opts.delValue(PREFIX + k)
+    ksp_p = pc.getFieldSplitSubKSP()[1]
+    ksp_p.setOperators(M, M)
 
     x = A.createVecRight()
     solver.solve(b, x)

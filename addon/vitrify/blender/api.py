@@ -128,10 +128,22 @@ def uncut(coll) -> None:
     remove_cutaway(coll)
 
 
+def colour_by_stress(coll):
+    """Colour the element's cutaway by the largest principal stress per tetrahedron
+    (the stress.vtu that 'vitrify properties' wrote into its output folder); returns
+    the colour scale to pass as ``colour_bar`` to the renders. Cut again to get the
+    region colours back."""
+    from .cutaway import colour_by_stress as _colour
+
+    return _colour(coll, output_dir(coll))
+
+
 def render_cutaway(coll, path: str, engine: str = "workbench", resolution=(1280, 960), samples: int = 32,
-                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True) -> float:
+                   scene=None, transparent: bool = False, legend: bool = True, scale_bar: bool = True,
+                   colour_bar=None) -> float:
     """Render the cut element in 3D to ``path`` (PNG), with a legend and a scale bar
-    on the cut face unless turned off; the scene's render settings are put back and
+    on the cut face unless turned off (with ``colour_bar``, from colour_by_stress, a
+    colour bar in the legend's place); the scene's render settings are put back and
     the cameras and light removed afterwards. Returns the seconds the render took."""
     from .render import preserved_render_settings
     from .render import render_cutaway as _render
@@ -139,21 +151,22 @@ def render_cutaway(coll, path: str, engine: str = "workbench", resolution=(1280,
     scene = scene or bpy.context.scene
     with preserved_render_settings(scene):
         return _render(coll, os.fspath(path), engine, tuple(resolution), samples, scene=scene,
-                       transparent=transparent, legend=legend, scale_bar=scale_bar)
+                       transparent=transparent, legend=legend, scale_bar=scale_bar, colour_bar=colour_bar)
 
 
 def render_section(coll, path: str, resolution=(1280, 960), scene=None, transparent: bool = False,
-                   frame: bool = True) -> float:
+                   frame: bool = True, colour_bar=None) -> float:
     """Render the 2D structure cut at the cutaway's plane to ``path`` (PNG, grains
     grey, bond black, pores white or transparent, with a scale bar and a frame on the
-    element's edge; always Workbench)."""
+    element's edge; Workbench). With ``colour_bar`` (from colour_by_stress) the cut
+    faces show the stress, pores grey, drawn by EEVEE."""
     from .render import preserved_render_settings
     from .render import render_section as _render
 
     scene = scene or bpy.context.scene
     with preserved_render_settings(scene):
         return _render(coll, os.fspath(path), "workbench", tuple(resolution), 1, scene=scene,
-                       transparent=transparent, frame=frame)
+                       transparent=transparent, frame=frame, colour_bar=colour_bar)
 
 
 def property_name(key: str) -> str:

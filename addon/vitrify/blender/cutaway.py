@@ -117,6 +117,28 @@ def colour_by_cells(coll: bpy.types.Collection, values: np.ndarray, scale) -> No
         mesh.materials.append(flat)
 
 
+def colour_by_stress(coll: bpy.types.Collection, folder: str):
+    """Colour the element's cutaway by the largest principal stress per tetrahedron of
+    ``folder``'s stress.vtu (written by 'vitrify properties'; the tetrahedra must be
+    the element's own, which the command checks by its element_sha256). Returns the
+    colour scale (io.colour_scale: -L to +L, L the 95th percentile of |sigma_1| by
+    volume), for the figures' colour bar."""
+    import os
+
+    from ..analysis.bridge_stress import tet_volumes
+    from ..io import colour_scale
+    from ..io.vtu import read_vtu
+
+    points, tets, cells = read_vtu(os.path.join(folder, "stress.vtu"))
+    with open(os.path.join(folder, "properties.json"), encoding="utf-8") as fh:
+        load = json.load(fh)["bridge_stress"]
+    sigma1 = cells["max_principal"]
+    scale = colour_scale.symmetric(sigma1, ["largest principal", "stress per unit", f"stress along {load['axis']}",
+                                            f"({load['boundary']} boundary)"], weights=tet_volumes(points, tets))
+    colour_by_cells(coll, sigma1, scale)
+    return scale
+
+
 def cutaway_of(coll: bpy.types.Collection):
     for child in coll.children:
         if CUTAWAY in child:

@@ -670,7 +670,7 @@ class VITRIFY_OT_properties(_WatchesJob, bpy.types.Operator):
 
         # One MPI process per thread the preferences give a run, where there is an MPI.
         ranks = prefs.run_threads(prefs.get(context)) if shutil.which("mpiexec") else 1
-        job = PropertiesJob(folder, ranks=ranks)
+        job = PropertiesJob(folder, ranks=ranks, permeability=context.scene.vitrify.properties_permeability)
         if session.start_properties_job(job) is None:
             raise InputError("the properties of an element are being computed already")
         try:

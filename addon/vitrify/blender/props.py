@@ -292,6 +292,10 @@ def _settings_class():
     ann["render_scale_bar"] = bpy.props.BoolProperty(name="Scale bar", default=True,
                                                      description="A scale bar on the cutaway, valid on the cut face "
                                                                  "(the section always has one)")
+    ann["properties_permeability"] = bpy.props.BoolProperty(
+        name="Permeability", default=False,
+        description="Properties also computes the Darcy permeability by Stokes flow through the pores: "
+                    "on the paper's element about 10 minutes and 8 GB per process on 2 processes")
     return type("VitrifySettings", (bpy.types.PropertyGroup,), {"__annotations__": ann})
 
 

@@ -33,7 +33,7 @@ def preserved_render_settings(scene):
              (r.image_settings, "color_mode"), (v, "view_transform"), (v, "look"), (scene, "camera"),
              (scene, "world"), (d, "light"), (d, "color_type"), (scene.display, "render_aa"),
              (scene.cycles, "samples"), (scene.cycles, "use_denoising"), (scene.cycles, "device"),
-             (scene.cycles, "use_adaptive_sampling")]
+             (scene.cycles, "use_adaptive_sampling"), (scene.eevee, "taa_render_samples")]
     values = [(obj, name, getattr(obj, name)) for obj, name in saved]
     try:
         yield

@@ -174,12 +174,14 @@ class PropertiesJob(BackgroundJob):
     STEPS = {"kinematic": 0, "static": 6, "periodic": 12, "transport": 18, "stokes": 20}
     TOTAL = 23
 
-    def __init__(self, folder: str, ranks: int = 1, python: str | None = None):
+    def __init__(self, folder: str, ranks: int = 1, python: str | None = None, permeability: bool = False):
         package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         python = python or _python()
         cmd = [python, "-m", "vitrify", "properties", folder]
         if ranks > 1:
             cmd += ["--mpi", str(int(ranks))]
+        if permeability:
+            cmd.append("--permeability")
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(package)] + ([env["PYTHONPATH"]]
                                                                           if env.get("PYTHONPATH") else []))

@@ -84,19 +84,8 @@ def main(argv):
 def _stress_figures(a, coll, times) -> None:
     """cutaway_stress.png and section_stress.png: the cutaway coloured by the largest
     principal stress of each tetrahedron (stress.vtu, from 'vitrify properties')."""
-    from vitrify.io import colour_scale
-    from vitrify.io.vtu import read_vtu
-
     t = time.perf_counter()
-    from vitrify.analysis.bridge_stress import tet_volumes
-
-    points, tets, cells = read_vtu(os.path.join(a.dir, "stress.vtu"))
-    with open(os.path.join(a.dir, "properties.json"), encoding="utf-8") as fh:
-        load = json.load(fh)["bridge_stress"]
-    sigma1 = cells["max_principal"]
-    scale = colour_scale.symmetric(sigma1, ["largest principal", "stress per unit", f"stress along {load['axis']}",
-                                            f"({load['boundary']} boundary)"], weights=tet_volumes(points, tets))
-    cutaway.colour_by_cells(coll, sigma1, scale)
+    scale = cutaway.colour_by_stress(coll, a.dir)
     times["colour"] = time.perf_counter() - t
     print("vitrify-render-progress: cutaway_stress.png", flush=True)
     times["cutaway_stress.png"] = render.render_cutaway(coll, os.path.join(a.dir, "cutaway_stress.png"), a.engine,

@@ -23,8 +23,8 @@ DESCRIPTION = ("Solve linear elasticity and steady conduction on the element of 
                "give the 6x6 stiffness (GPa, Voigt notation), its isotropic estimates E, nu, K, G and anisotropy index, beside the Hashin-Shtrikman "
                "bounds; the stress in every bond bridge under a uniaxial load (stress.vtu, bridge_stress.png); "
                "whether the pores percolate, their formation factor and tortuosity, the thermal "
-               "conductivity along x, y and z, and the Darcy permeability tensor from Stokes flow through the "
-               "pores. Writes DIR/properties.json last (docs/properties.md).")
+               "conductivity along x, y and z, and with --permeability the Darcy permeability tensor from "
+               "Stokes flow through the pores. Writes DIR/properties.json last (docs/properties.md).")
 
 PROPERTIES = "properties.json"
 # The options that override the element's [materials] (spec keys materials.<phase>.<key>).
@@ -55,8 +55,9 @@ def add_arguments(x) -> None:
                    help="polynomial degree of the elasticity's finite elements: 1 (default) or 2 (quadratic, "
                         "about seven times the unknowns: a check of the mesh's convergence)")
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
-    x.add_argument("--no-permeability", action="store_true",
-                   help="transport without the Stokes flow (the permeability is the costliest part)")
+    x.add_argument("--permeability", action="store_true",
+                   help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part: "
+                        "on the paper's element about 10 minutes and 8 GB per process on 2 processes)")
     x.add_argument("--flow-rtol", type=float, default=1e-5, metavar="R",
                    help="relative residual of the Stokes solver, MINRES (default: 1e-5, K to about 1e-4)")
     x.add_argument("--flow-refine", type=int, choices=(0, 1, 2), default=0,
@@ -267,7 +268,8 @@ def _compute(args, files, comm) -> None:
     doc, stress, stress_from, timings = props.compute(points, tets, region, cells["bridge_id"], fractions, moduli,
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
                                              say if files is not None else None, comm,
-                                             permeability=not args.no_permeability, flow_rtol=args.flow_rtol,
+                                             permeability=args.permeability and not args.no_transport,
+                                             flow_rtol=args.flow_rtol,
                                              flow_refine=args.flow_refine)
     if files is None:
         return
