@@ -173,12 +173,13 @@ def permeability(work: str) -> None:
         m = properties(folder, "--mpi", "2", "--permeability")
         t = m["doc"]["transport"]
         docs.append(t)
-        k = ", ".join(f"{x:.4g}" for x in t["permeability_diagonal_um2"])
+        k = ", ".join("-" if x is None else f"{x:.4g}" for x in t["permeability_diagonal_um2"])
         print(f"  {vol:>4g} um^3 {tets(folder):>8} tets: permeability stage {m['stages']['permeability']:.0f} s "
               f"(total {m['wall']:.0f} s, peak {m['peak_mb']:.0f} MB per process); unknowns "
               f"{t['stokes']['unknowns'][0]}, MINRES iterations {t['stokes']['minres_iterations']}; "
               f"K_xx, K_yy, K_zz {k} um^2")
-    ch = [100 * (b - a) / a for a, b in zip(docs[0]["permeability_diagonal_um2"], docs[1]["permeability_diagonal_um2"])]
+    ch = [100 * (b - a) / a for a, b in zip(docs[0]["permeability_diagonal_um2"], docs[1]["permeability_diagonal_um2"])
+          if a and b]
     print(f"    permeability changes {', '.join(f'{c:+.2f} %' for c in ch)}")
 
 

@@ -328,6 +328,7 @@ def test_render_writes_figures_and_blend(tmp_path):
     (["--position", "500"], "--position"),
     (["--engine", "luxcore"], "invalid choice"),
     (["--field", "stress"], "run 'vitrify properties"),
+    (["--field", "stress", "--resolution", "120", "60"], "--resolution: with --field stress"),
 ])
 def test_render_bad_arguments_exit_2(paper_run, args, message):
     proc = run_cli("render", str(paper_run), *args)

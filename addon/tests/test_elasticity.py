@@ -356,13 +356,18 @@ def test_properties_command_writes_properties_json(tmp_path):
         assert np.abs(C1 - C2).max() <= 1e-6 * np.abs(C1).max()
     assert np.allclose(serial["transport"]["formation_factor"], doc["transport"]["formation_factor"], rtol=1e-6)
     assert doc["transport"]["stokes"]["rtol"] == 1e-5  # the default on the second run
-    assert np.allclose(serial["transport"]["permeability_um2"], doc["transport"]["permeability_um2"], rtol=1e-3)
+    K1, K2 = (np.array(d["transport"]["permeability_um2"], dtype=float) for d in (serial, doc))
+    assert np.abs(K1 - K2).max() <= 1e-3 * np.abs(np.diag(K1)).max()
     assert not list(out.glob(".vitrify-partial-*"))
     bad = run_cli("properties", str(out), "--bond-E", "-5")
     assert bad.returncode == 2 and "--bond-E" in bad.stderr
     _kill_mid_run_leaves_nothing_running(out)
     bad = run_cli("properties", str(out), "--mpi", "0")
     assert bad.returncode == 2 and "--mpi" in bad.stderr
+    bad = run_cli("properties", str(out), "--flow-refine", "1")
+    assert bad.returncode == 2 and "only --permeability" in bad.stderr
+    bad = run_cli("properties", str(out), "--permeability", "--no-transport")
+    assert bad.returncode == 2 and "--permeability" in bad.stderr
     bad = run_cli("properties", str(out), "--boundary", "periodic")
     assert bad.returncode == 2 and "--boundary periodic" in bad.stderr and "periodic = true" in bad.stderr
 

@@ -140,8 +140,8 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     A = fem_petsc.assemble_matrix_block(a, bcs=bcs)
     A.assemble()
     # The preconditioner's blocks are A's velocity block and the pressure mass matrix,
-    # which takes the empty pressure block's place after setup: no second copy of the
-    # velocity block (the largest part of the memory).
+    # which takes the empty pressure block's place after setup: A is not assembled a
+    # second time as a preconditioning matrix.
     M = fem_petsc.assemble_matrix(mass)
     M.assemble()
     b = fem_petsc.assemble_vector_block(L, a, bcs=bcs)
@@ -170,12 +170,15 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     added = [k for k in defaults if not opts.hasName(PREFIX + k)]
     for k in added:
         opts[PREFIX + k] = defaults[k]
-    solver.setFromOptions()
-    solver.setUp()  # the splits' solvers are made, and read their options, here
-    for k in added:
-        opts.delValue(PREFIX + k)
-    ksp_p = pc.getFieldSplitSubKSP()[1]
-    ksp_p.setOperators(M, M)
+    try:
+        solver.setFromOptions()
+        solver.setUp()  # the splits' solvers are made, and read their options, here
+        ksp_u, ksp_p = pc.getFieldSplitSubKSP()
+        ksp_p.setOperators(M, M)
+        ksp_u.setUp()  # and block Jacobi's own solvers (the sub_ options) here
+    finally:
+        for k in added:
+            opts.delValue(PREFIX + k)
 
     x = A.createVecRight()
     solver.solve(b, x)

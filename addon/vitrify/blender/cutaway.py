@@ -16,6 +16,7 @@ from .scene import mesh_object, remove_data
 from .units import um_per_unit
 
 CUTAWAY = "vitrify_cutaway"
+FIELD = "vitrify_field"  # on a cutaway coloured by a field (colour_by_cells)
 # The uncut objects the cut replaces. Bond bridges are in the element's own objects only
 # in elements built before they had a sub-collection of their own (whose visibility the
 # user sets, so the cut leaves it alone).
@@ -99,6 +100,7 @@ def colour_by_cells(coll: bpy.types.Collection, values: np.ndarray, scale) -> No
         raise RuntimeError("no cutaway: cut the element first (vitrify.cut)")
     values = np.asarray(values, dtype=float)
     surface, flat = materials.field_materials()
+    sub[FIELD] = 1  # the renders want this field's colour bar, not the regions' legend
     for obj in sub.objects:
         mesh = obj.data
         if "tet" not in mesh.attributes:
@@ -126,12 +128,11 @@ def colour_by_stress(coll: bpy.types.Collection, folder: str):
     import os
 
     from ..analysis.bridge_stress import tet_volumes
-    from ..io import colour_scale
+    from ..io import colour_scale, stress_field
     from ..io.vtu import read_vtu
 
-    points, tets, cells = read_vtu(os.path.join(folder, "stress.vtu"))
-    with open(os.path.join(folder, "properties.json"), encoding="utf-8") as fh:
-        load = json.load(fh)["bridge_stress"]
+    load = stress_field.check(folder, option="colour_by_stress")["bridge_stress"]
+    points, tets, cells = read_vtu(os.path.join(folder, stress_field.STRESS_VTU))
     sigma1 = cells["max_principal"]
     scale = colour_scale.symmetric(sigma1, ["largest principal", "stress per unit", f"stress along {load['axis']}",
                                             f"({load['boundary']} boundary)"], weights=tet_volumes(points, tets))

@@ -182,6 +182,9 @@ def remove_rig(scene) -> None:
     world = bpy.data.worlds.get("Vitrify render world")
     if world is not None and world.users == 0:
         bpy.data.worlds.remove(world)
+    pores = bpy.data.materials.get("Vitrify section pores")
+    if pores is not None and pores.users == 0:
+        bpy.data.materials.remove(pores)
 
 
 def _render(scene, coll, path, post=None):
@@ -207,6 +210,7 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     colour bar takes the legend's place. Returns the seconds taken."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
+    _check_colours(sub, colour_bar)
     resolution = _beside_colour_bar(resolution, colour_bar)
     configure(scene, engine, resolution, samples, transparent)
     _field_look(scene, colour_bar)
@@ -268,6 +272,18 @@ def render_cutaway(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     return time.perf_counter() - t0
 
 
+def _check_colours(sub, colour_bar) -> None:
+    """A cutaway coloured by a field is drawn with that field's colour bar, a region
+    cutaway with its legend: not the one with the other's key."""
+    from .cutaway import FIELD
+
+    if sub.get(FIELD) and colour_bar is None:
+        raise RuntimeError("the cutaway is coloured by a field: pass its colour_bar (from colour_by_stress), "
+                           "or cut again for the region colours")
+    if colour_bar is not None and not sub.get(FIELD):
+        raise RuntimeError("colour_bar: the cutaway is not coloured by a field (colour_by_stress first)")
+
+
 def _beside_colour_bar(resolution, colour_bar):
     """The render's size: narrower by the strip the colour bar adds, so the figure
     keeps the requested size."""
@@ -276,7 +292,7 @@ def _beside_colour_bar(resolution, colour_bar):
     from ..io.annotate import colour_bar_width
 
     w, h = resolution
-    return max(16, w - colour_bar_width(w, h)), h
+    return max(16, w - colour_bar_width(w, h, colour_bar)), h
 
 
 def _field_look(scene, colour_bar) -> None:
@@ -413,7 +429,8 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
     by cutaway.colour_by_cells) the caps show the field, with its colour bar."""
     scene = scene or bpy.context.scene
     sub, info, axis, plane, keep = _section_info(coll)
-    # Always by Workbench, whatever ``engine`` (checked, for the same errors): flat
+    _check_colours(sub, colour_bar)
+    # By Workbench (a field: EEVEE, below), whatever ``engine`` (checked, for the same errors): flat
     # colours need no light transport, and the image is the same (Cycles took 26 s
     # for what Workbench draws in 1.5 s).
     resolution = _beside_colour_bar(resolution, colour_bar)
@@ -461,9 +478,9 @@ def render_section(coll, path: str, engine: str = "cycles", resolution=(1280, 96
         line = 2.0 * scale / max(W, H)  # two pixels wide (the ortho scale spans the longer side), outside
         shown.append(_frame_object(rc, Vector(centre), Vector(u), Vector(w), Vector(n) * (0.01 * diag),
                                    width, height, line))
-    if colour_bar is not None:
+    if colour_bar is not None and not transparent:
         # A field's colour scale is white at zero: the pores are grey behind the cut
-        # (white would read as unstressed solid).
+        # (white would read as unstressed solid); clear with --transparent.
         shown.append(_backing(rc, Vector(centre), Vector(u), Vector(w), -Vector(n) * (0.01 * diag), width, height))
     _world(scene, (1.0, 1.0, 1.0, 1.0), 1.0)
     scene.camera = cam

@@ -172,7 +172,6 @@ class PropertiesJob(BackgroundJob):
     grace = 10.0
     # Steps in the command's progress: six load cases per kind of conditions, three axes.
     STEPS = {"kinematic": 0, "static": 6, "periodic": 12, "transport": 18, "stokes": 20}
-    TOTAL = 23
 
     def __init__(self, folder: str, ranks: int = 1, python: str | None = None, permeability: bool = False):
         package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -186,6 +185,7 @@ class PropertiesJob(BackgroundJob):
         env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(package)] + ([env["PYTHONPATH"]]
                                                                           if env.get("PYTHONPATH") else []))
         super().__init__(cmd, folder, lock=False, env=env)
+        self.total = 23 if permeability else 20
         self.stage = "starting the solver"
         self.result: dict = {}
 
@@ -195,15 +195,15 @@ class PropertiesJob(BackgroundJob):
         m = re.search(r"\] (kinematic|static|periodic) load case (\d)/6", line)
         if m:
             self.stage = f"{m.group(1)} load case {m.group(2)}/6"
-            self.fraction = min(0.95, (self.STEPS[m.group(1)] + int(m.group(2))) / self.TOTAL)
+            self.fraction = min(0.95, (self.STEPS[m.group(1)] + int(m.group(2))) / self.total)
         m = re.search(r"\] (formation factor|thermal conductivity)", line)
         if m:
             self.stage = m.group(1)
-            self.fraction = min(0.95, (self.STEPS["transport"] + (m.group(1) == "thermal conductivity")) / self.TOTAL)
+            self.fraction = min(0.95, (self.STEPS["transport"] + (m.group(1) == "thermal conductivity")) / self.total)
         m = re.search(r"\] Stokes flow along ([xyz])", line)
         if m:
             self.stage = f"Stokes flow along {m.group(1)}"
-            self.fraction = min(0.95, (self.STEPS["stokes"] + "xyz".index(m.group(1))) / self.TOTAL)
+            self.fraction = min(0.95, (self.STEPS["stokes"] + "xyz".index(m.group(1))) / self.total)
 
     def finish(self, lines: list[str]) -> None:
         try:

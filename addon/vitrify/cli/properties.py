@@ -30,6 +30,7 @@ PROPERTIES = "properties.json"
 # The options that override the element's [materials] (spec keys materials.<phase>.<key>).
 STRESS_VTU, STRESS_PNG = "stress.vtu", "bridge_stress.png"
 OUTPUTS = (PROPERTIES, STRESS_VTU, STRESS_PNG)
+STRESS_FIGURES = ("cutaway_stress.png", "section_stress.png")  # 'vitrify render --field stress'
 OVERRIDES = (("grain", "E_gpa", "--grain-E", "Young's modulus, GPa"), ("grain", "nu", "--grain-nu", "Poisson's ratio"),
              ("bond", "E_gpa", "--bond-E", "Young's modulus, GPa"), ("bond", "nu", "--bond-nu", "Poisson's ratio"),
              ("grain", "k_w_mk", "--grain-k", "thermal conductivity, W/(m K)"),
@@ -108,6 +109,10 @@ def _check(args) -> None:
     for flag, value in (("--rtol", args.rtol), ("--flow-rtol", args.flow_rtol)):
         if not (value == value and 1e-14 <= value <= 1e-2):
             raise InputError(f"{flag}: must be in [1e-14, 1e-2], got {value:g}")
+    if args.permeability and args.no_transport:
+        raise InputError("--permeability: not with --no-transport (the permeability is a transport property)")
+    if not args.permeability and (args.flow_rtol != 1e-5 or args.flow_refine != 0):
+        raise InputError("--flow-rtol, --flow-refine: they set the Stokes flow, which only --permeability computes")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
     if args.degree != 1 and args.boundary in ("periodic", "all"):
@@ -179,7 +184,8 @@ def run(args) -> int:
         _compute(args, None, comm)
         return EXIT_OK
     with RunFolder(args.dir, REPORT, option="DIR").lock_only():
-        with StagedSet(args.dir, PROPERTIES, replaces=OUTPUTS) as staged:
+        # The stress figures of an older run go too: they drew the old stress.vtu.
+        with StagedSet(args.dir, PROPERTIES, replaces=OUTPUTS + STRESS_FIGURES) as staged:
             if args.mpi > 1 and comm is None:
                 _launch(args, staged.staging)
                 for name in OUTPUTS:  # written by the ranks' rank 0

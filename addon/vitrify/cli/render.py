@@ -70,7 +70,12 @@ def run(args) -> int:
             raise InputError(f"--position: must lie inside the element along {args.axis} (0 < position < "
                              f"{extent:g} um), got {args.position:g}")
     if args.field == "stress":
-        _check_stress(args.dir)
+        from ..io.annotate import colour_bar_width
+
+        if w < 2 * colour_bar_width(w, h):
+            raise InputError(f"--resolution: with --field stress the width must be at least "
+                             f"{2 * colour_bar_width(w, h)} pixels at height {h} (the colour bar's strip takes "
+                             f"{colour_bar_width(w, h)}), got {w}")
     blender = os.environ.get("VITRIFY_BLENDER") or shutil.which("blender")
     if not blender:
         raise RuntimeError("Blender not found: install it (./setup does) or set VITRIFY_BLENDER")
@@ -95,6 +100,10 @@ def run(args) -> int:
 
     try:
         with RunFolder(args.dir, REPORT, option="DIR").lock_only():
+            if args.field == "stress":  # checked under the lock: a properties run cannot replace it meanwhile
+                from ..io import stress_field
+
+                stress_field.check(args.dir)
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600,
                                   preexec_fn=dies_with_parent(os.getpid()))
     except subprocess.TimeoutExpired:
@@ -111,23 +120,3 @@ def run(args) -> int:
         print(f"wrote {', '.join(os.path.join(args.dir, f) for f in names)}", file=sys.stderr)
     return EXIT_OK
 
-
-def _check_stress(folder: str) -> None:
-    """The stress field is there and is of this element (refused by name otherwise)."""
-    from ..files import sha256_file
-
-    props, vtu = os.path.join(folder, "properties.json"), os.path.join(folder, "stress.vtu")
-    if not (os.path.isfile(props) and os.path.isfile(vtu)):
-        raise InputError(f"--field stress: {folder} has no stress field (properties.json and stress.vtu): "
-                         f"run 'vitrify properties {folder}' first")
-    try:
-        with open(props, encoding="utf-8") as fh:
-            doc = json.load(fh)
-        element = doc["element_sha256"]
-        doc["bridge_stress"]["axis"]
-    except (OSError, ValueError, KeyError, TypeError):
-        raise InputError(f"--field stress: {props}: not a 'vitrify properties' document; run "
-                         f"'vitrify properties {folder}' again") from None
-    if element != sha256_file(os.path.join(folder, "element.vtu")):
-        raise InputError(f"--field stress: {props} is of another element (element.vtu changed since): run "
-                         f"'vitrify properties {folder}' again")

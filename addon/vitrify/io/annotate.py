@@ -40,7 +40,7 @@ def annotate_png(path: str, legend=None, scale_bar=None, colour_bar=None) -> Non
         img = im.convert("RGBA")
     w, h = img.size
     if colour_bar is not None:
-        wide = Image.new("RGBA", (w + colour_bar_width(w, h), h), img.getpixel((w - 1, 0)))
+        wide = Image.new("RGBA", (w + colour_bar_width(w, h, colour_bar), h), img.getpixel((w - 1, 0)))
         wide.paste(img, (0, 0))
         img, x_bar = wide, w
         w = img.size[0]
@@ -80,10 +80,19 @@ def annotate_png(path: str, legend=None, scale_bar=None, colour_bar=None) -> Non
     out.save(path, format="PNG")
 
 
-def colour_bar_width(w: int, h: int) -> int:
+def colour_bar_width(w: int, h: int, scale=None) -> int:
     """Pixels a colour bar adds at the right of a w x h figure (a renderer draws the
-    figure that much narrower, so the annotated PNG keeps its requested width)."""
-    return round(10.5 * _size(h))
+    figure that much narrower, so the annotated PNG keeps its requested width): room
+    for ``scale``'s title and tick labels, at least 10.5 font sizes."""
+    size = _size(h)
+    need = round(10.5 * size)
+    if scale is not None:
+        font, pad = _font(size), round(0.6 * size)
+        d = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+        title = max((d.textlength(t, font=font) for t in scale.title), default=0)
+        ticks = max(d.textlength(t, font=font) for _, t in scale.ticks())
+        need = max(need, round(max(title, round(1.2 * size) + pad + ticks) + 4 * pad))
+    return need
 
 
 def _size(h: int) -> int:
