@@ -91,8 +91,6 @@ def run(args) -> int:
     cmd += [flag for flag, on in (("--transparent", args.transparent), ("--no-legend", not args.legend),
                                   ("--no-scale-bar", not args.scale_bar), ("--no-frame", not args.frame),
                                   ("--no-blend", not args.blend)) if on]
-    if not args.quiet:
-        print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})", file=sys.stderr)
     # The folder's lock while Blender renders into it: a generate meanwhile is refused,
     # so the figures are of the element read.
     from ..io.outputs import REPORT
@@ -104,6 +102,9 @@ def run(args) -> int:
                 from ..io import stress_field
 
                 stress_field.check(args.dir)
+            if not args.quiet:
+                print(f"vitrify: rendering with {os.path.basename(blender)} ({args.engine}, {w}x{h})",
+                      file=sys.stderr)
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=4 * 3600,
                                   preexec_fn=dies_with_parent(os.getpid()))
     except subprocess.TimeoutExpired:
