@@ -182,10 +182,9 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
 
     x = A.createVecRight()
     solver.solve(b, x)
-    uh, ph = fem.Function(V), fem.Function(Q)
+    uh = fem.Function(V)  # the velocity; K needs nothing of the pressure
     xa = x.getArray(readonly=True)
     uh.x.array[:nu] = xa[:nu]
-    ph.x.array[:npr] = xa[nu:]
     if solver.getConvergedReason() <= 0:
         raise RuntimeError(f"Stokes flow along {'xyz'[axis]}: the solver did not converge "
                            f"(reason {solver.getConvergedReason()})")
