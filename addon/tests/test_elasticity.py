@@ -62,31 +62,37 @@ def test_a_laminate_gives_voigt_along_and_reuss_across_its_layers(cube):
     assert 1.0 / np.linalg.inv(kin.C)[0, 0] > reuss * 1.01
 
 
-def test_periodic_conditions_on_closed_forms(cube):
+@pytest.mark.parametrize("degree", [1, 2])
+def test_periodic_conditions_on_closed_forms(cube, degree):
     """The structured cube's opposite faces match node for node, so it is a periodic
     element: homogeneous, it returns its material; as a laminate (normal x, nu = 0)
     it returns Voigt along the layers and Reuss across them, both exactly, since
-    periodic conditions are the laminate's own."""
+    periodic conditions are the laminate's own. With quadratic elements the edges'
+    nodes on opposite faces are matched too."""
     pts, tets, centres = cube
-    s = el.effective_stiffness(pts, tets, np.zeros(len(tets), int), [GRAIN], BOX, "periodic", rtol=1e-12)
+    s = el.effective_stiffness(pts, tets, np.zeros(len(tets), int), [GRAIN], BOX, "periodic", rtol=1e-12,
+                               degree=degree)
     assert np.abs(s.C - el.isotropic_stiffness(*GRAIN)).max() <= 1e-6 * GRAIN[0]
     phase = (centres[:, 0] > 0.5).astype(int)
-    s = el.effective_stiffness(pts, tets, phase, [(887.0, 0.0), (70.0, 0.0)], BOX, "periodic", rtol=1e-12)
+    s = el.effective_stiffness(pts, tets, phase, [(887.0, 0.0), (70.0, 0.0)], BOX, "periodic", rtol=1e-12,
+                               degree=degree)
     assert s.C[1, 1] == pytest.approx(0.5 * 887.0 + 0.5 * 70.0, rel=1e-6)
     assert 1.0 / np.linalg.inv(s.C)[0, 0] == pytest.approx(1.0 / (0.5 / 887.0 + 0.5 / 70.0), rel=1e-6)
 
 
-def test_a_cubic_lattice_of_pores():
+@pytest.mark.parametrize("degree", [1, 2])
+def test_a_cubic_lattice_of_pores(degree):
     """A pore of 11 % at the centre of a periodic cell is a simple cubic lattice of
     pores. The structured tetrahedra are symmetric under permutations of the axes, so
     the stiffness is cubic to the solver's tolerance; the solid's straight columns
     along the cube axes make it stiffest along them, Zener's ratio
     A = 2 C44 / (C11 - C12) below 1 (as for simple cubic arrays of voids; Heitkam et
     al., arXiv:1611.03419, 2016). Periodic conditions lie between static and
-    kinematic ones in every direction (Huet's hierarchy)."""
+    kinematic ones in every direction (Huet's hierarchy), with linear and with
+    quadratic elements."""
     pts, tets, centres = cube_mesh(8)
     phase = np.where(np.linalg.norm(centres - 0.5, axis=1) < 0.3, -1, 0)
-    C = {kind: el.effective_stiffness(pts, tets, phase, [BOND], BOX, kind, rtol=1e-11).C
+    C = {kind: el.effective_stiffness(pts, tets, phase, [BOND], BOX, kind, rtol=1e-11, degree=degree).C
          for kind in ("periodic", "kinematic", "static")}
     p = C["periodic"]
     c11, c12, c44 = np.diag(p)[:3], p[[0, 0, 1], [1, 2, 2]], np.diag(p)[3:]
@@ -393,3 +399,14 @@ def test_properties_of_a_periodic_element_in_serial_and_on_two_ranks(tmp_path):
     C1, C2 = np.array(doc["elasticity"]["periodic"]["C"]), np.array(two["elasticity"]["periodic"]["C"])
     assert np.abs(C1 - C2).max() <= 1e-6 * np.abs(C1).max()
     assert list(two["elasticity"]) == ["periodic"]
+    # Quadratic elements: the same on two ranks, and softer than linear ones (which
+    # lock in the bond's thin necks).
+    quadratic = []
+    for ranks in ("1", "2"):
+        proc = run_cli("properties", str(out), "--boundary", "periodic", "--degree", "2", "--no-transport",
+                       "--mpi", ranks, "--rtol", "1e-10")
+        assert proc.returncode == 0, proc.stderr
+        quadratic.append(json.loads((out / "properties.json").read_text())["elasticity"]["periodic"])
+    Q1, Q2 = (np.array(q["C"]) for q in quadratic)
+    assert np.abs(Q1 - Q2).max() <= 1e-6 * np.abs(Q1).max()
+    assert quadratic[0]["isotropic"]["E"] < 0.97 * e["periodic"]

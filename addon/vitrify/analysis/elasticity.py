@@ -158,9 +158,6 @@ def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinem
     unknowns): for convergence checks against the linear default."""
     if boundary not in BOUNDARIES:
         raise ValueError(f"boundary: must be one of {', '.join(BOUNDARIES)}, got {boundary!r}")
-    if boundary == "periodic" and degree != 1:
-        raise InputError("--degree 2: periodic conditions are done for linear elements only (use --degree 1, "
-                         "or kinematic and static conditions)")
     with fe.quiet_compiler():
         return _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progress, stress_axis, comm,
                                     degree)
@@ -219,7 +216,7 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
 
     # Rigid-body modes: GAMG's near null space, and with static conditions the null
     # space itself.
-    def rigid_modes():
+    def rigid_modes(V=V, zero_form=zero_form):
         coords = V.tabulate_dof_coordinates()[:, :3]
         n = V.dofmap.index_map.size_local
         basis = []
@@ -269,7 +266,7 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
         # unknowns to all its mesh nodes (the node-for-node matching faces), and
         # P^T A P w_r = -P^T A (eps . x). The reduced operator's null space is the
         # three translations (rotations are not periodic).
-        P, translations, near = _restriction(V, sub, points, centre)
+        P, translations, near = _restriction(V, sub, points, (lo, hi))
         A_full, A = A, A.PtAP(P)
         A.setBlockSize(3)  # a node's three unknowns together, for GAMG's aggregation
         A.setNullSpace(translations)
@@ -278,7 +275,13 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
         A.setNearNullSpace(modes)
         if boundary == "static":
             A.setNullSpace(modes)
-    solver = fe.cg_amg(A, sub.comm, rtol, threshold=0.0 if boundary == "kinematic" else 0.01)
+    threshold = 0.0 if boundary == "kinematic" else 0.01
+    if degree == 1:
+        solver = fe.cg_amg(A, sub.comm, rtol, threshold=threshold)
+    else:
+        coarse = _linear_level(V, sub, sigma, eps, boundary, (lo, hi), tol, rigid_modes, points,
+                               P if boundary == "periodic" else None)
+        solver = fe.cg_p_multigrid(A, *coarse, sub.comm, rtol, threshold=threshold)
 
     solutions, iterations = [], []
     for k, (i, j) in enumerate(VOIGT):
@@ -378,35 +381,128 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
     return result
 
 
-def _restriction(V, sub, points, centre):
+def _linear_level(V, sub, sigma, eps, boundary, box, tol, rigid_modes, points, P=None):
+    """The linear-element problem under a quadratic one, for its p-multigrid: the
+    stiffness on the same tetrahedra and the interpolation from linear to quadratic
+    unknowns.
+
+    - Kinematic conditions: the interpolation is zero at the Dirichlet nodes on both
+      levels, so that coarse corrections never touch the prescribed values (the fine
+      operator's rows there are the identity, on another scale than the stiffness).
+    - Periodic conditions (``P``, the quadratic restriction): both levels are the
+      reduced (torus) problems, and the interpolation is the mean over each torus
+      node's copies of the interpolated periodic function (the copies agree)."""
+    import dolfinx
+    import ufl
+    from dolfinx import fem
+    from dolfinx.fem import petsc as fem_petsc
+
+    lo, hi = box
+    msh = V.mesh
+    V1 = fem.VectorFunctionSpace(msh, ("Lagrange", 1))
+    u1, v1 = ufl.TrialFunction(V1), ufl.TestFunction(V1)
+    interpolation = dolfinx.cpp.fem.petsc.interpolation_matrix(V1._cpp_object, V._cpp_object)
+    interpolation.assemble()
+    bcs1 = []
+    if boundary == "kinematic":
+        fixed = [fem.locate_dofs_geometrical(W, lambda p: fe.on_box(p, lo, hi, tol)) for W in (V1, V)]
+        bcs1 = [fem.dirichletbc(fem.Function(V1), fixed[0])]
+        keep_coarse, keep_fine = interpolation.createVecRight(), interpolation.createVecLeft()
+        for keep, dofs, W in ((keep_coarse, fixed[0], V1), (keep_fine, fixed[1], V)):
+            keep.set(1.0)
+            keep.array[fe.blocked(dofs, W.dofmap.index_map.size_local)] = 0.0
+        interpolation.diagonalScale(keep_fine, keep_coarse)
+    A1 = fem_petsc.assemble_matrix(fem.form(ufl.inner(sigma(u1), eps(v1)) * ufl.dx), bcs=bcs1)
+    A1.assemble()
+    if P is not None:
+        P1, translations, near = _restriction(V1, sub, points, box)
+        A1 = A1.PtAP(P1)
+        A1.setBlockSize(3)
+        A1.setNullSpace(translations)
+        A1.setNearNullSpace(near)
+        reduced = P.transposeMatMult(interpolation.matMult(P1))
+        copies = P.createVecRight()
+        ones = P.createVecLeft()
+        ones.set(1.0)
+        P.multTranspose(ones, copies)
+        copies.reciprocal()
+        reduced.diagonalScale(copies, None)
+        return A1, reduced
+    modes1 = rigid_modes(V1, fem.form(ufl.inner(fem.Constant(msh, np.zeros(3)), v1) * ufl.dx))
+    A1.setNearNullSpace(modes1)
+    if boundary == "static":
+        A1.setNullSpace(modes1)
+    return A1, interpolation
+
+
+# The reference tetrahedron's edges in FEniCSx's (Basix's) numbering: a quadratic
+# element's nodes 4-9 sit on them in this order.
+EDGES = ((2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1))
+
+
+def _torus_nodes(V, sub, points, box):
+    """Per local node of ``V`` (owned, then ghosts), the torus node it is a copy of,
+    the number of torus nodes, and each torus node's position (its representative
+    point; an edge's midpoint by the minimum image across the faces). Linear
+    elements: the vertices' torus nodes. Quadratic ones: the edges' nodes follow, one
+    per torus edge (the pair of torus vertices: on a mesh whose edges are much
+    shorter than the box, no two torus vertices share two edges)."""
+    msh = sub.mesh
+    imap = V.dofmap.index_map
+    per_cell = V.dofmap.dof_layout.num_dofs
+    dofs = np.asarray(V.dofmap.list.array).reshape(-1, per_cell)
+    geometry = np.asarray(msh.geometry.dofmap.array).reshape(-1, 4)
+    fan = sub.fan[np.asarray(msh.geometry.input_global_indices, dtype=np.int64)[geometry]]
+    n = len(sub.fan_vertex)
+    torus = np.full(imap.size_local + imap.num_ghosts, -1, dtype=np.int64)
+    torus[dofs[:, :4]] = fan  # the vertex nodes come first, in the geometry's order
+    where = points[sub.fan_vertex]
+    if per_cell == 10:
+        def key(corners, a, b):
+            return np.minimum(corners[:, a], corners[:, b]) * n + np.maximum(corners[:, a], corners[:, b])
+
+        edges = np.unique(np.concatenate([key(sub.torus_cells, a, b) for a, b in EDGES]))
+        for e, (a, b) in enumerate(EDGES):
+            torus[dofs[:, 4 + e]] = n + np.searchsorted(edges, key(fan, a, b))
+        # The layout assumed above, checked against the nodes' positions.
+        x = V.tabulate_dof_coordinates()[:, :3]
+        corner = msh.geometry.x[geometry][:, :, :3]
+        mid = np.stack([(corner[:, a] + corner[:, b]) / 2 for a, b in EDGES], axis=1)
+        if not np.allclose(x[dofs[:, 4:]], mid, rtol=0, atol=1e-9 * float(np.max(box[1] - box[0]))):
+            raise RuntimeError("elasticity: the quadratic element's edge nodes are not in the expected order")
+        size = np.asarray(box[1], float) - np.asarray(box[0], float)
+        pa, pb = where[edges // n], where[edges % n]
+        d = pb - pa
+        where = np.concatenate([where, pa + (d - size * np.round(d / size)) / 2])
+        n += len(edges)
+    elif per_cell != 4:
+        raise ValueError(f"periodic conditions: degree 1 or 2 only, got {per_cell} nodes per cell")
+    return torus, n, where
+
+
+def _restriction(V, sub, points, box):
     """The periodic restriction P (mesh node unknowns x torus node unknowns, one 1 per
     row), the translations (the reduced problem's null space) and the rigid-body modes
     at the torus nodes' representatives (GAMG's near null space: rotations hold away
     from the faces)."""
     from petsc4py import PETSc
 
-    msh, comm = sub.mesh, sub.comm
-    imap, bs = V.dofmap.index_map, V.dofmap.index_map_bs
-    owned = imap.size_local
-    dofs = np.asarray(V.dofmap.list.array).reshape(-1, 4)
-    geometry = np.asarray(msh.geometry.dofmap.array).reshape(-1, 4)
-    node_of_dof = np.empty(owned + imap.num_ghosts, dtype=np.int64)
-    node_of_dof[dofs.ravel()] = geometry.ravel()  # P1 on the P1 geometry: the same corners
-    mesh_node = np.asarray(msh.geometry.input_global_indices, dtype=np.int64)[node_of_dof[:owned]]
-    fan = sub.fan[mesh_node]
-    n_fans = len(sub.fan_vertex)
+    comm = sub.comm
+    owned, bs = V.dofmap.index_map.size_local, V.dofmap.index_map_bs
+    torus, n_torus, where = _torus_nodes(V, sub, points, box)
     rows = bs * owned
-    cols = (bs * fan[:, None] + np.arange(bs)).ravel().astype(PETSc.IntType)
+    cols = (bs * torus[:owned, None] + np.arange(bs)).ravel().astype(PETSc.IntType)
     indptr = np.arange(rows + 1, dtype=PETSc.IntType)
     # Columns split by whole torus nodes, so a node's three unknowns stay on one rank.
-    local_fans = n_fans // comm.size + (comm.rank < n_fans % comm.size)
-    P = PETSc.Mat().createAIJ(((rows, PETSc.DETERMINE), (bs * local_fans, bs * n_fans)),
+    local = n_torus // comm.size + (comm.rank < n_torus % comm.size)
+    P = PETSc.Mat().createAIJ(((rows, PETSc.DETERMINE), (bs * local, bs * n_torus)),
                               csr=(indptr, cols, np.ones(rows)), comm=comm)
     P.assemble()
     x = P.createVecRight()
     r0, r1 = x.getOwnershipRange()
     g = np.arange(r0, r1)
-    comp, c = g % bs, points[sub.fan_vertex[g // bs]] - centre
+    centre = (np.asarray(box[0], float) + np.asarray(box[1], float)) / 2
+    comp, c = g % bs, where[g // bs] - centre
     vectors = []
     for k in range(6):
         vec = x.duplicate()

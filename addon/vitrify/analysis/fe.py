@@ -128,6 +128,61 @@ def cg_amg(A, comm, rtol: float, scalar: bool = False, threshold: float = 0.0):
     return solver
 
 
+def cg_p_multigrid(A, A1, interpolation, comm, rtol: float, threshold: float = 0.0):
+    """Conjugate gradients for quadratic (P2) elasticity, preconditioned by a two-level
+    p-multigrid: one Chebyshev-Jacobi step before and after the coarse correction on
+    the quadratic operator ``A``, and as the coarse solve one GAMG V-cycle on ``A1``,
+    the same problem discretized with linear elements on the same tetrahedra
+    (``interpolation`` maps linear to quadratic unknowns).
+
+    GAMG applied to the quadratic operator itself aggregates its denser graph into
+    dense coarse operators; going through the linear operator keeps the hierarchy of
+    the linear problem (p-multigrid: Rønquist & Patera, Int. J. Numer. Methods Eng.
+    24, 2273, 1987). On a 138 000-tetrahedron element (kinematic, one process) it
+    halves the iterations (75 to 33) and takes 27 s against 103 s; static cases
+    80 s against about 200 s. More smoothing steps lower the iterations less than
+    they cost: the coarse correction sets the rate.
+
+    ``A1`` carries the rigid-body modes as its near null space. PETSc options with the
+    prefix ``vitrify_`` override these choices."""
+    from petsc4py import PETSc
+
+    options = PETSc.Options()
+    solver = PETSc.KSP().create(comm)
+    solver.setOptionsPrefix("vitrify_")
+    solver.setOperators(A)
+    solver.setType("cg")
+    pc = solver.getPC()
+    pc.setType("mg")
+    pc.setMGLevels(2)
+    pc.setMGType(PETSc.PC.MGType.MULTIPLICATIVE)
+    pc.setMGInterpolation(1, interpolation)
+    smoother = pc.getMGSmoother(1)
+    smoother.setType("chebyshev")
+    smoother.getPC().setType("jacobi")
+    smoother.setTolerances(max_it=1)
+    coarse = pc.getMGCoarseSolve()
+    coarse.setOperators(A1)
+    coarse.setType("preonly")
+    coarse.getPC().setType("gamg")
+    ours = not options.hasName("vitrify_mg_coarse_pc_gamg_threshold")
+    if ours:
+        options["vitrify_mg_coarse_pc_gamg_threshold"] = threshold
+    solver.setFromOptions()
+    if ours:
+        options.delValue("vitrify_mg_coarse_pc_gamg_threshold")
+    solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
+    return solver
+
+
+def blocked(dofs: np.ndarray, owned: int, bs: int = 3) -> np.ndarray:
+    """The entries of a blocked vector (``bs`` per node) for the owned nodes among
+    ``dofs`` (node indices, local numbering)."""
+    dofs = np.asarray(dofs)
+    dofs = dofs[dofs < owned]
+    return (dofs[:, None] * bs + np.arange(bs)).ravel()
+
+
 def split_pinches(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The mesh with each vertex split into one copy per fan of its cells (the cells
     around it connected through faces that contain it): pieces that touch only at a
@@ -200,6 +255,7 @@ class SubMesh:
             vertex = nodes % len(points)
             self.fan = nodes // len(points)
             self.fan_vertex = fan_vertex  # per torus node, its representative element point
+            self.torus_cells = torus  # the cells' corners as torus nodes
         if comm.rank == 0:
             x = np.asarray(points[vertex], dtype=np.float64)
         else:

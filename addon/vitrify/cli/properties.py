@@ -115,9 +115,6 @@ def _check(args) -> None:
         raise InputError("--flow-rtol, --flow-refine: they set the Stokes flow, which only --permeability computes")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
-    if args.degree != 1 and args.boundary in ("periodic", "all"):
-        raise InputError(f"--degree {args.degree}: periodic conditions are done for linear elements only "
-                         f"(use --degree 1, or --boundary both)")
 
 
 def boundaries(option: str, periodic: bool) -> tuple[str, ...]:
@@ -167,9 +164,6 @@ def run(args) -> int:
             kinds = boundaries(args.boundary, "periodic" in json.load(fh))
         except json.JSONDecodeError:
             raise InputError(f"{report_path}: not readable JSON") from None
-    if args.degree != 1 and "periodic" in kinds:
-        raise InputError(f"--degree {args.degree}: periodic conditions are done for linear elements only "
-                         f"(use --degree 1, or --boundary both)")
     comm = _world()
     if args.stage_into is not None:
         # A rank of a launching 'vitrify properties --mpi N', which holds the lock.
