@@ -17,6 +17,10 @@
   the rest together).
 
     /usr/bin/python3 scripts/bench_properties.py [bench] [convergence] [compositions] [permeability] [--work DIR]
+        [--degree 1|2]
+
+``--degree`` sets the elasticity's elements in ``convergence`` and ``compositions``
+(``bench`` times the defaults).
 
 Elements are generated into --work (kept and reused when they exist: delete the
 folder to start again). A benchmark prints; it asserts nothing (the tests do that).
@@ -75,6 +79,9 @@ def element(work: str, name: str, spec: dict) -> str:
     return out
 
 
+DEGREE = ["--degree", "1"]  # the elasticity's elements in the studies (--degree)
+
+
 def properties(folder: str, *options) -> dict:
     p = subprocess.run([sys.executable, "-c", MEASURE, *vitrify("properties", folder, *options)], env=env(),
                        capture_output=True, text=True)
@@ -123,7 +130,7 @@ def _summary(doc: dict) -> str:
 
 
 def convergence(work: str) -> None:
-    print("== convergence: default tetrahedron volume (20 um^3) against half of it")
+    print(f"== convergence: default tetrahedron volume (20 um^3) against half of it, elasticity degree {DEGREE[1]}")
     for periodic in (False, True):
         docs = []
         for vol in (20.0, 10.0):
@@ -131,7 +138,7 @@ def convergence(work: str) -> None:
             if periodic:
                 spec["element"] = {"periodic": True}
             folder = element(work, f"paper_{'periodic_' if periodic else ''}tet{vol:g}", spec)
-            docs.append(properties(folder, "--mpi", "2")["doc"])
+            docs.append(properties(folder, "--mpi", "2", *DEGREE)["doc"])
             print(f"  {'periodic' if periodic else 'box':<8} {vol:>4g} um^3 {tets(folder):>8} tets: {_summary(docs[-1])}")
         for kind in docs[0]["elasticity"]:
             e0, e1 = (d["elasticity"][kind]["isotropic"]["E"] for d in docs)
@@ -146,7 +153,8 @@ COMPOSITIONS = [(0.40, 0.20), (0.40, 0.10), (0.50, 0.15), (0.30, 0.20), (0.55, 0
 
 
 def compositions(work: str) -> None:
-    print("== compositions: periodic 160 um elements of the paper's grains (Monte Carlo packing, solid bond)")
+    print("== compositions: periodic 160 um elements of the paper's grains (Monte Carlo packing, solid bond), "
+          f"elasticity degree {DEGREE[1]}")
     print("  grain  bond  pores | E kinematic  periodic  static (GPa) | HS upper | nu periodic | A^U periodic")
     for grain, bond in COMPOSITIONS:
         try:
@@ -156,7 +164,7 @@ def compositions(work: str) -> None:
         except SystemExit as exc:  # a composition the packing does not reach: say so, go on
             print(f"  {grain:.2f}   {bond:.2f}  {1 - grain - bond:.2f}  | not generated: {str(exc).splitlines()[-1]}")
             continue
-        doc = properties(folder, "--mpi", "2", "--no-transport")["doc"]
+        doc = properties(folder, "--mpi", "2", "--no-transport", *DEGREE)["doc"]
         el, hs = doc["elasticity"], doc["hashin_shtrikman"]
         inside = all(v["isotropic"]["E"] <= hs["E_upper"] for v in el.values())
         print(f"  {grain:.2f}   {bond:.2f}  {1 - grain - bond:.2f}  | {el['kinematic']['isotropic']['E']:9.2f} "
@@ -188,7 +196,10 @@ def main() -> int:
     ap.add_argument("what", nargs="*", default=["bench"],
                     choices=("bench", "convergence", "compositions", "permeability"))
     ap.add_argument("--work", default=None, help="folder for the generated elements (default: a temporary one)")
+    ap.add_argument("--degree", type=int, choices=(1, 2), default=1,
+                    help="elasticity elements in convergence and compositions (default: 1)")
     args = ap.parse_args()
+    DEGREE[1] = str(args.degree)
     work = args.work or tempfile.mkdtemp(prefix="vitrify-bench-properties-")
     os.makedirs(work, exist_ok=True)
     for what in args.what:

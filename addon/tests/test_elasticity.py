@@ -361,7 +361,7 @@ def test_properties_command_writes_properties_json(tmp_path):
         C1, C2 = np.array(serial["elasticity"][kind]["C"]), np.array(doc["elasticity"][kind]["C"])
         assert np.abs(C1 - C2).max() <= 1e-6 * np.abs(C1).max()
     assert np.allclose(serial["transport"]["formation_factor"], doc["transport"]["formation_factor"], rtol=1e-6)
-    assert doc["transport"]["stokes"]["rtol"] == 1e-5  # the default on the second run
+    assert doc["transport"]["stokes"]["rtol"] == 1e-4  # the default on the second run
     K1, K2 = (np.array(d["transport"]["permeability_um2"], dtype=float) for d in (serial, doc))
     assert np.abs(K1 - K2).max() <= 1e-3 * np.abs(np.diag(K1)).max()
     assert not list(out.glob(".vitrify-partial-*"))

@@ -43,6 +43,11 @@ from . import fe
 from .transport import spanning_pieces
 
 PREFIX = "vitrify_stokes_"
+# MINRES's default relative residual: on the 100 um test element's pores (319 000
+# unknowns) 1e-4 gives the diagonal of K to 1.2e-4 of the 1e-5 answer and the
+# off-diagonal terms to 1e-3 of themselves, in 60 % of the iterations (1549 against
+# 2771 for the three axes): far below the discretization's change per halving (3-5 %).
+RTOL = 1e-4
 
 
 @dataclass
@@ -56,7 +61,7 @@ class Flow:
     iterations: int
 
 
-def permeability(points, tets, pore, box, axes=(0, 1, 2), rtol: float = 1e-5, comm=None, refine: int = 0,
+def permeability(points, tets, pore, box, axes=(0, 1, 2), rtol: float = RTOL, comm=None, refine: int = 0,
                  progress=None) -> list[Flow]:
     """The flow along each of ``axes`` through the cells ``pore`` (a mask over
     ``tets``) of the box ``box`` = (lo, hi) filled by the mesh; K = 0 (and no cells)
@@ -64,8 +69,7 @@ def permeability(points, tets, pore, box, axes=(0, 1, 2), rtol: float = 1e-5, co
     mesh (each splits every tetrahedron into eight; the geometry stays the same), for
     a check of the discretization. ``progress(axis)`` before each solve.
 
-    ``rtol`` is MINRES's relative residual in the preconditioned norm: on an element's
-    pores, 1e-5 gives K to about 1e-4 (measured against 1e-8)."""
+    ``rtol`` is MINRES's relative residual in the preconditioned norm (``RTOL``)."""
     with fe.quiet_compiler():
         points = np.asarray(points, dtype=np.float64)
         tets = np.asarray(tets, dtype=np.int64)

@@ -16,6 +16,8 @@ from . import elasticity as el
 from . import permeability as pm
 from . import transport as tr
 
+FLOW_RTOL = pm.RTOL
+
 AXES = "xyz"
 
 
@@ -27,7 +29,7 @@ def _round(x: float, digits: int = 9) -> float:
 
 def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
-            comm=None, permeability: bool = False, flow_rtol: float = 1e-5, flow_refine: int = 0):
+            comm=None, permeability: bool = False, flow_rtol: float = pm.RTOL, flow_refine: int = 0):
     """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
     from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond); ``fractions`` grain,
     bond, pore; ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,

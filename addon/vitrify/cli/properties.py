@@ -53,14 +53,15 @@ def add_arguments(x) -> None:
     x.add_argument("--stress-axis", choices=("x", "y", "z"), default="z",
                    help="direction of the uniaxial load for the bridge stresses (default: z)")
     x.add_argument("--degree", type=int, choices=(1, 2), default=1,
-                   help="polynomial degree of the elasticity's finite elements: 1 (default) or 2 (quadratic, "
-                        "about seven times the unknowns: a check of the mesh's convergence)")
+                   help="polynomial degree of the elasticity's finite elements: 1 (default, fast; E some 10-15 %% "
+                        "high) or 2 (quadratic, about seven times the unknowns: the mesh-converged E)")
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
     x.add_argument("--permeability", action="store_true",
                    help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part: "
                         "on the paper's element about 7 minutes and 8 GB per process on 2 processes)")
-    x.add_argument("--flow-rtol", type=float, default=1e-5, metavar="R",
-                   help="relative residual of the Stokes solver, MINRES (default: 1e-5, K to about 1e-4)")
+    x.add_argument("--flow-rtol", type=float, default=None, metavar="R",
+                   help="relative residual of the Stokes solver, MINRES (default: 1e-4, the diagonal of K to "
+                        "about 1e-4)")
     x.add_argument("--flow-refine", type=int, choices=(0, 1, 2), default=0,
                    help="uniform refinements of the pore mesh for the Stokes flow, each splitting every "
                         "tetrahedron into eight (default: 0; 1 checks the discretization at about 8 times "
@@ -107,11 +108,11 @@ def materials(args, spec: dict) -> dict:
 
 def _check(args) -> None:
     for flag, value in (("--rtol", args.rtol), ("--flow-rtol", args.flow_rtol)):
-        if not (value == value and 1e-14 <= value <= 1e-2):
+        if value is not None and not (value == value and 1e-14 <= value <= 1e-2):
             raise InputError(f"{flag}: must be in [1e-14, 1e-2], got {value:g}")
     if args.permeability and args.no_transport:
         raise InputError("--permeability: not with --no-transport (the permeability is a transport property)")
-    if not args.permeability and (args.flow_rtol != 1e-5 or args.flow_refine != 0):
+    if not args.permeability and (args.flow_rtol is not None or args.flow_refine != 0):
         raise InputError("--flow-rtol, --flow-refine: they set the Stokes flow, which only --permeability computes")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
@@ -269,7 +270,7 @@ def _compute(args, files, comm) -> None:
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
                                              say if files is not None else None, comm,
                                              permeability=args.permeability and not args.no_transport,
-                                             flow_rtol=args.flow_rtol,
+                                             flow_rtol=props.FLOW_RTOL if args.flow_rtol is None else args.flow_rtol,
                                              flow_refine=args.flow_refine)
     if files is None:
         return
@@ -288,6 +289,9 @@ def _compute(args, files, comm) -> None:
         iso = doc["elasticity"][kind]["isotropic"]
         print(f"vitrify: {kind}: E {iso['E']:.2f} GPa, nu {iso['nu']:.3f}, anisotropy index "
               f"{iso['anisotropy_index']:.3f}", file=sys.stderr)
+    if args.degree == 1:
+        print("vitrify: linear elements: E is some 10-15 % high (they lock in the bond's thin necks); "
+              "--degree 2 converges the kinematic and periodic E, at several times the cost", file=sys.stderr)
     summ = doc["bridge_stress"]["summary"]
     if summ["tension"]["mean"] is not None:
         print(f"vitrify: bridges ({stress_from}, uniaxial {args.stress_axis}): mean tensile stress median "
