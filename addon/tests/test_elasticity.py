@@ -320,10 +320,9 @@ def test_properties_command_writes_properties_json(tmp_path):
     proc = run_cli("properties", str(out), "--boundary", "both", "--permeability", "--flow-rtol", "1e-10")
     assert proc.returncode == 0, proc.stderr
     assert "INFO" not in proc.stderr  # the compiler's log stays quiet
-    doc = json.loads((out / "properties.json").read_text())
+    doc = assert_inside_hashin_shtrikman(out)
     kin, stat = doc["elasticity"]["kinematic"], doc["elasticity"]["static"]
     assert kin["isotropic"]["E"] > stat["isotropic"]["E"] > 0
-    assert stat["isotropic"]["E"] <= doc["hashin_shtrikman"]["E_upper"]
     assert doc["materials"]["grain"] == {"E_gpa": 887.0, "nu": 0.112, "k_w_mk": 240.0}
     assert len(kin["C"]) == 6 and all(len(row) == 6 for row in kin["C"])
     # Bridge stresses: one entry per bridge with bond in the solution, the mean below the peak.
@@ -383,13 +382,13 @@ def test_properties_of_a_periodic_element_in_serial_and_on_two_ranks(tmp_path):
     the kinematic values; two MPI ranks give the same stiffness to the solver's
     tolerance; a box element refuses --boundary periodic with exit status 2."""
     spec = tmp_path / "periodic.toml"
-    spec.write_text("seed = 3\n[element]\nsize_um = 100.0\nperiodic = true\n[grains]\nshape = \"octahedron\"\n"
-                    "count = 40\nsize_um = 40.0\nvolume_fraction = 0.30\n[mesh]\nmax_tet_volume_um3 = 400.0\n")
+    spec.write_text("seed = 2\n[element]\nsize_um = 100.0\nperiodic = true\n[grains]\nshape = \"hexahedron\"\n"
+                    "count = 30\nsize_um = 40.0\nvolume_fraction = 0.40\n[mesh]\nmax_tet_volume_um3 = 400.0\n")
     out = tmp_path / "run"
     assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
     proc = run_cli("properties", str(out), "--no-transport", "--rtol", "1e-10")
     assert proc.returncode == 0, proc.stderr
-    doc = json.loads((out / "properties.json").read_text())
+    doc = assert_inside_hashin_shtrikman(out)
     e = {k: doc["elasticity"][k]["isotropic"]["E"] for k in ("kinematic", "static", "periodic")}
     assert e["static"] < e["periodic"] < e["kinematic"]
     assert doc["bridge_stress"]["boundary"] == "periodic" and "transport" not in doc
@@ -410,3 +409,48 @@ def test_properties_of_a_periodic_element_in_serial_and_on_two_ranks(tmp_path):
     Q1, Q2 = (np.array(q["C"]) for q in quadratic)
     assert np.abs(Q1 - Q2).max() <= 1e-6 * np.abs(Q1).max()
     assert quadratic[0]["isotropic"]["E"] < 0.97 * e["periodic"]
+
+
+def assert_inside_hashin_shtrikman(folder):
+    """Every kind's isotropic E, K and G in properties.json lies inside the
+    Hashin-Shtrikman bounds of the element's own phase fractions (recomputed here
+    from element.vtu's cell volumes)."""
+    from vitrify.io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE, tet_regions
+    from vitrify.io.vtu import read_vtu
+
+    doc = json.loads((folder / "properties.json").read_text())
+    points, tets, cells = read_vtu(str(folder / "element.vtu"))
+    region, volume = tet_regions(cells["grain_id"], cells["bridge_id"]), tet_volumes(points, tets)
+    f = [volume[region == r].sum() / volume.sum() for r in (REGION_GRAIN, REGION_BOND, REGION_PORE)]
+    m = doc["materials"]
+    hs = el.hashin_shtrikman(f, [(m["grain"]["E_gpa"], m["grain"]["nu"]), (m["bond"]["E_gpa"], m["bond"]["nu"]),
+                                 (0.0, 0.0)])
+    for key, value in hs.items():
+        assert doc["hashin_shtrikman"][key] == pytest.approx(value, rel=1e-6, abs=1e-9), key
+    for kind, result in doc["elasticity"].items():
+        for modulus in ("E", "K", "G"):
+            value = result["isotropic"][modulus]
+            assert hs[f"{modulus}_lower"] < value <= hs[f"{modulus}_upper"], (kind, modulus, value, hs)
+    return doc
+
+
+@pytest.mark.parametrize("spec, boundary", [
+    # The paper's left element (the defaults) on a coarser mesh; kinematic conditions,
+    # the upper of the bounds the conditions give (the others lie below it).
+    ("[mesh]\nmax_tet_volume_um3 = 200.0\n", "kinematic"),
+    # Mixed shapes, denser, less bond.
+    ("seed = 5\n[element]\nsize_um = 100.0\n[grains]\nshape = \"mixed\"\ncount = 30\nsize_um = 40.0\n"
+     "volume_fraction = 0.50\n[bond]\nvolume_fraction = 0.15\n[mesh]\nmax_tet_volume_um3 = 400.0\n", "both"),
+], ids=["paper", "mixed-dense"])
+def test_every_modulus_lies_inside_the_hashin_shtrikman_bounds(tmp_path, spec, boundary):
+    """With the octahedra of the properties test and the periodic cubes below, four
+    elements."""
+    path = tmp_path / "spec.toml"
+    path.write_text(spec)
+    out = tmp_path / "run"
+    proc = run_cli("generate", str(path), "-o", str(out), "-q")
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("properties", str(out), "--no-transport", "--mpi", "2", "--boundary", boundary)
+    assert proc.returncode == 0, proc.stderr
+    doc = assert_inside_hashin_shtrikman(out)
+    assert len(doc["elasticity"]) == {"kinematic": 1, "both": 2}[boundary]

@@ -27,12 +27,12 @@ def _round(x: float, digits: int = 9) -> float:
     return float(f"{x:.{digits}g}") if np.isfinite(x) else x
 
 
-def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, kinds=("kinematic", "static"),
+def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
             comm=None, permeability: bool = False, flow_rtol: float = pm.RTOL, flow_refine: int = 0):
     """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
-    from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond); ``fractions`` grain,
-    bond, pore; ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
+    from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond);
+    ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
     bond, pore (W/(m K)); ``progress(message)``; ``permeability``: the Stokes flow
     too (``flow_rtol``: its MINRES tolerance; ``flow_refine``: uniform refinements of
     the pore mesh for it)."""
@@ -41,7 +41,9 @@ def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, 
     phase[region == REGION_GRAIN] = 0
     phase[region == REGION_BOND] = 1
     box = (points.min(axis=0), points.max(axis=0))
-    doc = {"elasticity": {}}
+    fractions = phase_fractions(points, tets, region, box)
+    doc = {"elasticity": {}, "phase_fractions": {name: _round(f) for name, f in zip(("grain", "bond", "pore"),
+                                                                                   fractions)}}
     stress, stress_from = None, None
     timings = {}
     for kind in kinds:
@@ -60,6 +62,8 @@ def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, 
         if want_stress:
             stress, stress_from = s.cell_stress, kind
         timings[kind] = time.perf_counter() - t0
+    # The bounds of the cells the solver sees (the mesh's bond fraction differs from
+    # the bond model's by the cells its surface cuts).
     doc["hashin_shtrikman"] = {k: _round(v) for k, v in el.hashin_shtrikman(fractions, moduli + [(0.0, 0.0)]).items()}
     if stress is not None:
         volumes = bs.tet_volumes(points, tets)
@@ -83,6 +87,13 @@ def compute(points, tets, region, bridge_id, fractions, moduli, conductivities, 
             doc["transport"].update(_permeability(points, tets, region, box, flow_rtol, flow_refine, say, comm))
             timings["permeability"] = time.perf_counter() - t0
     return doc, stress, stress_from, timings
+
+
+def phase_fractions(points, tets, region, box) -> list[float]:
+    """The grain, bond and pore fractions of the box's volume, from the mesh's cells."""
+    volumes = bs.tet_volumes(points, tets)
+    total = float(np.prod(box[1] - box[0]))
+    return [float(volumes[region == r].sum() / total) for r in (REGION_GRAIN, REGION_BOND, REGION_PORE)]
 
 
 def _transport(points, tets, region, conductivities, box, rtol, say, comm) -> dict:
@@ -112,8 +123,7 @@ def _transport(points, tets, region, conductivities, box, rtol, say, comm) -> di
         out["thermal_conductivity_w_mk"].append(_round(c.k))
         its_k.append(c.iterations)
     out["cg_iterations"] = {"formation_factor": its_f, "thermal_conductivity": its_k}
-    fractions = [float(volumes[region == r].sum() / np.prod(hi - lo)) for r in (REGION_GRAIN, REGION_BOND, REGION_PORE)]
-    lower, upper = tr.conductivity_bounds(fractions, conductivities)
+    lower, upper = tr.conductivity_bounds(phase_fractions(points, tets, region, box), conductivities)
     out["thermal_conductivity_bounds_w_mk"] = {"hashin_shtrikman_lower": _round(lower),
                                                "hashin_shtrikman_upper": _round(upper)}
     return out

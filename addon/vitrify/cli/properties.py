@@ -162,7 +162,7 @@ def run(args) -> int:
         raise RuntimeError("FEniCSx is not installed: run ./setup (it installs python3-dolfinx)") from None
     with open(report_path, encoding="utf-8") as fh:
         try:
-            kinds = boundaries(args.boundary, "periodic" in json.load(fh))
+            boundaries(args.boundary, "periodic" in json.load(fh))  # refused before any work
         except json.JSONDecodeError:
             raise InputError(f"{report_path}: not readable JSON") from None
     comm = _world()
@@ -236,8 +236,6 @@ def _argv_without_mpi(argv: list[str]) -> list[str]:
 def _compute(args, files, comm) -> None:
     """Read the element, compute (collectively under MPI) and, where ``files`` is given
     (rank 0), write properties.json, stress.vtu and bridge_stress.png into it."""
-    import numpy as np
-
     from ..analysis import bridge_stress as bs
     from ..analysis import properties as props
     from ..files import sha256_file
@@ -255,7 +253,6 @@ def _compute(args, files, comm) -> None:
     moduli = [(m["grain"]["E_gpa"], m["grain"]["nu"]), (m["bond"]["E_gpa"], m["bond"]["nu"])]
     conductivities = [m["grain"]["k_w_mk"], m["bond"]["k_w_mk"], m["pore"]["k_w_mk"]]
     kinds = boundaries(args.boundary, "periodic" in report)
-    fractions = [report["grain_volume_fraction"], report["bond_volume_fraction"], report["pore_volume_fraction"]]
     axis = "xyz".index(args.stress_axis)
 
     tty = sys.stderr.isatty()
@@ -266,7 +263,7 @@ def _compute(args, files, comm) -> None:
         text = f"vitrify: [{time.perf_counter() - t0:7.1f} s] {message}"
         print(f"\r{text:<60}" if tty else text, end="" if tty else "\n", file=sys.stderr, flush=True)
 
-    doc, stress, stress_from, timings = props.compute(points, tets, region, cells["bridge_id"], fractions, moduli,
+    doc, stress, stress_from, timings = props.compute(points, tets, region, cells["bridge_id"], moduli,
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
                                              say if files is not None else None, comm,
                                              permeability=args.permeability and not args.no_transport,
