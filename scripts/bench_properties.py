@@ -174,7 +174,7 @@ def compositions(work: str) -> None:
 
 
 def permeability(work: str) -> None:
-    print("== permeability: Stokes flow, the paper's left element, 2 processes (rtol 1e-5)")
+    print("== permeability: Stokes flow, the paper's left element, 2 processes (the default --flow-rtol)")
     docs = []
     for vol in (20.0, 10.0):
         folder = element(work, f"paper_tet{vol:g}", {"mesh": {"max_tet_volume_um3": vol}})

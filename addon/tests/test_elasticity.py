@@ -89,11 +89,15 @@ def test_a_cubic_lattice_of_pores(degree):
     A = 2 C44 / (C11 - C12) below 1 (as for simple cubic arrays of voids; Heitkam et
     al., arXiv:1611.03419, 2016). Periodic conditions lie between static and
     kinematic ones in every direction (Huet's hierarchy), with linear and with
-    quadratic elements."""
+    quadratic elements. The multigrid keeps its rate: at most 40 iterations to 1e-11
+    (22-27 measured; conjugate gradients converge with a weakened preconditioner
+    too, only more slowly)."""
     pts, tets, centres = cube_mesh(8)
     phase = np.where(np.linalg.norm(centres - 0.5, axis=1) < 0.3, -1, 0)
-    C = {kind: el.effective_stiffness(pts, tets, phase, [BOND], BOX, kind, rtol=1e-11, degree=degree).C
-         for kind in ("periodic", "kinematic", "static")}
+    runs = {kind: el.effective_stiffness(pts, tets, phase, [BOND], BOX, kind, rtol=1e-11, degree=degree)
+            for kind in ("periodic", "kinematic", "static")}
+    assert max(max(s.iterations) for s in runs.values()) <= 40
+    C = {kind: s.C for kind, s in runs.items()}
     p = C["periodic"]
     c11, c12, c44 = np.diag(p)[:3], p[[0, 0, 1], [1, 2, 2]], np.diag(p)[3:]
     for group in (c11, c12, c44):
@@ -369,8 +373,11 @@ def test_properties_command_writes_properties_json(tmp_path):
     _kill_mid_run_leaves_nothing_running(out)
     bad = run_cli("properties", str(out), "--mpi", "0")
     assert bad.returncode == 2 and "--mpi" in bad.stderr
-    bad = run_cli("properties", str(out), "--flow-refine", "1")
-    assert bad.returncode == 2 and "only --permeability" in bad.stderr
+    for flag, value in (("--flow-refine", "1"), ("--flow-rtol", "1e-4")):  # even the default, when given
+        bad = run_cli("properties", str(out), flag, value)
+        assert bad.returncode == 2 and "only --permeability" in bad.stderr, flag
+    bad = run_cli("properties", str(out), "--permeability", "--flow-rtol", "0.5")
+    assert bad.returncode == 2 and "--flow-rtol: must be in" in bad.stderr
     bad = run_cli("properties", str(out), "--permeability", "--no-transport")
     assert bad.returncode == 2 and "--permeability" in bad.stderr
     bad = run_cli("properties", str(out), "--boundary", "periodic")

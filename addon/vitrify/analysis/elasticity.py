@@ -3,9 +3,10 @@ of the element's tetrahedral mesh from six load cases, with kinematic or static
 uniform boundary conditions, and its isotropic estimates.
 
 The solid is the grain and bond cells (pores are void: they carry nothing); each
-phase is isotropic linear elastic (E, nu). Linear Lagrange elements on the element's
-own tetrahedra; conjugate gradients with algebraic multigrid (PETSc GAMG, the rigid
-body modes as its near null space).
+phase is isotropic linear elastic (E, nu). Linear (or quadratic) Lagrange elements on
+the element's own tetrahedra; conjugate gradients with algebraic multigrid (PETSc
+GAMG, the rigid body modes as its near null space; for quadratic elements through a
+p-multigrid level, ``fe.cg_p_multigrid``).
 
 - **Kinematic** (KUBC): u = eps . x on the box faces, one case per unit strain;
   ``C[:, k]`` is the volume average of the stress over the box (pores count as zero
@@ -155,7 +156,7 @@ def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinem
     cells outside the problem (pores, dropped pieces); on rank 0 only under MPI.
 
     ``degree`` 2 uses quadratic elements on the same tetrahedra (about seven times the
-    unknowns): for convergence checks against the linear default."""
+    unknowns): linear ones lock in the bond's thin necks, and overestimate E."""
     if boundary not in BOUNDARIES:
         raise ValueError(f"boundary: must be one of {', '.join(BOUNDARIES)}, got {boundary!r}")
     with fe.quiet_compiler():
@@ -386,9 +387,11 @@ def _linear_level(V, sub, sigma, eps, boundary, box, tol, rigid_modes, points, P
     stiffness on the same tetrahedra and the interpolation from linear to quadratic
     unknowns.
 
-    - Kinematic conditions: the interpolation is zero at the Dirichlet nodes on both
-      levels, so that coarse corrections never touch the prescribed values (the fine
-      operator's rows there are the identity, on another scale than the stiffness).
+    - Kinematic conditions: the interpolation's columns of the Dirichlet nodes are
+      zero (and with them its rows of the quadratic Dirichlet nodes: a face's edge
+      nodes interpolate from the face's vertices only), so that coarse corrections
+      never touch the prescribed values (the fine operator's rows there are the
+      identity, on another scale than the stiffness).
     - Periodic conditions (``P``, the quadratic restriction): both levels are the
       reduced (torus) problems, and the interpolation is the mean over each torus
       node's copies of the interpolated periodic function (the copies agree)."""
@@ -405,13 +408,12 @@ def _linear_level(V, sub, sigma, eps, boundary, box, tol, rigid_modes, points, P
     interpolation.assemble()
     bcs1 = []
     if boundary == "kinematic":
-        fixed = [fem.locate_dofs_geometrical(W, lambda p: fe.on_box(p, lo, hi, tol)) for W in (V1, V)]
-        bcs1 = [fem.dirichletbc(fem.Function(V1), fixed[0])]
-        keep_coarse, keep_fine = interpolation.createVecRight(), interpolation.createVecLeft()
-        for keep, dofs, W in ((keep_coarse, fixed[0], V1), (keep_fine, fixed[1], V)):
-            keep.set(1.0)
-            keep.array[fe.blocked(dofs, W.dofmap.index_map.size_local)] = 0.0
-        interpolation.diagonalScale(keep_fine, keep_coarse)
+        fixed = fem.locate_dofs_geometrical(V1, lambda p: fe.on_box(p, lo, hi, tol))
+        bcs1 = [fem.dirichletbc(fem.Function(V1), fixed)]
+        keep = interpolation.createVecRight()
+        keep.set(1.0)
+        keep.array[fe.blocked(fixed, V1.dofmap.index_map.size_local)] = 0.0
+        interpolation.diagonalScale(None, keep)
     A1 = fem_petsc.assemble_matrix(fem.form(ufl.inner(sigma(u1), eps(v1)) * ufl.dx), bcs=bcs1)
     A1.assemble()
     if P is not None:
@@ -464,12 +466,18 @@ def _torus_nodes(V, sub, points, box):
         edges = np.unique(np.concatenate([key(sub.torus_cells, a, b) for a, b in EDGES]))
         for e, (a, b) in enumerate(EDGES):
             torus[dofs[:, 4 + e]] = n + np.searchsorted(edges, key(fan, a, b))
-        # The layout assumed above, checked against the nodes' positions.
+        # The layout assumed above, checked against the nodes' positions (on every
+        # rank together: one rank raising alone would leave the others waiting).
         x = V.tabulate_dof_coordinates()[:, :3]
         corner = msh.geometry.x[geometry][:, :, :3]
         mid = np.stack([(corner[:, a] + corner[:, b]) / 2 for a, b in EDGES], axis=1)
-        if not np.allclose(x[dofs[:, 4:]], mid, rtol=0, atol=1e-9 * float(np.max(box[1] - box[0]))):
-            raise RuntimeError("elasticity: the quadratic element's edge nodes are not in the expected order")
+        atol = 1e-9 * float(np.max(box[1] - box[0]))
+        ok = np.allclose(x[dofs[:, :4]], corner, rtol=0, atol=atol) and np.allclose(x[dofs[:, 4:]], mid, rtol=0,
+                                                                                       atol=atol)
+        from mpi4py import MPI
+
+        if not sub.comm.allreduce(ok, op=MPI.LAND):
+            raise RuntimeError("elasticity: the quadratic element's nodes are not in the expected order")
         size = np.asarray(box[1], float) - np.asarray(box[0], float)
         pa, pb = where[edges // n], where[edges % n]
         d = pb - pa

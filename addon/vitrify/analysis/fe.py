@@ -99,7 +99,8 @@ def cg_amg(A, comm, rtol: float, scalar: bool = False, threshold: float = 0.0):
       0.01 takes the static cases (a singular, traction-loaded problem) from 350 to
       150 iterations and from 209 s to 122 s, while the kinematic cases are fastest
       at PETSc's default 0 (31 s against 41 s at 0.01 and 81 s at 0.05: the setup
-      grows faster than the iterations fall).
+      grows faster than the iterations fall). PETSc's own default, -1, keeps even the
+      zero entries in the graph.
     - Scalar conduction: hypre's BoomerAMG, which stays positive definite at the
       thermal contrasts here (CBN 240 against air 0.026 W/(m K)), where GAMG's
       Chebyshev smoothers can turn indefinite.
@@ -166,12 +167,15 @@ def cg_p_multigrid(A, A1, interpolation, comm, rtol: float, threshold: float = 0
     coarse.setType("preonly")
     coarse.getPC().setType("gamg")
     ours = not options.hasName("vitrify_mg_coarse_pc_gamg_threshold")
-    if ours:
+    if ours:  # for this solver only; the levels' solvers read their options in setUp
         options["vitrify_mg_coarse_pc_gamg_threshold"] = threshold
-    solver.setFromOptions()
-    if ours:
-        options.delValue("vitrify_mg_coarse_pc_gamg_threshold")
-    solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
+    try:
+        solver.setFromOptions()
+        solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
+        solver.setUp()
+    finally:
+        if ours:
+            options.delValue("vitrify_mg_coarse_pc_gamg_threshold")
     return solver
 
 

@@ -44,9 +44,10 @@ from .transport import spanning_pieces
 
 PREFIX = "vitrify_stokes_"
 # MINRES's default relative residual: on the 100 um test element's pores (319 000
-# unknowns) 1e-4 gives the diagonal of K to 1.2e-4 of the 1e-5 answer and the
-# off-diagonal terms to 1e-3 of themselves, in 60 % of the iterations (1549 against
-# 2771 for the three axes): far below the discretization's change per halving (3-5 %).
+# unknowns) 1e-4 gives the diagonal of K to 1.2e-4 of the 1e-5 answer (itself within
+# about 1e-4 of the 1e-8 one) and the off-diagonal terms to 1e-3 of themselves, in
+# 56 % of the iterations (1549 against 2771 for the three axes): far below the
+# discretization's change per halving of the tetrahedron volume (3-5 %).
 RTOL = 1e-4
 
 

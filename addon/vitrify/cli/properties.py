@@ -53,15 +53,16 @@ def add_arguments(x) -> None:
     x.add_argument("--stress-axis", choices=("x", "y", "z"), default="z",
                    help="direction of the uniaxial load for the bridge stresses (default: z)")
     x.add_argument("--degree", type=int, choices=(1, 2), default=1,
-                   help="polynomial degree of the elasticity's finite elements: 1 (default, fast; E some 10-15 %% "
-                        "high) or 2 (quadratic, about seven times the unknowns: the mesh-converged E)")
+                   help="polynomial degree of the elasticity's finite elements: 1 (default, fast; E some 10-20 %% "
+                        "high) or 2 (quadratic, about seven times the unknowns: the kinematic E converged to "
+                        "1 %% per halving of the tetrahedron volume)")
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
     x.add_argument("--permeability", action="store_true",
                    help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part: "
                         "on the paper's element about 7 minutes and 8 GB per process on 2 processes)")
     x.add_argument("--flow-rtol", type=float, default=None, metavar="R",
                    help="relative residual of the Stokes solver, MINRES (default: 1e-4, the diagonal of K to "
-                        "about 1e-4)")
+                        "about 2e-4)")
     x.add_argument("--flow-refine", type=int, choices=(0, 1, 2), default=0,
                    help="uniform refinements of the pore mesh for the Stokes flow, each splitting every "
                         "tetrahedron into eight (default: 0; 1 checks the discretization at about 8 times "
@@ -287,8 +288,8 @@ def _compute(args, files, comm) -> None:
         print(f"vitrify: {kind}: E {iso['E']:.2f} GPa, nu {iso['nu']:.3f}, anisotropy index "
               f"{iso['anisotropy_index']:.3f}", file=sys.stderr)
     if args.degree == 1:
-        print("vitrify: linear elements: E is some 10-15 % high (they lock in the bond's thin necks); "
-              "--degree 2 converges the kinematic and periodic E, at several times the cost", file=sys.stderr)
+        print("vitrify: linear elements: E is some 10-20 % high (they lock in the bond's thin necks); "
+              "--degree 2 gives the mesh-converged value, at several times the cost", file=sys.stderr)
     summ = doc["bridge_stress"]["summary"]
     if summ["tension"]["mean"] is not None:
         print(f"vitrify: bridges ({stress_from}, uniaxial {args.stress_axis}): mean tensile stress median "
