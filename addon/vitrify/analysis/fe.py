@@ -139,10 +139,10 @@ def cg_p_multigrid(A, A1, interpolation, comm, rtol: float, threshold: float = 0
     GAMG applied to the quadratic operator itself aggregates its denser graph into
     dense coarse operators; going through the linear operator keeps the hierarchy of
     the linear problem (p-multigrid: Rønquist & Patera, Int. J. Numer. Methods Eng.
-    24, 2273, 1987). On a 138 000-tetrahedron element (kinematic, one process) it
-    halves the iterations (75 to 33) and takes 27 s against 103 s; static cases
-    80 s against about 200 s. More smoothing steps lower the iterations less than
-    they cost: the coarse correction sets the rate.
+    24, 2273, 1987). On a 138 000-tetrahedron element it cuts the iterations (75 to
+    53 kinematic, 126 to 72 static) and, on 2 processes, takes the six kinematic cases from 70 s to 26 s
+    and the static ones from 110 s to 36 s. More smoothing steps lower the
+    iterations less than they cost: the coarse correction sets the rate.
 
     ``A1`` carries the rigid-body modes as its near null space. PETSc options with the
     prefix ``vitrify_`` override these choices."""
