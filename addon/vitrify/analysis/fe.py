@@ -30,6 +30,26 @@ def quiet_compiler():
         logging.disable(disabled)
 
 
+@contextlib.contextmanager
+def option_defaults(prefix: str, defaults: dict):
+    """PETSc options for one solver's setup: each of ``defaults`` (names without
+    ``prefix``) unless the user set it (e.g. in PETSC_OPTIONS), removed again after
+    the block, since the options database is the process's and other solvers read it
+    too. A solver reads its options in setFromOptions, and multigrid levels and
+    field splits only in setUp: both belong inside the block."""
+    from petsc4py import PETSc
+
+    options = PETSc.Options()
+    added = [k for k in defaults if not options.hasName(prefix + k)]
+    for k in added:
+        options[prefix + k] = defaults[k]
+    try:
+        yield
+    finally:
+        for k in added:
+            options.delValue(prefix + k)
+
+
 def world():
     from mpi4py import MPI
 
@@ -109,7 +129,6 @@ def cg_amg(A, comm, rtol: float, scalar: bool = False, threshold: float = 0.0):
     variable) override these choices."""
     from petsc4py import PETSc
 
-    options = PETSc.Options()
     solver = PETSc.KSP().create(comm)
     solver.setOptionsPrefix("vitrify_")
     solver.setOperators(A)
@@ -119,12 +138,8 @@ def cg_amg(A, comm, rtol: float, scalar: bool = False, threshold: float = 0.0):
         solver.getPC().setHYPREType("boomeramg")
     else:
         solver.getPC().setType("gamg")
-    ours = not scalar and not options.hasName("vitrify_pc_gamg_threshold")
-    if ours:  # set for this solver only (the options database is the process's)
-        options["vitrify_pc_gamg_threshold"] = threshold
-    solver.setFromOptions()
-    if ours:
-        options.delValue("vitrify_pc_gamg_threshold")
+    with option_defaults("vitrify_", {} if scalar else {"pc_gamg_threshold": threshold}):
+        solver.setFromOptions()
     solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
     return solver
 
@@ -148,7 +163,6 @@ def cg_p_multigrid(A, A1, interpolation, comm, rtol: float, threshold: float = 0
     prefix ``vitrify_`` override these choices."""
     from petsc4py import PETSc
 
-    options = PETSc.Options()
     solver = PETSc.KSP().create(comm)
     solver.setOptionsPrefix("vitrify_")
     solver.setOperators(A)
@@ -166,16 +180,10 @@ def cg_p_multigrid(A, A1, interpolation, comm, rtol: float, threshold: float = 0
     coarse.setOperators(A1)
     coarse.setType("preonly")
     coarse.getPC().setType("gamg")
-    ours = not options.hasName("vitrify_mg_coarse_pc_gamg_threshold")
-    if ours:  # for this solver only; the levels' solvers read their options in setUp
-        options["vitrify_mg_coarse_pc_gamg_threshold"] = threshold
-    try:
+    with option_defaults("vitrify_", {"mg_coarse_pc_gamg_threshold": threshold}):
         solver.setFromOptions()
         solver.setTolerances(rtol=rtol, atol=1e-30, max_it=5000)
-        solver.setUp()
-    finally:
-        if ours:
-            options.delValue("vitrify_mg_coarse_pc_gamg_threshold")
+        solver.setUp()  # the levels' solvers read their options here
     return solver
 
 

@@ -168,22 +168,15 @@ def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
     # (prefix vitrify_stokes_, e.g. in PETSC_OPTIONS) and set for this solver only.
     solver.setType("minres")
     pc.setFieldSplitType(PETSc.PC.CompositeType.ADDITIVE)
-    opts = PETSc.Options()
     defaults = {"fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "bjacobi",
                 "fieldsplit_u_sub_pc_type": "icc",
                 "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "jacobi"}
-    added = [k for k in defaults if not opts.hasName(PREFIX + k)]
-    for k in added:
-        opts[PREFIX + k] = defaults[k]
-    try:
+    with fe.option_defaults(PREFIX, defaults):
         solver.setFromOptions()
         solver.setUp()  # the splits' solvers are made, and read their options, here
         ksp_u, ksp_p = pc.getFieldSplitSubKSP()
         ksp_p.setOperators(M, M)
         ksp_u.setUp()  # and block Jacobi's own solvers (the sub_ options) here
-    finally:
-        for k in added:
-            opts.delValue(PREFIX + k)
 
     x = A.createVecRight()
     solver.solve(b, x)

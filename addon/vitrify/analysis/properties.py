@@ -29,7 +29,7 @@ def _round(x: float, digits: int = 9) -> float:
 
 def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
-            comm=None, permeability: bool = False, flow_rtol: float = pm.RTOL, flow_refine: int = 0):
+            comm=None, permeability: bool = False, flow_rtol: float = FLOW_RTOL, flow_refine: int = 0):
     """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
     from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond);
     ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
@@ -62,8 +62,8 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
         if want_stress:
             stress, stress_from = s.cell_stress, kind
         timings[kind] = time.perf_counter() - t0
-    # The bounds of the cells the solver sees (the mesh's bond fraction differs from
-    # the bond model's by the cells its surface cuts).
+    # The bounds of the meshed structure (its bond fraction differs from the bond
+    # model's by the cells the bond's surface cuts).
     doc["hashin_shtrikman"] = {k: _round(v) for k, v in el.hashin_shtrikman(fractions, moduli + [(0.0, 0.0)]).items()}
     if stress is not None:
         volumes = bs.tet_volumes(points, tets)
@@ -80,7 +80,7 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
             "per_bridge": rounded}
     if transport:
         t0 = time.perf_counter()
-        doc["transport"] = _transport(points, tets, region, conductivities, box, rtol, say, comm)
+        doc["transport"] = _transport(points, tets, region, fractions, conductivities, box, rtol, say, comm)
         timings["transport"] = time.perf_counter() - t0
         if permeability:
             t0 = time.perf_counter()
@@ -96,7 +96,7 @@ def phase_fractions(points, tets, region, box) -> list[float]:
     return [float(volumes[region == r].sum() / total) for r in (REGION_GRAIN, REGION_BOND, REGION_PORE)]
 
 
-def _transport(points, tets, region, conductivities, box, rtol, say, comm) -> dict:
+def _transport(points, tets, region, fractions, conductivities, box, rtol, say, comm) -> dict:
     lo, hi = box
     tol = 1e-9 * float(np.max(hi - lo))
     volumes = bs.tet_volumes(points, tets)
@@ -123,7 +123,7 @@ def _transport(points, tets, region, conductivities, box, rtol, say, comm) -> di
         out["thermal_conductivity_w_mk"].append(_round(c.k))
         its_k.append(c.iterations)
     out["cg_iterations"] = {"formation_factor": its_f, "thermal_conductivity": its_k}
-    lower, upper = tr.conductivity_bounds(phase_fractions(points, tets, region, box), conductivities)
+    lower, upper = tr.conductivity_bounds(fractions, conductivities)
     out["thermal_conductivity_bounds_w_mk"] = {"hashin_shtrikman_lower": _round(lower),
                                                "hashin_shtrikman_upper": _round(upper)}
     return out

@@ -59,7 +59,7 @@ def add_arguments(x) -> None:
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
     x.add_argument("--permeability", action="store_true",
                    help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part: "
-                        "on the paper's element about 7 minutes and 8 GB per process on 2 processes)")
+                        "on the paper's element about 3.5 minutes and 7 GB per process on 2 processes)")
     x.add_argument("--flow-rtol", type=float, default=None, metavar="R",
                    help="relative residual of the Stokes solver, MINRES (default: 1e-4, the diagonal of K to "
                         "about 2e-4)")
