@@ -51,3 +51,25 @@ def test_a_square_duct_converges_to_the_series_solution():
     assert errors[1] < errors[0] / 8 and errors[2] < errors[1] / 8
     # No duct across: no flow along x or y.
     assert all(f.cells == 0 for f in pm.permeability(pts, tets, duct, BOX, (0, 1)))
+
+
+def test_axes_with_different_spanning_pores_get_their_own_problems():
+    # Two square ducts of side 1/4 that do not touch: one along z, one along y. Each
+    # axis solves on its own duct, the same problem as that duct alone.
+    pts, tets, centres = cube_mesh(8)
+    x, y, z = centres.T
+    along_z = (np.abs(x - 3 / 8) < 0.13) & (np.abs(y - 3 / 8) < 0.13)
+    along_y = (np.abs(x - 6 / 8) < 0.13) & (np.abs(z - 4 / 8) < 0.13)
+    assert along_z.sum() == along_y.sum() == 4 * 8 * 6 and not np.any(along_z & along_y)
+    across, fy, fz = pm.permeability(pts, tets, along_z | along_y, BOX, (0, 1, 2), rtol=1e-12)
+    alone_y = pm.permeability(pts, tets, along_y, BOX, (1,), rtol=1e-12)[0]
+    alone_z = pm.permeability(pts, tets, along_z, BOX, (2,), rtol=1e-12)[0]
+    assert across.cells == 0 and fy.cells == fz.cells == 4 * 8 * 6
+    assert fy.k[1] == pytest.approx(alone_y.k[1], rel=1e-9) and fz.k[2] == pytest.approx(alone_z.k[2], rel=1e-9)
+    # Both ducts alike: the same flow, within the discretization of two tetrahedra
+    # across, of the series solution.
+    assert fy.k[1] == pytest.approx(fz.k[2], rel=1e-6)
+    assert fz.k[2] == pytest.approx(square_duct_flow(1 / 4), rel=0.08)
+    # Little flow across either duct: the mesh's tetrahedra are not symmetric about
+    # the duct's axis, which at two across leaves 1e-4 of the flow sideways.
+    assert np.all(np.abs(np.delete(fy.k, 1)) < 1e-3 * fy.k[1]) and np.all(np.abs(np.delete(fz.k, 2)) < 1e-3 * fz.k[2])

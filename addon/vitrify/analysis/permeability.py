@@ -21,16 +21,18 @@ unit (um^2 here; 1 um^2 = 1e-12 m^2, about one darcy).
 Discretization: Taylor-Hood elements (quadratic velocity, linear pressure), stable for
 Stokes and exact for a Poiseuille profile between plates. Solver: MINRES with a
 block-diagonal preconditioner (Elman, Silvester & Wathen, Finite Elements and Fast
-Iterative Solvers, 2nd ed., 2014, ch. 4): on the velocity block an incomplete Cholesky
-factorization per process (block Jacobi; MINRES needs a symmetric positive definite
-preconditioner), on the pressure block Jacobi on the mass matrix scaled by 1/mu.
-Measured on a 100 um element's pores (319 000 unknowns, one process, rtol 1e-5) with
-the velocity block preconditioned by ILU(0): 1118 iterations in 64 s; by PETSc's GAMG:
-492 in 91 s; by hypre's BoomerAMG: 215 in 234 s. Multigrid cuts the iterations but not
-the time at these sizes. The count is set by the pressure mass matrix, a poor stand-in
-for the Schur complement in the pores' narrow throats: a sphere in a box of
-well-shaped tetrahedra takes 200.
-PETSc options with the prefix ``vitrify_stokes_`` override the choices.
+Iterative Solvers, 2nd ed., 2014, ch. 4): on each velocity component an incomplete
+Cholesky factorization per process (block Jacobi; MINRES needs a symmetric positive
+definite preconditioner), on the pressure Jacobi on the mass matrix scaled by 1/mu.
+The system is assembled per velocity component with the fixed unknowns removed
+(``_Operators``). What sets the iteration count: on the paper's element, the velocity
+solved almost exactly inside each step takes a third of the iterations; the rest is
+the pressure mass matrix, a poor stand-in for the Schur complement in the pores'
+narrow throats (a sphere in a box of well-shaped tetrahedra takes 200). Multigrid on
+the velocity (GAMG, BoomerAMG, or a p-multigrid through linear elements, which has
+no unknowns in a throat one tetrahedron wide) cut the iterations less than it cost.
+PETSc options with the prefix ``vitrify_stokes_`` override the choices (splits ``u0``,
+``u1``, ``u2`` and ``p``).
 """
 
 from __future__ import annotations
@@ -77,117 +79,186 @@ def permeability(points, tets, pore, box, axes=(0, 1, 2), rtol: float = RTOL, co
         lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
         tol = 1e-9 * float(np.max(hi - lo))
         cells_all = np.flatnonzero(np.asarray(pore, dtype=bool))
-        out, meshes = [], []
-        for axis in axes:
-            cells = spanning_pieces(points, tets, cells_all, (lo, hi), axis, tol)
-            if len(cells) == 0:
-                out.append(Flow(axis, np.zeros(3), 0, 0, 0))
+        pieces = [spanning_pieces(points, tets, cells_all, (lo, hi), axis, tol) for axis in axes]
+        out = [Flow(axis, np.zeros(3), 0, 0, 0) if len(cells) == 0 else None for axis, cells in zip(axes, pieces)]
+        for i in range(len(axes)):
+            if out[i] is not None:
                 continue
-            sub = next((m for c, m in meshes if np.array_equal(c, cells)), None)
-            if sub is None:
-                sub = fe.SubMesh(points, tets, cells, comm)
-                meshes.append((cells, sub))
-            if progress is not None:
-                progress(axis)
-            out.append(_stokes(sub, lo, hi, axis, tol, rtol, refine))
+            # The axes whose spanning pieces are the same share one set of operators,
+            # which is let go before the next set is made.
+            ops = _Operators(fe.SubMesh(points, tets, pieces[i], comm), lo, hi, tol, refine)
+            for j in range(i, len(axes)):
+                if out[j] is None and np.array_equal(pieces[j], pieces[i]):
+                    if progress is not None:
+                        progress(axes[j])
+                    out[j] = ops.flow(axes[j], rtol)
+            del ops
         return out
 
 
-def _stokes(sub, lo, hi, axis, tol, rtol, refine=0) -> Flow:
-    from petsc4py import PETSc
+class _Operators:
+    """The Stokes problem's pieces that do not depend on the axis, on one pore mesh:
+    per velocity component the P2 Laplacian, the divergence coupling and the flux
+    functional (all without boundary conditions), and the pressure mass matrix.
 
-    import dolfinx
-    import ufl
-    from dolfinx import fem
-    from dolfinx.fem import petsc as fem_petsc
+    Why per component: the viscous term mu grad u : grad v does not couple the
+    components, and assembling it on a vector space stores every node pair as a full
+    3x3 block, two thirds of it zeros that each matrix product and each incomplete
+    factorization would read (on the paper's element 77 % of the assembled block
+    system was zeros). The axis enters only through which unknowns are fixed (walls,
+    and the normal component on the side faces), and those are removed from the
+    system (``flow``) rather than kept as identity rows."""
 
-    msh = sub.mesh
-    tdim = msh.topology.dim
-    for _ in range(refine):
-        msh.topology.create_entities(1)
-        msh = dolfinx.mesh.refine(msh, redistribute=False)
-    length, volume = float(hi[axis] - lo[axis]), float(np.prod(hi - lo))
-    mu, dp = 1.0, length  # a unit mean gradient: K_i,axis = <u_i>
-    V = fem.FunctionSpace(msh, ufl.VectorElement("Lagrange", msh.ufl_cell(), 2))
-    Q = fem.FunctionSpace(msh, ("Lagrange", 1))
-    u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-    p, q = ufl.TrialFunction(Q), ufl.TestFunction(Q)
+    def __init__(self, sub, lo, hi, tol, refine=0):
+        from petsc4py import PETSc
 
-    # Facets: the walls are the pore region's exterior facets off the box faces.
-    msh.topology.create_connectivity(tdim - 1, tdim)
-    exterior = dolfinx.mesh.exterior_facet_indices(msh.topology)
-    mid = dolfinx.mesh.compute_midpoints(msh, tdim - 1, exterior).T
-    inlet = fe.on_plane(mid, axis, lo[axis], tol)
-    outlet = fe.on_plane(mid, axis, hi[axis], tol)
-    sides = [(k, fe.on_plane(mid, k, lo[k], tol) | fe.on_plane(mid, k, hi[k], tol)) for k in range(3) if k != axis]
-    wall = ~(inlet | outlet | sides[0][1] | sides[1][1])
-    order = np.argsort(exterior[inlet].tolist() + exterior[outlet].tolist())
-    marked = np.concatenate([exterior[inlet], exterior[outlet]])[order].astype(np.int32)
-    values = np.concatenate([np.full(inlet.sum(), 1, np.int32), np.full(outlet.sum(), 2, np.int32)])[order]
-    tags = dolfinx.mesh.meshtags(msh, tdim - 1, marked, values)
-    ds = ufl.Measure("ds", domain=msh, subdomain_data=tags)
-    n = ufl.FacetNormal(msh)
+        import dolfinx
+        import ufl
+        from dolfinx import fem
+        from dolfinx.fem import petsc as fem_petsc
 
-    zero_v = fem.Function(V)
-    bcs = [fem.dirichletbc(zero_v, fem.locate_dofs_topological(V, tdim - 1, exterior[wall]))]
-    for k, on_side in sides:  # free slip: the normal component only
-        Vk, _ = V.sub(k).collapse()
-        zero_k = fem.Function(Vk)
-        dofs = fem.locate_dofs_topological((V.sub(k), Vk), tdim - 1, exterior[on_side])
-        bcs.append(fem.dirichletbc(zero_k, dofs, V.sub(k)))
+        msh = sub.mesh
+        tdim = msh.topology.dim
+        for _ in range(refine):
+            msh.topology.create_entities(1)
+            msh = dolfinx.mesh.refine(msh, redistribute=False)
+        self.sub, self.lo, self.hi, self.mu = sub, lo, hi, 1.0
+        S = fem.FunctionSpace(msh, ("Lagrange", 2))  # one velocity component
+        Q = fem.FunctionSpace(msh, ("Lagrange", 1))
+        self.S, self.Q = S, Q
+        u, v = ufl.TrialFunction(S), ufl.TestFunction(S)
+        p, q = ufl.TrialFunction(Q), ufl.TestFunction(Q)
 
-    a = [[fem.form(mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx), fem.form(-p * ufl.div(v) * ufl.dx)],
-         [fem.form(-q * ufl.div(u) * ufl.dx), None]]
-    mass = fem.form(p * q / mu * ufl.dx)
-    L = [fem.form(-fem.Constant(msh, dp) * ufl.inner(n, v) * ds(1)),
-         fem.form(fem.Constant(msh, 0.0) * q * ufl.dx)]
+        msh.topology.create_connectivity(tdim - 1, tdim)
+        exterior = dolfinx.mesh.exterior_facet_indices(msh.topology)
+        mid = dolfinx.mesh.compute_midpoints(msh, tdim - 1, exterior).T
+        # The facets on each box face; the walls are the exterior facets on none.
+        self.faces = [(fe.on_plane(mid, k, lo[k], tol), fe.on_plane(mid, k, hi[k], tol)) for k in range(3)]
+        on_face = np.zeros(len(exterior), dtype=bool)
+        for low, high in self.faces:
+            on_face |= low | high
+        self.exterior, self.tdim = exterior, tdim
+        self.wall_dofs = fem.locate_dofs_topological(S, tdim - 1, exterior[~on_face])
 
-    A = fem_petsc.assemble_matrix_block(a, bcs=bcs)
-    A.assemble()
-    # The preconditioner's blocks are A's velocity block and the pressure mass matrix,
-    # which takes the empty pressure block's place after setup: A is not assembled a
-    # second time as a preconditioning matrix.
-    M = fem_petsc.assemble_matrix(mass)
-    M.assemble()
-    b = fem_petsc.assemble_vector_block(L, a, bcs=bcs)
+        mu = self.mu
+        self.laplacian = fem_petsc.assemble_matrix(fem.form(mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx))
+        self.laplacian.assemble()
+        self.grad, self.div = [], []  # -p d(v_c)/dx_c (rows: velocity) and its transpose
+        for c in range(3):
+            g = fem_petsc.assemble_matrix(fem.form(-p * v.dx(c) * ufl.dx))
+            g.assemble()
+            d = fem_petsc.assemble_matrix(fem.form(-q * u.dx(c) * ufl.dx))
+            d.assemble()
+            self.grad.append(g)
+            self.div.append(d)
+        self.mass = fem_petsc.assemble_matrix(fem.form(p * q / mu * ufl.dx))
+        self.mass.assemble()
+        w = fem_petsc.assemble_vector(fem.form(v * ufl.dx))  # the integral of each basis function
+        w.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        self.weights = w
+        self.v, self.n, self.msh = v, ufl.FacetNormal(msh), msh
 
-    solver = PETSc.KSP().create(sub.comm)
-    solver.setOptionsPrefix(PREFIX)
-    solver.setOperators(A, A)
-    solver.setTolerances(rtol=rtol, atol=1e-30, max_it=20000)
-    pc = solver.getPC()
-    pc.setType("fieldsplit")
-    nu = V.dofmap.index_map.size_local * V.dofmap.index_map_bs
-    npr = Q.dofmap.index_map.size_local
-    start = A.getOwnershipRange()[0]
-    is_u = PETSc.IS().createStride(nu, start, 1, comm=sub.comm)
-    is_u.setBlockSize(3)  # nodal 3x3 blocks, for a multigrid chosen through the options
-    is_p = PETSc.IS().createStride(npr, start + nu, 1, comm=sub.comm)
-    pc.setFieldSplitIS(("u", is_u), ("p", is_p))
-    # Defaults for the splits, each overridable through PETSc's options database
-    # (prefix vitrify_stokes_, e.g. in PETSC_OPTIONS) and set for this solver only.
-    solver.setType("minres")
-    pc.setFieldSplitType(PETSc.PC.CompositeType.ADDITIVE)
-    defaults = {"fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "bjacobi",
-                "fieldsplit_u_sub_pc_type": "icc",
-                "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "jacobi"}
-    with fe.option_defaults(PREFIX, defaults):
-        solver.setFromOptions()
-        solver.setUp()  # the splits' solvers are made, and read their options, here
-        ksp_u, ksp_p = pc.getFieldSplitSubKSP()
-        ksp_p.setOperators(M, M)
-        ksp_u.setUp()  # and block Jacobi's own solvers (the sub_ options) here
+    def _free(self, fixed_local):
+        """The owned unknowns of one velocity component that are not fixed, as global
+        indices (an index set): a fixed node may be known as such only to a rank that
+        holds it as a ghost, so the marks are gathered at the owners first."""
+        from petsc4py import PETSc
 
-    x = A.createVecRight()
-    solver.solve(b, x)
-    uh = fem.Function(V)  # the velocity; K needs nothing of the pressure
-    xa = x.getArray(readonly=True)
-    uh.x.array[:nu] = xa[:nu]
-    if solver.getConvergedReason() <= 0:
-        raise RuntimeError(f"Stokes flow along {'xyz'[axis]}: the solver did not converge "
-                           f"(reason {solver.getConvergedReason()})")
-    uh.x.scatter_forward()
-    mean = np.array([sub.assemble(fem.form(uh[i] * ufl.dx)) for i in range(3)]) / volume
-    unknowns = (V.dofmap.index_map.size_global * V.dofmap.index_map_bs + Q.dofmap.index_map.size_global)
-    return Flow(axis, mu * mean * length / dp, int(sub.sum(sub.owned)), int(unknowns),
-                int(solver.getIterationNumber()))
+        imap = self.S.dofmap.index_map
+        mark = self.weights.duplicate()
+        mark.set(0.0)
+        mark.setValues(imap.local_to_global(np.asarray(fixed_local, dtype=np.int32)).astype(PETSc.IntType),
+                       np.ones(len(fixed_local)), addv=PETSc.InsertMode.INSERT_VALUES)
+        mark.assemble()
+        owned = np.flatnonzero(mark.getArray(readonly=True) == 0.0)
+        start = imap.local_range[0]
+        return PETSc.IS().createGeneral((start + owned).astype(PETSc.IntType), comm=self.sub.comm), owned
+
+    def flow(self, axis: int, rtol: float) -> Flow:
+        from petsc4py import PETSc
+
+        import dolfinx
+        import ufl
+        from dolfinx import fem
+        from dolfinx.fem import petsc as fem_petsc
+
+        sub, lo, hi, mu = self.sub, self.lo, self.hi, self.mu
+        length, volume = float(hi[axis] - lo[axis]), float(np.prod(hi - lo))
+        dp = length  # a unit mean gradient: K_i,axis = <u_i>
+        comm = sub.comm
+        # Per component: fixed on the walls, and on the side faces normal to it (free
+        # slip); the inlet and outlet faces carry the natural condition.
+        free = []
+        for c in range(3):
+            fixed = [self.wall_dofs]
+            if c != axis:
+                side = self.faces[c][0] | self.faces[c][1]
+                fixed.append(fem.locate_dofs_topological(self.S, self.tdim - 1, self.exterior[side]))
+            free.append(self._free(np.unique(np.concatenate(fixed))))
+        pressure = PETSc.IS().createStride(self.Q.dofmap.index_map.size_local,
+                                           self.Q.dofmap.index_map.local_range[0], 1, comm=comm)
+
+        # The system on the free unknowns: [[L_c, 0, 0, G_c], ..., [D_0, D_1, D_2, 0]].
+        lap = [self.laplacian.createSubMatrix(f, f) for f, _ in free]
+        grad = [self.grad[c].createSubMatrix(free[c][0], pressure) for c in range(3)]
+        div = [self.div[c].createSubMatrix(pressure, free[c][0]) for c in range(3)]
+        blocks = [[lap[0], None, None, grad[0]], [None, lap[1], None, grad[1]],
+                  [None, None, lap[2], grad[2]], [div[0], div[1], div[2], None]]
+        A = PETSc.Mat().createNest(blocks, comm=comm)
+        A.assemble()
+        # The preconditioner: the velocity blocks and the pressure mass matrix scaled
+        # by 1/mu (a spectral stand-in for the Schur complement), block-diagonally.
+        P = PETSc.Mat().createNest([[lap[0], None, None, None], [None, lap[1], None, None],
+                                    [None, None, lap[2], None], [None, None, None, self.mass]], comm=comm)
+        P.assemble()
+
+        # The pressure drop: the traction -p0 n on the inlet face x_axis = lo.
+        tags = dolfinx.mesh.meshtags(self.msh, self.tdim - 1, np.sort(self.exterior[self.faces[axis][0]]).astype(np.int32),
+                                     np.ones(int(self.faces[axis][0].sum()), dtype=np.int32))
+        ds = ufl.Measure("ds", domain=self.msh, subdomain_data=tags)
+        x, b = A.createVecs()  # plain vectors; the nest's index sets name the blocks in them
+        b.set(0.0)
+        rows, _ = A.getNestISs()
+        for c in range(3):
+            bc = fem_petsc.assemble_vector(fem.form(-fem.Constant(self.msh, dp) * self.n[c] * self.v * ds(1)))
+            bc.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            part = b.getSubVector(rows[c])
+            part.setArray(bc.getArray(readonly=True)[free[c][1]])
+            b.restoreSubVector(rows[c], part)
+
+        solver = PETSc.KSP().create(comm)
+        solver.setOptionsPrefix(PREFIX)
+        solver.setOperators(A, P)
+        solver.setTolerances(rtol=rtol, atol=1e-30, max_it=20000)
+        solver.setType("minres")
+        pc = solver.getPC()
+        pc.setType("fieldsplit")
+        pc.setFieldSplitIS(*[(name, rows[i]) for i, name in enumerate(("u0", "u1", "u2", "p"))])
+        pc.setFieldSplitType(PETSc.PC.CompositeType.ADDITIVE)
+        # Defaults for the splits, each overridable through PETSc's options database
+        # (prefix vitrify_stokes_, e.g. in PETSC_OPTIONS) and set for this solver only.
+        defaults = {"fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "jacobi"}
+        for name in ("u0", "u1", "u2"):
+            defaults.update({f"fieldsplit_{name}_ksp_type": "preonly", f"fieldsplit_{name}_pc_type": "bjacobi",
+                             f"fieldsplit_{name}_sub_pc_type": "icc"})
+        with fe.option_defaults(PREFIX, defaults):
+            solver.setFromOptions()
+            solver.setUp()  # the splits' solvers are made, and read their options, here
+            for ksp in pc.getFieldSplitSubKSP():
+                ksp.setUp()  # and block Jacobi's own solvers (the sub_ options) here
+        solver.solve(b, x)
+        if solver.getConvergedReason() <= 0:
+            raise RuntimeError(f"Stokes flow along {'xyz'[axis]}: the solver did not converge "
+                               f"(reason {solver.getConvergedReason()})")
+        # The mean velocity: the integral of each component is the dot product of its
+        # free values with the basis functions' integrals (K needs nothing of the pressure).
+        weights = self.weights.getArray(readonly=True)
+        mean = np.zeros(3)
+        for c in range(3):
+            part = x.getSubVector(rows[c])
+            mean[c] = sub.sum(np.dot(weights[free[c][1]], part.getArray(readonly=True))) / volume
+            x.restoreSubVector(rows[c], part)
+        unknowns = sum(f.getSize() for f, _ in free) + pressure.getSize()
+        return Flow(axis, mu * mean * length / dp, int(sub.sum(sub.owned)), int(unknowns),
+                    int(solver.getIterationNumber()))
+

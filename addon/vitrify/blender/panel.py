@@ -300,7 +300,7 @@ def _draw_properties(layout, coll) -> None:
         col.label(text=f"{job.stage} (Esc stops it)", icon="TIME")
     else:
         col.operator("vitrify.properties", icon="MOD_PHYSICS")
-        col.prop(bpy.context.scene.vitrify, "properties_permeability", text="With permeability (slow)")
+        col.prop(bpy.context.scene.vitrify, "properties_permeability", text="With permeability")
 
 
 class VITRIFY_PT_cut(_SubPanel, bpy.types.Panel):

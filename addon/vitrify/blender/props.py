@@ -295,7 +295,7 @@ def _settings_class():
     ann["properties_permeability"] = bpy.props.BoolProperty(
         name="Permeability", default=False,
         description="Properties also computes the Darcy permeability by Stokes flow through the pores: "
-                    "on the paper's element about 3.5 minutes and 7 GB per process on 2 processes")
+                    "on the paper's element about 50 s and 1.3 GB per process on 2 processes")
     return type("VitrifySettings", (bpy.types.PropertyGroup,), {"__annotations__": ann})
 
 

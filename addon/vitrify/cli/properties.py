@@ -58,8 +58,8 @@ def add_arguments(x) -> None:
                         "1 %% per halving of the tetrahedron volume)")
     x.add_argument("--no-transport", action="store_true", help="elasticity and bridge stresses only")
     x.add_argument("--permeability", action="store_true",
-                   help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part: "
-                        "on the paper's element about 3.5 minutes and 7 GB per process on 2 processes)")
+                   help="also the Darcy permeability tensor, by Stokes flow through the pores (the costliest part of "
+                        "the transport: on the paper's element about 50 s and 1.3 GB per process on 2 processes)")
     x.add_argument("--flow-rtol", type=float, default=None, metavar="R",
                    help="relative residual of the Stokes solver, MINRES (default: 1e-4, the diagonal of K to "
                         "about 2e-4)")
