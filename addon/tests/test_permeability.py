@@ -73,3 +73,70 @@ def test_axes_with_different_spanning_pores_get_their_own_problems():
     # Little flow across either duct: the mesh's tetrahedra are not symmetric about
     # the duct's axis, which at two across leaves 1e-4 of the flow sideways.
     assert np.all(np.abs(np.delete(fy.k, 1)) < 1e-3 * fy.k[1]) and np.all(np.abs(np.delete(fz.k, 2)) < 1e-3 * fz.k[2])
+
+
+def test_uniform_refinement_tiles_each_tetrahedron_into_eight_conforming_children():
+    from vitrify.analysis import fe
+
+    pts, tets, _ = cube_mesh(2)
+    rng = np.random.default_rng(4)
+    pts = pts + rng.uniform(-0.08, 0.08, pts.shape)  # skewed cells: every diagonal of the octahedra gets chosen
+
+    def volumes(p, t):
+        a, b, c, d = (p[t[:, i]] for i in range(4))
+        return np.abs(np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a)) / 6
+
+    p2, t2, parent = fe.refine_uniform(pts, tets)
+    assert len(t2) == 8 * len(tets) and np.array_equal(np.bincount(parent), np.full(len(tets), 8))
+    assert np.allclose(np.bincount(parent, weights=volumes(p2, t2)), volumes(pts, tets), rtol=1e-12)
+    assert np.all(volumes(p2, t2) > 0.02 * volumes(pts, tets)[parent])
+    # Conforming: every face is shared by two children or lies on the cube's surface.
+    faces = np.sort(t2[:, [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]].reshape(-1, 3), axis=1)
+    _, counts = np.unique(faces, axis=0, return_counts=True)
+    surface = 6 * 8 * 4  # the cube's 6 faces, 8 triangles each before, four times as many after
+    assert counts.max() == 2 and np.sum(counts == 1) == surface
+    # New points only at edge midpoints, one per edge.
+    assert len(p2) - len(pts) == len(np.unique(np.sort(tets[:, [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]].reshape(-1, 2), axis=1), axis=0))
+
+
+MPI_FLOW = """
+import json, sys
+import numpy as np
+from mpi4py import MPI
+from fe_meshes import BOX, cube_mesh
+from vitrify.analysis import permeability as pm
+pts, tets, _ = cube_mesh(6)
+pore = np.random.default_rng(3).random(len(tets)) < 0.75
+flows = pm.permeability(pts, tets, pore, BOX, (0, 1, 2), rtol=1e-12, refine=1)
+if MPI.COMM_WORLD.rank == 0:
+    print(json.dumps([[list(f.k), f.unknowns] for f in flows]))
+"""
+
+
+def test_refined_flow_is_the_same_problem_on_two_ranks():
+    # Randomly chosen pore cells: pieces that touch along edges only, whose cells two
+    # ranks share without a face between them. The refined problem must be the same
+    # one (the same unknowns) and give the same K on one process and on two.
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from vitrify.processes import mpi_launcher, without_mpi_environment
+
+    launcher = mpi_launcher(2)
+    if launcher is None:
+        pytest.skip("no mpiexec (./setup installs Open MPI with FEniCSx)")
+    pts, tets, _ = cube_mesh(6)
+    pore = np.random.default_rng(3).random(len(tets)) < 0.75
+    serial = pm.permeability(pts, tets, pore, BOX, (0, 1, 2), rtol=1e-12, refine=1)
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = without_mpi_environment(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([here, os.path.dirname(here)] + ([env["PYTHONPATH"]] if "PYTHONPATH" in env else []))
+    proc = subprocess.run([*launcher, sys.executable, "-c", MPI_FLOW], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    parallel = json.loads(proc.stdout.strip().splitlines()[-1])
+    for f, (k, unknowns) in zip(serial, parallel):
+        assert unknowns == f.unknowns
+        assert np.allclose(k, f.k, rtol=0, atol=1e-8 * np.abs(f.k).max())

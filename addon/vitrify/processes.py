@@ -33,3 +33,23 @@ def die_with_parent() -> None:
     libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     if os.getppid() != parent:
         os._exit(1)
+
+
+def mpi_launcher(n: int) -> list[str] | None:
+    """The command prefix that starts ``n`` MPI processes (the ``mpiexec`` on PATH),
+    or None without one. Open MPI refuses root unless told, and counts slots by cores."""
+    import shutil
+    import subprocess
+
+    launcher = shutil.which("mpiexec")
+    if launcher is None:
+        return None
+    version = subprocess.run([launcher, "--version"], capture_output=True, text=True).stdout
+    extra = ["--allow-run-as-root", "--oversubscribe"] if "Open MPI" in version or "OpenRTE" in version else []
+    return [launcher, *extra, "-n", str(n)]
+
+
+def without_mpi_environment(env: dict) -> dict:
+    """``env`` without this process's own MPI variables: a process that has started
+    MPI as a singleton carries its PMIx server's address, which new ranks must not join."""
+    return {k: v for k, v in env.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_", "OPAL_", "PRTE_"))}

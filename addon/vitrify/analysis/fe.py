@@ -239,6 +239,46 @@ def split_pinches(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return new.reshape(m, 4), vertex
 
 
+# A tetrahedron's edges as pairs of its corners, in the order of the midpoints below.
+_EDGE_PAIRS = np.array([(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)])
+# Its eight children (Bey, Computing 55, 271, 1995): corners 0-3, edge midpoints 4-9 in
+# _EDGE_PAIRS' order; the inner octahedron is split along one of its three diagonals
+# (midpoints 4-9, 5-8 or 6-7), the shortest, which keeps the children best shaped.
+_CORNER_CHILDREN = [(0, 4, 5, 6), (4, 1, 7, 8), (5, 7, 2, 9), (6, 8, 9, 3)]
+_OCTAHEDRON = {  # diagonal -> its four tetrahedra, around the diagonal's equator
+    (4, 9): [(4, 9, 5, 6), (4, 9, 6, 8), (4, 9, 8, 7), (4, 9, 7, 5)],
+    (5, 8): [(5, 8, 4, 6), (5, 8, 6, 9), (5, 8, 9, 7), (5, 8, 7, 4)],
+    (6, 7): [(6, 7, 4, 5), (6, 7, 5, 9), (6, 7, 9, 8), (6, 7, 8, 4)],
+}
+
+
+def refine_uniform(points: np.ndarray, tets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every tetrahedron split into eight at its edges' midpoints (shared by the
+    tetrahedra around an edge). Returns the points (the old ones first), the cells,
+    and per cell the index of the cell it came from.
+
+    Why not FEniCSx's own refinement: it runs on the distributed mesh, where an edge
+    that two ranks' cells share without sharing a face gets a midpoint on each rank,
+    so the refined problem differed between one process and two. Refining the
+    topology before it is distributed gives every rank the same mesh."""
+    points = np.asarray(points, dtype=np.float64)
+    tets = np.asarray(tets, dtype=np.int64)
+    edges = np.sort(tets[:, _EDGE_PAIRS], axis=2).reshape(-1, 2)
+    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    mids = len(points) + inverse.reshape(-1, 6)
+    nodes = np.hstack([tets, mids])                                  # (m, 10)
+    out_points = np.vstack([points, 0.5 * (points[unique[:, 0]] + points[unique[:, 1]])])
+    x = out_points[nodes]
+    lengths = {d: np.linalg.norm(x[:, d[0]] - x[:, d[1]], axis=1) for d in _OCTAHEDRON}
+    choice = np.argmin(np.column_stack([lengths[d] for d in _OCTAHEDRON]), axis=1)
+    children = np.empty((len(tets), 8, 4), dtype=np.int64)
+    children[:, :4] = nodes[:, np.array(_CORNER_CHILDREN)]
+    for k, d in enumerate(_OCTAHEDRON):
+        rows = choice == k
+        children[rows, 4:] = nodes[rows][:, np.array(_OCTAHEDRON[d])]
+    return out_points, children.reshape(-1, 4), np.repeat(np.arange(len(tets)), 8)
+
+
 class SubMesh:
     """The FEniCSx mesh of the element's cells ``cells`` (indices into ``tets``), on
     the communicator ``comm``: ``mesh``, and ``cell_index`` (per local cell owned by

@@ -46,7 +46,7 @@ from .transport import spanning_pieces
 
 PREFIX = "vitrify_stokes_"
 # MINRES's default relative residual: on the 100 um test element's pores (319 000
-# unknowns) 1e-4 gives the diagonal of K to 1.2e-4 of the 1e-5 answer (itself within
+# unknowns with the fixed ones) 1e-4 gives the diagonal of K to 1.2e-4 of the 1e-5 answer (itself within
 # about 1e-4 of the 1e-8 one) and the off-diagonal terms to 1e-3 of themselves, in
 # 56 % of the iterations (1549 against 2771 for the three axes): far below the
 # discretization's change per halving of the tetrahedron volume (3-5 %).
@@ -60,7 +60,7 @@ class Flow:
     axis: int
     k: np.ndarray            # (3,): K_i,axis for i = x, y, z (mesh length unit squared)
     cells: int               # pore cells in the problem (the pieces spanning the axis)
-    unknowns: int            # velocity and pressure unknowns
+    unknowns: int            # the solved system's: free velocity unknowns and the pressure
     iterations: int
 
 
@@ -86,20 +86,35 @@ def permeability(points, tets, pore, box, axes=(0, 1, 2), rtol: float = RTOL, co
                 continue
             # The axes whose spanning pieces are the same share one set of operators,
             # which is let go before the next set is made.
-            ops = _Operators(fe.SubMesh(points, tets, pieces[i], comm), lo, hi, tol, refine)
+            if progress is not None:
+                progress(axes[i])
+            sub_points, sub_tets = points, tets[pieces[i]]
+            for _ in range(refine):
+                sub_points, sub_tets, _ = fe.refine_uniform(sub_points, sub_tets)
+            sub = fe.SubMesh(sub_points, sub_tets, np.arange(len(sub_tets)), comm)
+            ops = _Operators(sub, lo, hi, tol, len(pieces[i]))
             for j in range(i, len(axes)):
                 if out[j] is None and np.array_equal(pieces[j], pieces[i]):
-                    if progress is not None:
+                    if progress is not None and j > i:
                         progress(axes[j])
                     out[j] = ops.flow(axes[j], rtol)
             del ops
         return out
 
 
+@dataclass
+class _Free:
+    """One velocity component's unknowns that are not fixed, on this rank."""
+
+    index_set: object   # PETSc IS of their global indices
+    owned: np.ndarray   # their local indices (all owned)
+
+
 class _Operators:
-    """The Stokes problem's pieces that do not depend on the axis, on one pore mesh:
-    per velocity component the P2 Laplacian, the divergence coupling and the flux
-    functional (all without boundary conditions), and the pressure mass matrix.
+    """The Stokes problem's pieces that do not depend on the axis, on one pore mesh,
+    all without boundary conditions: the P2 Laplacian of one velocity component (the
+    same for the three), the divergence coupling per component, the pressure mass
+    matrix, and the integral of each velocity basis function (for the mean velocity).
 
     Why per component: the viscous term mu grad u : grad v does not couple the
     components, and assembling it on a vector space stores every node pair as a full
@@ -109,7 +124,7 @@ class _Operators:
     and the normal component on the side faces), and those are removed from the
     system (``flow``) rather than kept as identity rows."""
 
-    def __init__(self, sub, lo, hi, tol, refine=0):
+    def __init__(self, sub, lo, hi, tol, cells):
         from petsc4py import PETSc
 
         import dolfinx
@@ -119,10 +134,8 @@ class _Operators:
 
         msh = sub.mesh
         tdim = msh.topology.dim
-        for _ in range(refine):
-            msh.topology.create_entities(1)
-            msh = dolfinx.mesh.refine(msh, redistribute=False)
         self.sub, self.lo, self.hi, self.mu = sub, lo, hi, 1.0
+        self.cells = cells  # the element's tetrahedra in the problem (before any refinement)
         S = fem.FunctionSpace(msh, ("Lagrange", 2))  # one velocity component
         Q = fem.FunctionSpace(msh, ("Lagrange", 1))
         self.S, self.Q = S, Q
@@ -159,9 +172,10 @@ class _Operators:
         self.v, self.n, self.msh = v, ufl.FacetNormal(msh), msh
 
     def _free(self, fixed_local):
-        """The owned unknowns of one velocity component that are not fixed, as global
-        indices (an index set): a fixed node may be known as such only to a rank that
-        holds it as a ghost, so the marks are gathered at the owners first."""
+        """The owned unknowns of one velocity component that are not fixed. The fixed
+        ones are marked at their owners through a vector's assembly, so the result
+        does not depend on whether every rank that owns a wall node also sees a wall
+        facet at it (FEniCSx's search shares them too)."""
         from petsc4py import PETSc
 
         imap = self.S.dofmap.index_map
@@ -172,7 +186,7 @@ class _Operators:
         mark.assemble()
         owned = np.flatnonzero(mark.getArray(readonly=True) == 0.0)
         start = imap.local_range[0]
-        return PETSc.IS().createGeneral((start + owned).astype(PETSc.IntType), comm=self.sub.comm), owned
+        return _Free(PETSc.IS().createGeneral((start + owned).astype(PETSc.IntType), comm=self.sub.comm), owned)
 
     def flow(self, axis: int, rtol: float) -> Flow:
         from petsc4py import PETSc
@@ -199,9 +213,9 @@ class _Operators:
                                            self.Q.dofmap.index_map.local_range[0], 1, comm=comm)
 
         # The system on the free unknowns: [[L_c, 0, 0, G_c], ..., [D_0, D_1, D_2, 0]].
-        lap = [self.laplacian.createSubMatrix(f, f) for f, _ in free]
-        grad = [self.grad[c].createSubMatrix(free[c][0], pressure) for c in range(3)]
-        div = [self.div[c].createSubMatrix(pressure, free[c][0]) for c in range(3)]
+        lap = [self.laplacian.createSubMatrix(f.index_set, f.index_set) for f in free]
+        grad = [self.grad[c].createSubMatrix(free[c].index_set, pressure) for c in range(3)]
+        div = [self.div[c].createSubMatrix(pressure, free[c].index_set) for c in range(3)]
         blocks = [[lap[0], None, None, grad[0]], [None, lap[1], None, grad[1]],
                   [None, None, lap[2], grad[2]], [div[0], div[1], div[2], None]]
         A = PETSc.Mat().createNest(blocks, comm=comm)
@@ -223,7 +237,7 @@ class _Operators:
             bc = fem_petsc.assemble_vector(fem.form(-fem.Constant(self.msh, dp) * self.n[c] * self.v * ds(1)))
             bc.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
             part = b.getSubVector(rows[c])
-            part.setArray(bc.getArray(readonly=True)[free[c][1]])
+            part.setArray(bc.getArray(readonly=True)[free[c].owned])
             b.restoreSubVector(rows[c], part)
 
         solver = PETSc.KSP().create(comm)
@@ -256,9 +270,9 @@ class _Operators:
         mean = np.zeros(3)
         for c in range(3):
             part = x.getSubVector(rows[c])
-            mean[c] = sub.sum(np.dot(weights[free[c][1]], part.getArray(readonly=True))) / volume
+            mean[c] = sub.sum(np.dot(weights[free[c].owned], part.getArray(readonly=True))) / volume
             x.restoreSubVector(rows[c], part)
-        unknowns = sum(f.getSize() for f, _ in free) + pressure.getSize()
-        return Flow(axis, mu * mean * length / dp, int(sub.sum(sub.owned)), int(unknowns),
+        unknowns = sum(f.index_set.getSize() for f in free) + pressure.getSize()
+        return Flow(axis, mu * mean * length / dp, int(self.cells), int(unknowns),
                     int(solver.getIterationNumber()))
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -195,20 +194,15 @@ def run(args) -> int:
 
 def _launch(args, staging: str) -> None:
     """This command again on ``args.mpi`` MPI processes, writing into ``staging``."""
-    from ..processes import dies_with_parent
+    from ..processes import dies_with_parent, mpi_launcher, without_mpi_environment
 
-    launcher = shutil.which("mpiexec")
+    launcher = mpi_launcher(args.mpi)
     if launcher is None:
         raise RuntimeError("--mpi: no 'mpiexec' on PATH (./setup installs Open MPI with FEniCSx)")
-    version = subprocess.run([launcher, "--version"], capture_output=True, text=True).stdout
-    extra = ["--allow-run-as-root", "--oversubscribe"] if "Open MPI" in version or "OpenRTE" in version else []
     # The same command, less --mpi, plus the staging folder.
     argv = getattr(args, "argv", None) or sys.argv[1:]
-    cmd = [launcher, *extra, "-n", str(args.mpi), sys.executable, "-m", "vitrify", *_argv_without_mpi(argv),
-           "--stage-into", staging]
-    # Without this process's own MPI variables (a process that has started MPI as a
-    # singleton carries its PMIx server's address, which the new ranks must not join).
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_", "OPAL_", "PRTE_"))}
+    cmd = [*launcher, sys.executable, "-m", "vitrify", *_argv_without_mpi(argv), "--stage-into", staging]
+    env = without_mpi_environment(os.environ)
     env.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", VITRIFY_MPI_RANKS=str(args.mpi))
     env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(os.path.dirname(os.path.dirname(__file__)))]
                                         + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
