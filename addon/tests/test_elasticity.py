@@ -224,6 +224,26 @@ def test_a_homogeneous_box_under_uniaxial_stress_has_it_in_every_cell(cube, boun
     assert np.abs(s.cell_stress - [0, 0, 1, 0, 0, 0]).max() < 1e-8
 
 
+@pytest.mark.parametrize("boundary", ["kinematic", "static"])
+def test_a_homogeneous_box_under_a_load_of_its_own_moduli_has_it_in_every_cell(cube, boundary):
+    # A mean stress that depends on the computed stiffness (as the spin's does on the
+    # element's Poisson's ratio): the load sees the box's own C, and every cell of a
+    # homogeneous box carries it, beside the uniaxial one.
+    pts, tets, _ = cube
+    seen = []
+
+    def load(C):
+        seen.append(np.array(C))
+        return np.array([3.0, 0.0, -2.0, 0.0, 0.5, 0.0]) * el.isotropic_estimates(C)["nu"]
+
+    s = el.effective_stiffness(pts, tets, np.zeros(len(tets), int), [GRAIN], BOX, boundary, rtol=1e-12,
+                               stress_axis=2, loads={"own": load})
+    assert len(seen) == 1 and np.allclose(seen[0], s.C)
+    target, cells = s.load_stress["own"]
+    assert np.allclose(target, np.array([3.0, 0.0, -2.0, 0.0, 0.5, 0.0]) * GRAIN[1], rtol=1e-6)
+    assert np.abs(cells - target).max() < 1e-8 and np.abs(s.cell_stress - [0, 0, 1, 0, 0, 0]).max() < 1e-8
+
+
 def test_a_laminates_stresses_follow_series_and_parallel(cube):
     """Slabs normal to x, Poisson's ratio 0. Loaded across the layers (static), every
     cell carries the applied stress; loaded along them (kinematic, uniform strain),
@@ -382,6 +402,56 @@ def test_properties_command_writes_properties_json(tmp_path):
     assert bad.returncode == 2 and "--permeability" in bad.stderr
     bad = run_cli("properties", str(out), "--boundary", "periodic")
     assert bad.returncode == 2 and "--boundary periodic" in bad.stderr and "periodic = true" in bad.stderr
+
+
+def test_properties_under_the_wheels_spin(tmp_path):
+    """--spin: the bridges' stresses in MPa under the rotating disc's stresses at the
+    element's depth. The mean stress is the disc's closed form with the element's own
+    density and Poisson's ratio, the cell stresses average to it over the box, and
+    the uniaxial results do not change."""
+    meshio = pytest.importorskip("meshio")
+    spec = tmp_path / "coarse.toml"
+    spec.write_text("seed = 3\n[element]\nsize_um = 100.0\n[grains]\nshape = \"octahedron\"\ncount = 40\n"
+                    "size_um = 40.0\nvolume_fraction = 0.30\n[packing]\nrelax_sweeps = 10\n"
+                    "[mesh]\nmax_tet_volume_um3 = 400.0\n")
+    out = tmp_path / "run"
+    assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
+    common = ("properties", str(out), "--boundary", "kinematic", "--no-transport", "--rtol", "1e-10")
+    assert run_cli(*common).returncode == 0
+    plain = json.loads((out / "properties.json").read_text())
+    proc = run_cli(*common, "--spin", "80", "--wheel-diameter", "300", "--wheel-bore", "76.2", "--depth", "50")
+    assert proc.returncode == 0, proc.stderr
+    assert "under the spin at 80 m/s (300 mm wheel" in proc.stderr
+    doc = json.loads((out / "properties.json").read_text())
+    assert doc["bridge_stress"] == plain["bridge_stress"] and doc["elasticity"] == plain["elasticity"]
+    sp = doc["bridge_stress_spin"]
+    grain, bond, _ = (doc["phase_fractions"][k] for k in ("grain", "bond", "pore"))
+    rho, nu = 3480.0 * grain + 2400.0 * bond, doc["elasticity"]["kinematic"]["isotropic"]["nu"]
+    assert sp["density_kg_m3"] == pytest.approx(rho) and sp["nu"] == pytest.approx(nu)
+    # The annular disc (Timoshenko & Goodier, sec. 32) at r = b - 50 um.
+    a, b, omega = 0.0381, 0.15, 80.0 / 0.15
+    r = b - 50e-6
+    k = (3 + nu) / 8 * rho * omega ** 2
+    radial = k * (b * b + a * a - a * a * b * b / r ** 2 - r * r) / 1e6
+    hoop = k * (b * b + a * a + a * a * b * b / r ** 2 - (1 + 3 * nu) / (3 + nu) * r * r) / 1e6
+    assert np.allclose(sp["mean_stress_mpa"], [hoop, 0, radial, 0, 0, 0], rtol=1e-7, atol=1e-9 * hoop)
+    assert 0.5 < hoop < 5 and sp["bridges"] == doc["bridge_stress"]["bridges"]
+    assert sp["summary"]["tension"]["mean"]["max"] > 0
+    # Kinematic conditions: the cells' stresses average to the mean stress over the box.
+    m = meshio.read(out / "stress.vtu")
+    cells = m.cells_dict["tetra"]
+    vol = tet_volumes(m.points, cells)
+    vtk = np.asarray(m.cell_data_dict["spin_stress"]["tetra"])  # xx, yy, zz, xy, yz, xz
+    solved = np.all(np.isfinite(vtk), axis=1)
+    mean = (vtk[solved] * vol[solved, None]).sum(axis=0) / vol.sum()
+    assert np.allclose(mean[[0, 1, 2]], [hoop, 0, radial], atol=1e-6 * hoop)
+    assert "max_principal" in m.cell_data_dict and "spin_max_principal" in m.cell_data_dict
+    # Bad values name their option.
+    for args, flag in ((("--wheel-bore", "50"), "--wheel-bore"), (("--spin", "0"), "--spin"),
+                       (("--spin", "400"), "--spin"), (("--spin", "60", "--wheel-bore", "400"), "--wheel-bore"),
+                       (("--spin", "60", "--depth", "1e9"), "--depth"), (("--spin", "nan"), "--spin")):
+        bad = run_cli("properties", str(out), *args)
+        assert bad.returncode == 2 and flag in bad.stderr, (args, bad.stderr)
 
 
 def test_properties_of_a_periodic_element_in_serial_and_on_two_ranks(tmp_path):

@@ -53,6 +53,7 @@ class Stiffness:
     dropped_cells: int             # solid cells left out (no load reaches them)
     iterations: list = field(default_factory=list)  # CG iterations per load case
     cell_stress: np.ndarray | None = None  # (M, 6) under a unit uniaxial mean stress, if asked
+    load_stress: dict = field(default_factory=dict)  # name -> (mean stress (6,), cell stress (M, 6))
 
     def isotropic(self) -> dict:
         return isotropic_estimates(self.C)
@@ -145,7 +146,8 @@ def _kept_cells_periodic(tets, phase, merge):
 
 
 def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinematic", rtol: float = 1e-9,
-                        progress=None, stress_axis: int | None = None, comm=None, degree: int = 1) -> Stiffness:
+                        progress=None, stress_axis: int | None = None, comm=None, degree: int = 1,
+                        loads: dict | None = None) -> Stiffness:
     """The stiffness of the box ``box`` = (lo, hi) filled by the mesh (``points`` (N, 3),
     ``tets`` (M, 4)), each cell of phase ``phase[i]`` (an index into ``moduli``, a
     list of (E, nu); negative for void). ``progress(case, of)`` after each load case.
@@ -154,6 +156,9 @@ def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinem
     mean stress of 1 along that axis (the load cases combined so that the box's mean
     stress is exactly that): ``Stiffness.cell_stress``, (M, 6) in Voigt order, NaN in
     cells outside the problem (pores, dropped pieces); on rank 0 only under MPI.
+    ``loads``: more mean stresses, by name, each a function of the stiffness C (a
+    load that depends on the element's own moduli, as the spin's does) returning the
+    mean stress (6,) in Voigt order; their cell stresses in ``Stiffness.load_stress``.
 
     ``degree`` 2 uses quadratic elements on the same tetrahedra (about seven times the
     unknowns): linear ones lock in the bond's thin necks, and overestimate E."""
@@ -161,11 +166,11 @@ def effective_stiffness(points, tets, phase, moduli, box, boundary: str = "kinem
         raise ValueError(f"boundary: must be one of {', '.join(BOUNDARIES)}, got {boundary!r}")
     with fe.quiet_compiler():
         return _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progress, stress_axis, comm,
-                                    degree)
+                                    degree, loads or {})
 
 
 def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progress, stress_axis, comm,
-                         degree) -> Stiffness:
+                         degree, loads) -> Stiffness:
     from petsc4py import PETSc
 
     import dolfinx
@@ -369,16 +374,22 @@ def _effective_stiffness(points, tets, phase, moduli, box, boundary, rtol, progr
         C = stress @ np.linalg.inv(strain)
     C = 0.5 * (C + C.T)
     result = Stiffness(boundary, C, len(kept), len(solid) - len(kept), iterations)
+    targets = {name: np.asarray(load(C), dtype=float) for name, load in loads.items()}
     if stress_axis is not None:
-        # The combination of the six cases whose mean stress is the unit uniaxial one.
-        target = np.zeros(6)
-        target[stress_axis] = 1.0
-        coef = np.linalg.solve(stress, target)
-        w_all.x.array[:] = sum(c * w.x.array for c, w in zip(coef, solutions))
+        targets[None] = np.eye(6)[stress_axis]  # the unit uniaxial mean stress
+    if targets:
         centroid = np.array([[0.25, 0.25, 0.25]])
         expr = fem.Expression(ufl.as_vector([sw[i, j] for i, j in VOIGT]), centroid)
+    for name, target in targets.items():
+        # The combination of the six cases whose mean stress is the target (linear
+        # elasticity: the cell stresses combine as the cases do).
+        coef = np.linalg.solve(stress, target)
+        w_all.x.array[:] = sum(c * w.x.array for c, w in zip(coef, solutions))
         local = expr.eval(np.arange(sub.owned, dtype=np.int32)).reshape(sub.owned, 6)
-        result.cell_stress = sub.gather_cells(local)
+        if name is None:
+            result.cell_stress = sub.gather_cells(local)
+        else:
+            result.load_stress[name] = (target, sub.gather_cells(local))
     return result
 
 

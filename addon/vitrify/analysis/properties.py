@@ -12,6 +12,7 @@ import numpy as np
 
 from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE
 from . import bridge_stress as bs
+from . import spin
 from . import elasticity as el
 from . import permeability as pm
 from . import transport as tr
@@ -29,13 +30,17 @@ def _round(x: float, digits: int = 9) -> float:
 
 def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
-            comm=None, permeability: bool = False, flow_rtol: float = FLOW_RTOL, flow_refine: int = 0):
+            comm=None, permeability: bool = False, flow_rtol: float = FLOW_RTOL, flow_refine: int = 0,
+            wheel: spin.Wheel | None = None, depth_um: float | None = None):
     """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
     from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond);
     ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
     bond, pore (W/(m K)); ``progress(message)``; ``permeability``: the Stokes flow
     too (``flow_rtol``: its MINRES tolerance; ``flow_refine``: uniform refinements of
-    the pore mesh for it)."""
+    the pore mesh for it). ``wheel``: the bridge stresses under the wheel's spin too,
+    for an element whose centre is ``depth_um`` below the wheel's surface (default:
+    half the element's height along z): the document's ``bridge_stress_spin``, and
+    their cell stresses (MPa) as the fifth value (None without a wheel)."""
     say = progress or (lambda message: None)
     phase = np.full(len(tets), -1, dtype=np.int64)
     phase[region == REGION_GRAIN] = 0
@@ -44,7 +49,14 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
     fractions = phase_fractions(points, tets, region, box)
     doc = {"elasticity": {}, "phase_fractions": {name: _round(f) for name, f in zip(("grain", "bond", "pore"),
                                                                                    fractions)}}
-    stress, stress_from = None, None
+    stress, stress_from, spin_stress = None, None, None
+    rho = spin.density(fractions)
+    if wheel is not None and depth_um is None:
+        depth_um = 0.5 * float(box[1][2] - box[0][2])
+
+    def spin_load(C):
+        return spin.mean_stress(wheel, depth_um, rho, el.isotropic_estimates(C)["nu"])
+
     timings = {}
     for kind in kinds:
         t0 = time.perf_counter()
@@ -54,30 +66,34 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
         want_stress = kind == next(k for k in ("periodic", "static", "kinematic") if k in kinds)
         s = el.effective_stiffness(points, tets, phase, moduli, box, kind, rtol=rtol,
                                    progress=lambda c, of, kind=kind: say(f"{kind} load case {c}/{of}"),
-                                   stress_axis=stress_axis if want_stress else None, comm=comm, degree=degree)
+                                   stress_axis=stress_axis if want_stress else None, comm=comm, degree=degree,
+                                   loads={"spin": spin_load} if want_stress and wheel is not None else None)
         doc["elasticity"][kind] = {"C": [[_round(x) for x in row] for row in s.C],
                                    "isotropic": {k: _round(v) for k, v in s.isotropic().items()},
                                    "solid_cells": s.solid_cells, "dropped_cells": s.dropped_cells,
                                    "cg_iterations": s.iterations}
         if want_stress:
             stress, stress_from = s.cell_stress, kind
+            if wheel is not None:
+                spin_mean, spin_stress = s.load_stress["spin"]
+                spin_nu = el.isotropic_estimates(s.C)["nu"]
         timings[kind] = time.perf_counter() - t0
     # The bounds of the meshed structure (its bond fraction differs from the bond
     # model's by the cells the bond's surface cuts).
     doc["hashin_shtrikman"] = {k: _round(v) for k, v in el.hashin_shtrikman(fractions, moduli + [(0.0, 0.0)]).items()}
     if stress is not None:
-        volumes = bs.tet_volumes(points, tets)
-        bridges = bs.per_bridge(stress, bridge_id, region == REGION_BOND, volumes)
-        rounded = {"bridge_id": bridges["bridge_id"], "volume_um3": [_round(v, 6) for v in bridges["volume_um3"]]}
-        for side in ("tension", "compression"):
-            rounded[side] = {k: [_round(v, 6) for v in vals] for k, vals in bridges[side].items()}
         doc["bridge_stress"] = {
             "load": f"uniaxial mean stress of 1 along {AXES[stress_axis]} (stresses per unit applied stress)",
-            "axis": AXES[stress_axis], "boundary": stress_from, "percentile": bs.PERCENTILE,
-            "bridges": len(bridges["bridge_id"]),
-            "summary": {side: {k: (None if v is None else {q: _round(x, 6) for q, x in v.items()})
-                               for k, v in d.items()} for side, d in bs.summary(bridges).items()},
-            "per_bridge": rounded}
+            "axis": AXES[stress_axis], "boundary": stress_from, **_bridges(points, tets, region, bridge_id, stress)}
+    if spin_stress is not None:
+        doc["bridge_stress_spin"] = {
+            "load": "the wheel's spin: the rotating disc's hoop stress along x and radial stress along z at the "
+                    "element's depth (stresses in MPa)",
+            "boundary": stress_from,
+            "wheel": {"speed_m_s": wheel.speed_m_s, "diameter_mm": wheel.diameter_mm, "bore_mm": wheel.bore_mm},
+            "depth_um": _round(depth_um), "density_kg_m3": _round(rho), "nu": _round(spin_nu),
+            "mean_stress_mpa": [_round(x) for x in spin_mean],
+            **_bridges(points, tets, region, bridge_id, spin_stress)}
     if transport:
         t0 = time.perf_counter()
         doc["transport"] = _transport(points, tets, region, fractions, conductivities, box, rtol, say, comm)
@@ -86,7 +102,19 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
             t0 = time.perf_counter()
             doc["transport"].update(_permeability(points, tets, region, box, flow_rtol, flow_refine, say, comm))
             timings["permeability"] = time.perf_counter() - t0
-    return doc, stress, stress_from, timings
+    return doc, stress, stress_from, timings, spin_stress
+
+
+def _bridges(points, tets, region, bridge_id, stress) -> dict:
+    """Per-bridge stresses and their distribution (``bridge_stress``), rounded."""
+    bridges = bs.per_bridge(stress, bridge_id, region == REGION_BOND, bs.tet_volumes(points, tets))
+    rounded = {"bridge_id": bridges["bridge_id"], "volume_um3": [_round(v, 6) for v in bridges["volume_um3"]]}
+    for side in ("tension", "compression"):
+        rounded[side] = {k: [_round(v, 6) for v in vals] for k, vals in bridges[side].items()}
+    return {"percentile": bs.PERCENTILE, "bridges": len(bridges["bridge_id"]),
+            "summary": {side: {k: (None if v is None else {q: _round(x, 6) for q, x in v.items()})
+                               for k, v in d.items()} for side, d in bs.summary(bridges).items()},
+            "per_bridge": rounded}
 
 
 def phase_fractions(points, tets, region, box) -> list[float]:

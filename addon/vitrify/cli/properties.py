@@ -36,6 +36,10 @@ OVERRIDES = (("grain", "E_gpa", "--grain-E", "Young's modulus, GPa"), ("grain", 
              ("bond", "k_w_mk", "--bond-k", "thermal conductivity, W/(m K)"),
              ("pore", "k_w_mk", "--pore-k", "thermal conductivity of the pores' filling, W/(m K)"))
 MAX_RANKS = 1024
+# A common size of vitrified CBN wheel (400 x 127 mm: EN 12413's bore for that
+# diameter class); the spin's stresses scale with the speed squared.
+WHEEL_DIAMETER_MM, WHEEL_BORE_MM = 400.0, 127.0
+MAX_SPEED_M_S = 300.0  # above the fastest (high-speed grinding, 200-250 m/s) wheels
 
 
 def add_arguments(x) -> None:
@@ -51,6 +55,17 @@ def add_arguments(x) -> None:
                    help="relative residual of the conjugate gradients (default: 1e-8)")
     x.add_argument("--stress-axis", choices=("x", "y", "z"), default="z",
                    help="direction of the uniaxial load for the bridge stresses (default: z)")
+    x.add_argument("--spin", type=float, default=None, metavar="M_S",
+                   help="also the bridge stresses under the wheel's spin at this peripheral (cutting) speed, m/s: "
+                        "the rotating disc's hoop and radial stresses at the element's depth, in MPa "
+                        "(docs/properties.md)")
+    x.add_argument("--wheel-diameter", type=float, default=None, metavar="MM",
+                   help=f"the wheel's outer diameter for --spin, mm (default: {WHEEL_DIAMETER_MM:g})")
+    x.add_argument("--wheel-bore", type=float, default=None, metavar="MM",
+                   help=f"the wheel's bore diameter for --spin, mm (default: {WHEEL_BORE_MM:g})")
+    x.add_argument("--depth", type=float, default=None, metavar="UM",
+                   help="depth of the element's centre below the wheel's surface for --spin, um (default: half "
+                        "the element's height along z; z is the wheel's radius, x its circumference)")
     x.add_argument("--degree", type=int, choices=(1, 2), default=1,
                    help="polynomial degree of the elasticity's finite elements: 1 (default, fast; E some 10-20 %% "
                         "high) or 2 (quadratic, about seven times the unknowns: the kinematic E converged to "
@@ -114,6 +129,24 @@ def _check(args) -> None:
         raise InputError("--permeability: not with --no-transport (the permeability is a transport property)")
     if not args.permeability and (args.flow_rtol is not None or args.flow_refine != 0):
         raise InputError("--flow-rtol, --flow-refine: they set the Stokes flow, which only --permeability computes")
+    if args.spin is None:
+        for flag, value in (("--wheel-diameter", args.wheel_diameter), ("--wheel-bore", args.wheel_bore),
+                            ("--depth", args.depth)):
+            if value is not None:
+                raise InputError(f"{flag}: it sets the wheel for the spin's stresses, which only --spin computes")
+    else:
+        if not (args.spin == args.spin and 0 < args.spin <= MAX_SPEED_M_S):
+            raise InputError(f"--spin: the peripheral speed must be in (0, {MAX_SPEED_M_S:g}] m/s, got {args.spin:g}")
+        diameter = WHEEL_DIAMETER_MM if args.wheel_diameter is None else args.wheel_diameter
+        bore = WHEEL_BORE_MM if args.wheel_bore is None else args.wheel_bore
+        if not (diameter == diameter and 1.0 <= diameter <= 5000.0):
+            raise InputError(f"--wheel-diameter: must be in [1, 5000] mm, got {diameter:g}")
+        if not (bore == bore and 0.0 <= bore < diameter):
+            raise InputError(f"--wheel-bore: must be at least 0 and below the diameter ({diameter:g} mm), got {bore:g}")
+        if args.depth is not None and not (args.depth == args.depth and args.depth >= 0.0
+                                           and args.depth * 1e-3 < (diameter - bore) / 2):
+            raise InputError(f"--depth: must be at least 0 um and inside the wheel's rim "
+                             f"({(diameter - bore) / 2 * 1e3:g} um), got {args.depth:g}")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
 
@@ -233,6 +266,7 @@ def _compute(args, files, comm) -> None:
     (rank 0), write properties.json, stress.vtu and bridge_stress.png into it."""
     from ..analysis import bridge_stress as bs
     from ..analysis import properties as props
+    from ..analysis import spin
     from ..files import sha256_file
     from ..io.outputs import REPORT
     from ..io.regions import tet_regions
@@ -258,12 +292,15 @@ def _compute(args, files, comm) -> None:
         text = f"vitrify: [{time.perf_counter() - t0:7.1f} s] {message}"
         print(f"\r{text:<60}" if tty else text, end="" if tty else "\n", file=sys.stderr, flush=True)
 
-    doc, stress, stress_from, timings = props.compute(points, tets, region, cells["bridge_id"], moduli,
+    wheel = None if args.spin is None else spin.Wheel(
+        args.spin, WHEEL_DIAMETER_MM if args.wheel_diameter is None else args.wheel_diameter,
+        WHEEL_BORE_MM if args.wheel_bore is None else args.wheel_bore)
+    doc, stress, stress_from, timings, spin_stress = props.compute(points, tets, region, cells["bridge_id"], moduli,
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
                                              say if files is not None else None, comm,
                                              permeability=args.permeability and not args.no_transport,
                                              flow_rtol=props.FLOW_RTOL if args.flow_rtol is None else args.flow_rtol,
-                                             flow_refine=args.flow_refine)
+                                             flow_refine=args.flow_refine, wheel=wheel, depth_um=args.depth)
     if files is None:
         return
     if tty:
@@ -271,8 +308,10 @@ def _compute(args, files, comm) -> None:
     doc = {"element_sha256": sha256_file(vtu), "tetrahedra": int(len(tets)), "mpi_ranks": comm.size if comm else 1,
            "element_degree": args.degree,
            "materials": m, "units": "moduli GPa (Voigt order 11, 22, 33, 23, 13, 12, engineering shear strains); "
-           "stresses per unit applied stress; thermal conductivity W/(m K)", **doc}
+           "stresses per unit applied stress (bridge_stress_spin: MPa); thermal conductivity W/(m K)", **doc}
     fields = bs.cell_fields(stress)
+    if spin_stress is not None:
+        fields.update({f"spin_{k}": v for k, v in bs.cell_fields(spin_stress).items()})
     files.write_bytes(STRESS_VTU, vtu_bytes(points, tets, {"region": region, "grain_id": cells["grain_id"],
                                                            "bridge_id": cells["bridge_id"], **fields}))
     bs.figure(doc["bridge_stress"]["per_bridge"], axis, files.path(STRESS_PNG))
@@ -290,6 +329,14 @@ def _compute(args, files, comm) -> None:
               f"{summ['tension']['mean']['median']:.2f}, max {summ['tension']['mean']['max']:.2f} per unit load "
               f"(compression: {summ['compression']['mean']['median']:.2f}, {summ['compression']['mean']['max']:.2f})",
               file=sys.stderr)
+    if "bridge_stress_spin" in doc:
+        sp = doc["bridge_stress_spin"]
+        tension = sp["summary"]["tension"]["mean"]
+        line = "" if tension is None else (f": mean tensile stress median {tension['median']:.3g}, "
+                                           f"max {tension['max']:.3g} MPa")
+        print(f"vitrify: bridges under the spin at {args.spin:g} m/s ({sp['wheel']['diameter_mm']:g} mm wheel, hoop "
+              f"{sp['mean_stress_mpa'][0]:.3g} MPa, radial {sp['mean_stress_mpa'][2]:.3g} MPa at "
+              f"{sp['depth_um']:g} um){line}", file=sys.stderr)
     if "transport" in doc:
         t = doc["transport"]
         ff = ", ".join("none" if f is None else f"{f:.2f}" for f in t["formation_factor"])
