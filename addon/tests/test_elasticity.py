@@ -446,6 +446,10 @@ def test_properties_under_the_wheels_spin(tmp_path):
     mean = (vtk[solved] * vol[solved, None]).sum(axis=0) / vol.sum()
     assert np.allclose(mean[[0, 1, 2]], [hoop, 0, radial], atol=1e-6 * hoop)
     assert "max_principal" in m.cell_data_dict and "spin_max_principal" in m.cell_data_dict
+    assert (out / "bridge_stress_spin.png").stat().st_size > 0
+    assert run_cli(*common).returncode == 0  # without --spin its figure goes with the rest of the old set
+    assert not (out / "bridge_stress_spin.png").exists() and "bridge_stress_spin" not in json.loads(
+        (out / "properties.json").read_text())
     # Bad values name their option.
     for args, flag in ((("--wheel-bore", "50"), "--wheel-bore"), (("--spin", "0"), "--spin"),
                        (("--spin", "400"), "--spin"), (("--spin", "60", "--wheel-bore", "400"), "--wheel-bore"),

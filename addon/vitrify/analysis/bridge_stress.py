@@ -132,3 +132,33 @@ def figure(bridges: dict, axis: int, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def spin_figure(bridges: dict, speed_m_s: float, hoop_mpa: float, path: str) -> None:
+    """Histogram of the bridges' tensile stresses (MPa) under the wheel's spin: each
+    bridge's mean stress and the 95th percentile of its cells, on a logarithmic axis
+    (the tail spans two decades), with the applied hoop stress marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 3.6), dpi=150)
+    values = {key: np.asarray(bridges["tension"][key], dtype=float) for key in ("mean", "p95")}
+    positive = np.concatenate([v[v > 0] for v in values.values()])
+    if len(positive):
+        bins = np.geomspace(positive.min(), positive.max(), 31) if positive.max() > positive.min() else 10
+        for key, colour, label in (("mean", "#c0392b", "bridge's mean stress"),
+                                   ("p95", "#7f8c8d", f"{PERCENTILE:g}th percentile of its cells")):
+            v = values[key]
+            shown = f" ({int(np.sum(v > 0))} with tension)" if np.any(v <= 0) else ""
+            ax.hist(v[v > 0], bins=bins, alpha=0.6, color=colour, label=label + shown)
+        ax.set_xscale("log")
+    ax.axvline(hoop_mpa, color="black", lw=1.0, ls="--", label=f"applied hoop stress {hoop_mpa:.3g} MPa")
+    ax.set_xlabel("largest principal stress in a bridge (MPa)")
+    ax.set_ylabel("bridges")
+    ax.legend(frameon=False, fontsize=8)
+    ax.set_title(f"{len(bridges['bridge_id'])} bridges under the wheel's spin at {speed_m_s:g} m/s", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

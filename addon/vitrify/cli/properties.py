@@ -27,8 +27,8 @@ DESCRIPTION = ("Solve linear elasticity and steady conduction on the element of 
 
 PROPERTIES = "properties.json"
 # The options that override the element's [materials] (spec keys materials.<phase>.<key>).
-STRESS_VTU, STRESS_PNG = "stress.vtu", "bridge_stress.png"
-OUTPUTS = (PROPERTIES, STRESS_VTU, STRESS_PNG)
+STRESS_VTU, STRESS_PNG, SPIN_PNG = "stress.vtu", "bridge_stress.png", "bridge_stress_spin.png"
+OUTPUTS = (PROPERTIES, STRESS_VTU, STRESS_PNG)  # and SPIN_PNG with --spin
 STRESS_FIGURES = ("cutaway_stress.png", "section_stress.png")  # 'vitrify render --field stress'
 OVERRIDES = (("grain", "E_gpa", "--grain-E", "Young's modulus, GPa"), ("grain", "nu", "--grain-nu", "Poisson's ratio"),
              ("bond", "E_gpa", "--bond-E", "Young's modulus, GPa"), ("bond", "nu", "--bond-nu", "Poisson's ratio"),
@@ -213,15 +213,16 @@ def run(args) -> int:
         return EXIT_OK
     with RunFolder(args.dir, REPORT, option="DIR").lock_only():
         # The stress figures of an older run go too: they drew the old stress.vtu.
-        with StagedSet(args.dir, PROPERTIES, replaces=OUTPUTS + STRESS_FIGURES) as staged:
+        with StagedSet(args.dir, PROPERTIES, replaces=OUTPUTS + (SPIN_PNG,) + STRESS_FIGURES) as staged:
             if args.mpi > 1 and comm is None:
                 _launch(args, staged.staging)
-                for name in OUTPUTS:  # written by the ranks' rank 0
+                for name in OUTPUTS + ((SPIN_PNG,) if args.spin is not None else ()):  # written by the ranks' rank 0
                     staged.path(name)
             else:
                 _compute(args, staged, comm)
             staged.commit()
-    print(f"wrote {os.path.join(args.dir, PROPERTIES)}, {STRESS_VTU} and {STRESS_PNG}", file=sys.stderr)
+    spin_png = f", {SPIN_PNG}" if args.spin is not None else ""
+    print(f"wrote {os.path.join(args.dir, PROPERTIES)}, {STRESS_VTU}{spin_png} and {STRESS_PNG}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -315,6 +316,9 @@ def _compute(args, files, comm) -> None:
     files.write_bytes(STRESS_VTU, vtu_bytes(points, tets, {"region": region, "grain_id": cells["grain_id"],
                                                            "bridge_id": cells["bridge_id"], **fields}))
     bs.figure(doc["bridge_stress"]["per_bridge"], axis, files.path(STRESS_PNG))
+    if spin_stress is not None:
+        sp = doc["bridge_stress_spin"]
+        bs.spin_figure(sp["per_bridge"], args.spin, sp["mean_stress_mpa"][0], files.path(SPIN_PNG))
     files.write_text(PROPERTIES, json.dumps(doc, indent=1, sort_keys=True) + "\n")
     for kind in kinds:
         iso = doc["elasticity"][kind]["isotropic"]

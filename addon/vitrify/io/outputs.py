@@ -25,7 +25,7 @@ REPORT = "report.json"
 # go when it replaces the set.
 SET_FILES = ("grains.ply", "grains.json", "element.vtu", "bridges.ply", "bond.ply", FIGURE, PACKING_FIGURE, REPORT)
 DERIVED = ("sections", "cutaway.png", "section.png", "element.blend", "properties.json", "stress.vtu",
-           "bridge_stress.png", "cutaway_stress.png", "section_stress.png")
+           "bridge_stress.png", "bridge_stress_spin.png", "cutaway_stress.png", "section_stress.png")
 
 
 def run_folder(path: str, force: bool = False, inputs=()) -> RunFolder:
