@@ -453,7 +453,10 @@ def test_properties_under_the_wheels_spin(tmp_path):
     # Bad values name their option.
     for args, flag in ((("--wheel-bore", "50"), "--wheel-bore"), (("--spin", "0"), "--spin"),
                        (("--spin", "400"), "--spin"), (("--spin", "60", "--wheel-bore", "400"), "--wheel-bore"),
-                       (("--spin", "60", "--depth", "1e9"), "--depth"), (("--spin", "nan"), "--spin")):
+                       (("--spin", "60", "--depth", "1e9"), "--depth"), (("--spin", "nan"), "--spin"),
+                       (("--spin", "60", "--wheel-diameter", "inf"), "--wheel-diameter"),
+                       (("--spin", "60", "--wheel-diameter", "50"), "the default bore (127 mm)"),
+                       (("--spin", "60", "--depth", "-1"), "--depth")):
         bad = run_cli("properties", str(out), *args)
         assert bad.returncode == 2 and flag in bad.stderr, (args, bad.stderr)
 

@@ -48,6 +48,10 @@ def test_the_elements_mean_stress_at_the_rim():
     hoop = RHO * omega ** 2 / 4 * ((3 + NU) * 0.0635 ** 2 + (1 - NU) * 0.2 ** 2) / 1e6
     assert s[0] == pytest.approx(hoop, rel=1e-12) and s[0] > 0
     assert np.all(s[[1, 3, 4, 5]] == 0) and abs(s[2]) < 1e-12 * hoop
-    deeper = spin.mean_stress(wheel, 1000.0, RHO, NU)  # 1 mm in: a small radial tension
-    assert deeper[2] > 0 and deeper[0] == pytest.approx(hoop, rel=0.02)
+    deeper = spin.mean_stress(wheel, 1000.0, RHO, NU)  # 1 mm in (r = 199 mm): a small radial tension
+    radial, hoop_deeper = spin.disc_stresses(0.199, 0.0635, 0.2, omega, RHO, NU)
+    assert deeper[2] == pytest.approx(radial / 1e6, rel=1e-12) and deeper[2] > 0
+    assert deeper[0] == pytest.approx(hoop_deeper / 1e6, rel=1e-12)
+    with pytest.raises(ValueError, match="depth"):
+        spin.mean_stress(wheel, 140e3, RHO, NU)  # past the rim's 136.5 mm, into the bore
     assert spin.density([0.4, 0.2, 0.4]) == pytest.approx(0.4 * 3480 + 0.2 * 2400)

@@ -12,9 +12,9 @@ import numpy as np
 
 from ..io.regions import REGION_BOND, REGION_GRAIN, REGION_PORE
 from . import bridge_stress as bs
-from . import spin
 from . import elasticity as el
 from . import permeability as pm
+from . import spin
 from . import transport as tr
 
 FLOW_RTOL = pm.RTOL
@@ -50,12 +50,12 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
     doc = {"elasticity": {}, "phase_fractions": {name: _round(f) for name, f in zip(("grain", "bond", "pore"),
                                                                                    fractions)}}
     stress, stress_from, spin_stress = None, None, None
-    rho = spin.density(fractions)
-    if wheel is not None and depth_um is None:
-        depth_um = 0.5 * float(box[1][2] - box[0][2])
-
-    def spin_load(C):
-        return spin.mean_stress(wheel, depth_um, rho, el.isotropic_estimates(C)["nu"])
+    loads = None
+    if wheel is not None:
+        rho = spin.density(fractions)
+        if depth_um is None:
+            depth_um = 0.5 * float(box[1][2] - box[0][2])  # the element's top face at the surface
+        loads = {"spin": lambda C: spin.mean_stress(wheel, depth_um, rho, el.isotropic_estimates(C)["nu"])}
 
     timings = {}
     for kind in kinds:
@@ -67,7 +67,7 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
         s = el.effective_stiffness(points, tets, phase, moduli, box, kind, rtol=rtol,
                                    progress=lambda c, of, kind=kind: say(f"{kind} load case {c}/{of}"),
                                    stress_axis=stress_axis if want_stress else None, comm=comm, degree=degree,
-                                   loads={"spin": spin_load} if want_stress and wheel is not None else None)
+                                   loads=loads if want_stress else None)
         doc["elasticity"][kind] = {"C": [[_round(x) for x in row] for row in s.C],
                                    "isotropic": {k: _round(v) for k, v in s.isotropic().items()},
                                    "solid_cells": s.solid_cells, "dropped_cells": s.dropped_cells,

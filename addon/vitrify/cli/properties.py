@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+from ..analysis.spin import BORE_MM, DIAMETER_MM, MAX_SPEED_M_S
 from ..errors import InputError
 from .common import EXIT_OK
 
@@ -20,7 +21,8 @@ DESCRIPTION = ("Solve linear elasticity and steady conduction on the element of 
                "generate'): grain and bond isotropic, pores void for elasticity. Six load cases with kinematic "
                "(upper) and static (lower) uniform boundary conditions, and periodic ones on a periodic element, "
                "give the 6x6 stiffness (GPa, Voigt notation), its isotropic estimates E, nu, K, G and anisotropy index, beside the Hashin-Shtrikman "
-               "bounds; the stress in every bond bridge under a uniaxial load (stress.vtu, bridge_stress.png); "
+               "bounds; the stress in every bond bridge under a uniaxial load (stress.vtu, bridge_stress.png) "
+               "and with --spin under the wheel's spin (MPa); "
                "whether the pores percolate, their formation factor and tortuosity, the thermal "
                "conductivity along x, y and z, and with --permeability the Darcy permeability tensor from "
                "Stokes flow through the pores. Writes DIR/properties.json last (docs/properties.md).")
@@ -36,10 +38,6 @@ OVERRIDES = (("grain", "E_gpa", "--grain-E", "Young's modulus, GPa"), ("grain", 
              ("bond", "k_w_mk", "--bond-k", "thermal conductivity, W/(m K)"),
              ("pore", "k_w_mk", "--pore-k", "thermal conductivity of the pores' filling, W/(m K)"))
 MAX_RANKS = 1024
-# A common size of vitrified CBN wheel (400 x 127 mm: EN 12413's bore for that
-# diameter class); the spin's stresses scale with the speed squared.
-WHEEL_DIAMETER_MM, WHEEL_BORE_MM = 400.0, 127.0
-MAX_SPEED_M_S = 300.0  # above the fastest (high-speed grinding, 200-250 m/s) wheels
 
 
 def add_arguments(x) -> None:
@@ -57,12 +55,12 @@ def add_arguments(x) -> None:
                    help="direction of the uniaxial load for the bridge stresses (default: z)")
     x.add_argument("--spin", type=float, default=None, metavar="M_S",
                    help="also the bridge stresses under the wheel's spin at this peripheral (cutting) speed, m/s: "
-                        "the rotating disc's hoop and radial stresses at the element's depth, in MPa "
-                        "(docs/properties.md)")
+                        "the hoop and radial stresses of a rotating disc of the element's composition at the "
+                        "element's depth, in MPa (docs/properties.md)")
     x.add_argument("--wheel-diameter", type=float, default=None, metavar="MM",
-                   help=f"the wheel's outer diameter for --spin, mm (default: {WHEEL_DIAMETER_MM:g})")
+                   help=f"the wheel's outer diameter for --spin, mm (default: {DIAMETER_MM:g})")
     x.add_argument("--wheel-bore", type=float, default=None, metavar="MM",
-                   help=f"the wheel's bore diameter for --spin, mm (default: {WHEEL_BORE_MM:g})")
+                   help=f"the wheel's bore diameter for --spin, mm (default: {BORE_MM:g})")
     x.add_argument("--depth", type=float, default=None, metavar="UM",
                    help="depth of the element's centre below the wheel's surface for --spin, um (default: half "
                         "the element's height along z; z is the wheel's radius, x its circumference)")
@@ -136,11 +134,13 @@ def _check(args) -> None:
                 raise InputError(f"{flag}: it sets the wheel for the spin's stresses, which only --spin computes")
     else:
         if not (args.spin == args.spin and 0 < args.spin <= MAX_SPEED_M_S):
-            raise InputError(f"--spin: the peripheral speed must be in (0, {MAX_SPEED_M_S:g}] m/s, got {args.spin:g}")
-        diameter = WHEEL_DIAMETER_MM if args.wheel_diameter is None else args.wheel_diameter
-        bore = WHEEL_BORE_MM if args.wheel_bore is None else args.wheel_bore
+            raise InputError(f"--spin: the peripheral speed must be in (0, {MAX_SPEED_M_S:g}] m/s, got {args.spin!r}")
+        diameter, bore = _wheel(args)
         if not (diameter == diameter and 1.0 <= diameter <= 5000.0):
             raise InputError(f"--wheel-diameter: must be in [1, 5000] mm, got {diameter:g}")
+        if args.wheel_bore is None and bore >= diameter:
+            raise InputError(f"--wheel-bore: the default bore ({BORE_MM:g} mm) is not below --wheel-diameter "
+                             f"({diameter:g} mm); give the wheel's bore")
         if not (bore == bore and 0.0 <= bore < diameter):
             raise InputError(f"--wheel-bore: must be at least 0 and below the diameter ({diameter:g} mm), got {bore:g}")
         if args.depth is not None and not (args.depth == args.depth and args.depth >= 0.0
@@ -149,6 +149,12 @@ def _check(args) -> None:
                              f"({(diameter - bore) / 2 * 1e3:g} um), got {args.depth:g}")
     if not 1 <= args.mpi <= MAX_RANKS:
         raise InputError(f"--mpi: must be a number of processes from 1 to {MAX_RANKS}, got {args.mpi}")
+
+
+def _wheel(args) -> tuple[float, float]:
+    """The wheel's diameter and bore (mm) for --spin, the defaults where not given."""
+    return (DIAMETER_MM if args.wheel_diameter is None else args.wheel_diameter,
+            BORE_MM if args.wheel_bore is None else args.wheel_bore)
 
 
 def boundaries(option: str, periodic: bool) -> tuple[str, ...]:
@@ -293,9 +299,7 @@ def _compute(args, files, comm) -> None:
         text = f"vitrify: [{time.perf_counter() - t0:7.1f} s] {message}"
         print(f"\r{text:<60}" if tty else text, end="" if tty else "\n", file=sys.stderr, flush=True)
 
-    wheel = None if args.spin is None else spin.Wheel(
-        args.spin, WHEEL_DIAMETER_MM if args.wheel_diameter is None else args.wheel_diameter,
-        WHEEL_BORE_MM if args.wheel_bore is None else args.wheel_bore)
+    wheel = None if args.spin is None else spin.Wheel(args.spin, *_wheel(args))
     doc, stress, stress_from, timings, spin_stress = props.compute(points, tets, region, cells["bridge_id"], moduli,
                                              conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
                                              say if files is not None else None, comm,
@@ -309,7 +313,8 @@ def _compute(args, files, comm) -> None:
     doc = {"element_sha256": sha256_file(vtu), "tetrahedra": int(len(tets)), "mpi_ranks": comm.size if comm else 1,
            "element_degree": args.degree,
            "materials": m, "units": "moduli GPa (Voigt order 11, 22, 33, 23, 13, 12, engineering shear strains); "
-           "stresses per unit applied stress (bridge_stress_spin: MPa); thermal conductivity W/(m K)", **doc}
+           "stresses per unit applied stress" + ("; bridge_stress_spin: MPa" if spin_stress is not None else "")
+           + "; thermal conductivity W/(m K)", **doc}
     fields = bs.cell_fields(stress)
     if spin_stress is not None:
         fields.update({f"spin_{k}": v for k, v in bs.cell_fields(spin_stress).items()})
