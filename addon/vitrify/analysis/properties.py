@@ -7,6 +7,7 @@ calls it with the same arguments; the cell stresses come back on rank 0."""
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,19 +29,31 @@ def _round(x: float, digits: int = 9) -> float:
     return float(f"{x:.{digits}g}") if np.isfinite(x) else x
 
 
+@dataclass
+class Result:
+    """What ``compute`` returns: the document (properties.json's numbers), the cell
+    stresses (M, 6) under the uniaxial load and under the spin (None off rank 0, or
+    without a wheel), the kind of conditions they come from, and seconds per stage."""
+
+    doc: dict
+    stress: np.ndarray | None
+    stress_from: str | None
+    timings: dict = field(default_factory=dict)
+    spin_stress: np.ndarray | None = None
+
+
 def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kinematic", "static"),
             stress_axis: int = 2, rtol: float = 1e-8, transport: bool = True, degree: int = 1, progress=None,
             comm=None, permeability: bool = False, flow_rtol: float = FLOW_RTOL, flow_refine: int = 0,
-            wheel: spin.Wheel | None = None, depth_um: float | None = None):
-    """Returns (document, cell stress (M, 6) or None off rank 0, the boundary it is
-    from, seconds per stage). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond);
+            wheel: spin.Wheel | None = None, depth_um: float | None = None) -> Result:
+    """The properties of the element (``Result``). ``region`` per tetrahedron (0 pore, 1 grain, 2 bond);
     ``moduli`` [(E, nu) grain, (E, nu) bond]; ``conductivities`` grain,
     bond, pore (W/(m K)); ``progress(message)``; ``permeability``: the Stokes flow
     too (``flow_rtol``: its MINRES tolerance; ``flow_refine``: uniform refinements of
     the pore mesh for it). ``wheel``: the bridge stresses under the wheel's spin too,
     for an element whose centre is ``depth_um`` below the wheel's surface (default:
     half the element's height along z): the document's ``bridge_stress_spin``, and
-    their cell stresses (MPa) as the fifth value (None without a wheel)."""
+    ``Result.spin_stress`` in MPa."""
     say = progress or (lambda message: None)
     phase = np.full(len(tets), -1, dtype=np.int64)
     phase[region == REGION_GRAIN] = 0
@@ -102,7 +115,7 @@ def compute(points, tets, region, bridge_id, moduli, conductivities, kinds=("kin
             t0 = time.perf_counter()
             doc["transport"].update(_permeability(points, tets, region, box, flow_rtol, flow_refine, say, comm))
             timings["permeability"] = time.perf_counter() - t0
-    return doc, stress, stress_from, timings, spin_stress
+    return Result(doc, stress, stress_from, timings, spin_stress)
 
 
 def _bridges(points, tets, region, bridge_id, stress) -> dict:

@@ -300,12 +300,13 @@ def _compute(args, files, comm) -> None:
         print(f"\r{text:<60}" if tty else text, end="" if tty else "\n", file=sys.stderr, flush=True)
 
     wheel = None if args.spin is None else spin.Wheel(args.spin, *_wheel(args))
-    doc, stress, stress_from, timings, spin_stress = props.compute(points, tets, region, cells["bridge_id"], moduli,
-                                             conductivities, kinds, axis, args.rtol, not args.no_transport, args.degree,
-                                             say if files is not None else None, comm,
-                                             permeability=args.permeability and not args.no_transport,
-                                             flow_rtol=props.FLOW_RTOL if args.flow_rtol is None else args.flow_rtol,
-                                             flow_refine=args.flow_refine, wheel=wheel, depth_um=args.depth)
+    result = props.compute(points, tets, region, cells["bridge_id"], moduli, conductivities, kinds, axis, args.rtol,
+                           not args.no_transport, args.degree, say if files is not None else None, comm,
+                           permeability=args.permeability and not args.no_transport,
+                           flow_rtol=props.FLOW_RTOL if args.flow_rtol is None else args.flow_rtol,
+                           flow_refine=args.flow_refine, wheel=wheel, depth_um=args.depth)
+    doc, stress, stress_from, timings, spin_stress = (result.doc, result.stress, result.stress_from, result.timings,
+                                                      result.spin_stress)
     if files is None:
         return
     if tty:
