@@ -316,6 +316,15 @@ class SubMesh:
         # No ghost cells: the cell and exterior-facet integrals here do not need them
         # (and FEniCSx 0.5's shared-facet ghosting stalls on some of these meshes).
         self.mesh = dolfinx.mesh.create_mesh(comm, topo, x, domain, ghost_mode=dolfinx.mesh.GhostMode.none)
+        # The distributed mesh must have the input's vertices, no more: a vertex that
+        # two ranks hold and do not recognize as the same one cuts the mesh there
+        # (a partition by coordinate bisection did that, 611 vertices too many on a
+        # 59 000-cell mesh, and the flow dropped by 29 %).
+        expected = comm.bcast(len(np.unique(topo)) if comm.rank == 0 else None, root=0)
+        found = self.mesh.topology.index_map(0).size_global
+        if found != expected:
+            raise RuntimeError(f"the mesh distributed over {comm.size} MPI processes has {found} vertices "
+                               f"instead of {expected}: run on another number of processes")
         self.vertex = vertex  # per mesh input node, the element's point it copies
         owned = self.mesh.topology.index_map(3).size_local
         self.owned = owned
