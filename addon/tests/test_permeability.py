@@ -140,3 +140,54 @@ def test_refined_flow_is_the_same_problem_on_two_ranks():
     for f, (k, unknowns) in zip(serial, parallel):
         assert unknowns == f.unknowns
         assert np.allclose(k, f.k, rtol=0, atol=1e-8 * np.abs(f.k).max())
+
+
+SPLIT_MESH = """
+import numpy as np
+import dolfinx
+from dolfinx.cpp.graph import AdjacencyList_int32
+from mpi4py import MPI
+from fe_meshes import cube_mesh
+from vitrify.analysis import fe
+pts, tets, centres = cube_mesh(6)
+pore = np.random.default_rng(3).random(len(tets)) < 0.75
+create = dolfinx.mesh.create_mesh
+
+
+def scattered(comm, parts, tdim, cells, ghost_mode):
+    # Every other cell to the other rank: a partition whose ranks share vertices
+    # that FEniCSx does not match up.
+    n = cells.num_nodes
+    return AdjacencyList_int32(np.ascontiguousarray((np.arange(n) % parts).astype(np.int32).reshape(-1, 1)))
+
+
+def with_partition(*args, **kwargs):
+    return create(*args, partitioner=scattered, **kwargs)
+
+
+dolfinx.mesh.create_mesh = with_partition
+try:
+    fe.SubMesh(pts, tets, np.flatnonzero(pore), MPI.COMM_WORLD)
+    print("built")
+except RuntimeError as exc:
+    print("refused:", exc)
+"""
+
+
+def test_a_distributed_mesh_that_lost_shared_vertices_is_refused():
+    import os
+    import subprocess
+    import sys
+
+    from vitrify.processes import mpi_launcher, without_mpi_environment
+
+    launcher = mpi_launcher(2)
+    if launcher is None:
+        pytest.skip("no mpiexec (./setup installs Open MPI with FEniCSx)")
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = without_mpi_environment(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([here, os.path.dirname(here)] + ([env["PYTHONPATH"]] if "PYTHONPATH" in env else []))
+    proc = subprocess.run([*launcher, sys.executable, "-c", SPLIT_MESH], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "refused: the mesh distributed over 2 MPI processes has" in proc.stdout, proc.stdout
