@@ -319,10 +319,15 @@ class SubMesh:
         # The distributed mesh must have the input's vertices, no more: a vertex that
         # two ranks hold and do not recognize as the same one cuts the mesh there
         # (a partition by coordinate bisection did that, 611 vertices too many on a
-        # 59 000-cell mesh, and the flow dropped by 29 %).
+        # 59 000-cell mesh, and the flow dropped by 29 %). FEniCSx matches the ranks'
+        # vertices through the faces between them, which every shared vertex has once
+        # the pinches are split. A periodic element's mesh keeps the pinches that are
+        # none on the torus, so a vertex there may come out twice; its unknowns are
+        # the torus nodes, found from each copy's input index, which join the copies
+        # again, so it is not checked.
         expected = comm.bcast(len(np.unique(topo)) if comm.rank == 0 else None, root=0)
         found = self.mesh.topology.index_map(0).size_global
-        if found != expected:
+        if merge is None and found != expected:
             raise RuntimeError(f"the mesh distributed over {comm.size} MPI processes has {found} vertices "
                                f"instead of {expected}: run on another number of processes")
         self.vertex = vertex  # per mesh input node, the element's point it copies
