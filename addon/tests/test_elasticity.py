@@ -333,14 +333,20 @@ def _render_stress_field(out):
         assert strip.sum() > 100, name      # the colour bar
 
 
-def test_properties_command_writes_properties_json(tmp_path):
-    meshio = pytest.importorskip("meshio")
+def coarse_element(tmp_path):
+    """A coarse 100 um element of 40 octahedra (30 % grain), generated into tmp_path/run."""
     spec = tmp_path / "coarse.toml"
     spec.write_text("seed = 3\n[element]\nsize_um = 100.0\n[grains]\nshape = \"octahedron\"\ncount = 40\n"
                     "size_um = 40.0\nvolume_fraction = 0.30\n[packing]\nrelax_sweeps = 10\n"
                     "[mesh]\nmax_tet_volume_um3 = 400.0\n")
     out = tmp_path / "run"
     assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
+    return out
+
+
+def test_properties_command_writes_properties_json(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    out = coarse_element(tmp_path)
     proc = run_cli("properties", str(out), "--boundary", "both", "--permeability", "--flow-rtol", "1e-10")
     assert proc.returncode == 0, proc.stderr
     assert "INFO" not in proc.stderr  # the compiler's log stays quiet
@@ -410,12 +416,7 @@ def test_properties_under_the_wheels_spin(tmp_path):
     density and Poisson's ratio, the cell stresses average to it over the box, and
     the uniaxial results do not change."""
     meshio = pytest.importorskip("meshio")
-    spec = tmp_path / "coarse.toml"
-    spec.write_text("seed = 3\n[element]\nsize_um = 100.0\n[grains]\nshape = \"octahedron\"\ncount = 40\n"
-                    "size_um = 40.0\nvolume_fraction = 0.30\n[packing]\nrelax_sweeps = 10\n"
-                    "[mesh]\nmax_tet_volume_um3 = 400.0\n")
-    out = tmp_path / "run"
-    assert run_cli("generate", str(spec), "-o", str(out), "-q").returncode == 0
+    out = coarse_element(tmp_path)
     common = ("properties", str(out), "--boundary", "kinematic", "--no-transport", "--rtol", "1e-10")
     assert run_cli(*common).returncode == 0
     plain = json.loads((out / "properties.json").read_text())

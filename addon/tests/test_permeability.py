@@ -99,6 +99,25 @@ def test_uniform_refinement_tiles_each_tetrahedron_into_eight_conforming_childre
     assert len(p2) - len(pts) == len(np.unique(np.sort(tets[:, [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]].reshape(-1, 2), axis=1), axis=0))
 
 
+def on_two_ranks(script: str):
+    """``script`` run by Python on two MPI processes (skipped without mpiexec), with
+    this folder and the package importable."""
+    import os
+    import subprocess
+    import sys
+
+    from vitrify.processes import mpi_launcher, without_mpi_environment
+
+    launcher = mpi_launcher(2)
+    if launcher is None:
+        pytest.skip("no mpiexec (./setup installs Open MPI with FEniCSx)")
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = without_mpi_environment(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([here, os.path.dirname(here)] + ([env["PYTHONPATH"]] if "PYTHONPATH" in env else []))
+    return subprocess.run([*launcher, sys.executable, "-c", script], env=env, capture_output=True, text=True,
+                          timeout=600)
+
+
 MPI_FLOW = """
 import json, sys
 import numpy as np
@@ -118,23 +137,11 @@ def test_refined_flow_is_the_same_problem_on_two_ranks():
     # ranks share without a face between them. The refined problem must be the same
     # one (the same unknowns) and give the same K on one process and on two.
     import json
-    import os
-    import subprocess
-    import sys
 
-    from vitrify.processes import mpi_launcher, without_mpi_environment
-
-    launcher = mpi_launcher(2)
-    if launcher is None:
-        pytest.skip("no mpiexec (./setup installs Open MPI with FEniCSx)")
+    proc = on_two_ranks(MPI_FLOW)
     pts, tets, _ = cube_mesh(6)
     pore = np.random.default_rng(3).random(len(tets)) < 0.75
     serial = pm.permeability(pts, tets, pore, BOX, (0, 1, 2), rtol=1e-12, refine=1)
-    here = os.path.dirname(os.path.abspath(__file__))
-    env = without_mpi_environment(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([here, os.path.dirname(here)] + ([env["PYTHONPATH"]] if "PYTHONPATH" in env else []))
-    proc = subprocess.run([*launcher, sys.executable, "-c", MPI_FLOW], env=env, capture_output=True, text=True,
-                          timeout=600)
     assert proc.returncode == 0, proc.stderr
     parallel = json.loads(proc.stdout.strip().splitlines()[-1])
     for f, (k, unknowns) in zip(serial, parallel):
@@ -175,19 +182,6 @@ except RuntimeError as exc:
 
 
 def test_a_distributed_mesh_that_lost_shared_vertices_is_refused():
-    import os
-    import subprocess
-    import sys
-
-    from vitrify.processes import mpi_launcher, without_mpi_environment
-
-    launcher = mpi_launcher(2)
-    if launcher is None:
-        pytest.skip("no mpiexec (./setup installs Open MPI with FEniCSx)")
-    here = os.path.dirname(os.path.abspath(__file__))
-    env = without_mpi_environment(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([here, os.path.dirname(here)] + ([env["PYTHONPATH"]] if "PYTHONPATH" in env else []))
-    proc = subprocess.run([*launcher, sys.executable, "-c", SPLIT_MESH], env=env, capture_output=True, text=True,
-                          timeout=600)
+    proc = on_two_ranks(SPLIT_MESH)
     assert proc.returncode == 0, proc.stderr
     assert "refused: the mesh distributed over 2 MPI processes has" in proc.stdout, proc.stdout
